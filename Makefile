@@ -1,0 +1,24 @@
+# soft_arm: the two Quick start commands are `make run` and `make test`.
+SHELL := /bin/bash
+ENV := scripts/with_env.sh
+
+.PHONY: setup run test lint bench clean
+
+setup:            ## venv + pinned wheels + colcon build (idempotent, quick when nothing changed)
+	@bash scripts/setup.sh
+
+run: setup        ## the main job (see README)
+	@$(ENV) python -m soft_arm_bringup.main_job $(ARGS)
+
+test: setup       ## the test suite (what .ci/run runs); "no tests collected" (pytest exit 5) fails
+	@$(ENV) python -m pytest tests $(PYTEST_ARGS); rc=$$?; \
+	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+lint: setup
+	@$(ENV) ruff check .
+
+bench: setup      ## benchmarks -> bench/results.json and bench/results.md
+	@$(ENV) python -m bench.run $(ARGS)
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

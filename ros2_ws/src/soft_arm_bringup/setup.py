@@ -1,0 +1,29 @@
+"""soft_arm_bringup: console scripts go to install/soft_arm_bringup/lib/soft_arm_bringup, where ros2 run looks."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "soft_arm_bringup"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="soft_arm maintainers",
+    maintainer_email="maintainers@soft-arm.dev",
+    description="Scenarios, launcher, bag recorder, replay and analysis for soft_arm.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "smoke_graph = soft_arm_bringup.smoke:main",
+        ],
+    },
+)

@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>soft_arm_control</name>
+  <version>0.1.0</version>
+  <description>ROS-free inner-outer loop controller core (outer loop theta*, K_v; inner loop m_c; chamber allocation) and its ROS 2 nodes.</description>
+  <maintainer email="maintainers@soft-arm.dev">soft_arm maintainers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>soft_arm_msgs</exec_depend>
+  <exec_depend>soft_arm_sim</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

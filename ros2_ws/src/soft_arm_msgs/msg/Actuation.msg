@@ -1,0 +1,29 @@
+# Actuation applied to the rod: internal moment m_c (paper eq. (m_c)) and internal force n_c
+# (paper eq. (actuator model)), in the local (body) frame.
+# m_c and n_c are sampled at the element midpoints s_m (length N - 1), where the simulator
+# applies them; piecewise-constant chamber actuation therefore produces point moments at
+# segment joints exactly.
+
+uint8 STATUS_OK = 0               # designed m_c realised (ideal actuation, or allocation converged)
+uint8 STATUS_SATURATED = 1        # at least one chamber at a pressure bound
+uint8 STATUS_HELD = 2             # inputs rejected or missing; previous actuation held (see message)
+uint8 STATUS_ZERO = 3             # zero actuation applied by policy
+
+std_msgs/Header header   # stamp: equal to the stamp of the RodState this actuation answers
+uint64 step              # control-step index of that state
+
+float64[] s_m            # [m] arc length of the element midpoints (N - 1) where m_c, n_c are sampled
+float64[] m_c_design     # [N m] designed internal moment m_c about x, eq. (m_c), before allocation
+float64[] m_c            # [N m] realised internal moment applied to the rod (equal to m_c_design if ideal)
+float64[] n_c_2          # [N] realised internal force, local b_2 (shear) component
+float64[] n_c_3          # [N] realised internal force, local b_3 (axial) component
+
+uint32 n_segments        # number of actuated segments (0 for ideal, infinite-dimensional m_c)
+uint32 n_chambers        # chambers per segment (alpha)
+float64[] pressures      # [Pa] gauge chamber pressures, row-major (n_segments x n_chambers)
+uint8[] saturated        # per chamber (row-major): 0 free, 1 at P_min, 2 at P_max
+float64 allocation_residual      # [N m^1.5] ||m_c - m_c_design||_L2 over s (absolute)
+float64 allocation_residual_rel  # [-] allocation residual relative to ||m_c_design||_L2
+float64 compute_time     # [s] wall-clock time of inner loop plus allocation
+uint8 status             # one of the STATUS_* constants above
+string message           # human-readable detail when status != STATUS_OK

@@ -1,0 +1,26 @@
+# Outer-loop command: desired rotation theta*(s) and damping gains K_v(s) that solve
+# paper eq. (desired rotation differential form) with theta*(0) = 0 and theta*_s(l) = theta_s(l).
+# Node arrays have length N, base (s = 0) to tip (s = l).
+
+uint8 STATUS_OK = 0               # solved; residual within tolerance
+uint8 STATUS_NOT_CONVERGED = 1    # best iterate returned; residual above tolerance
+uint8 STATUS_HELD = 2             # solver failed; the previous theta* and K_v are held
+uint8 STATUS_INVALID_INPUT = 3    # state or target rejected (see message); previous command held
+
+std_msgs/Header header   # stamp: equal to the stamp of the RodState this command answers
+uint64 step              # control-step index of that state
+
+float64[] s              # [m] arc length of each node (same grid as RodState.s)
+float64[] theta_star     # [rad] desired rotation theta*(s)
+float64[] theta_star_t   # [rad/s] estimate of theta*_t (see soft_arm_control docs for the estimator)
+float64[] theta_star_tt  # [rad/s^2] estimate of theta*_tt
+float64[] k_v_y          # [1/s] K_v(s) = diag(k_v_y, k_v_z), first diagonal entry (> 0)
+float64[] k_v_z          # [1/s] second diagonal entry (> 0)
+
+float64 residual         # [-] design-equation residual ||r||_L2 / (size of its terms), relative
+float64 residual_abs     # [m/s^2] design-equation residual ||r||_L2 over s (absolute)
+uint32 iterations        # solver iterations (or function evaluations for the baseline) this step
+float64 solve_time       # [s] wall-clock time of the solve
+string solver            # solver name, e.g. "shooting" or "least_squares_baseline"
+uint8 status             # one of the STATUS_* constants above
+string message           # human-readable detail when status != STATUS_OK
