@@ -1,0 +1,95 @@
+"""Time stepper: velocity Verlet with automatic sub-steps inside each control period.
+
+Inputs (m_c, n_c) are held constant over a control period (zero-order hold, as a digital
+controller applies them). The sub-step count is the smallest that keeps dt_sub below
+`cfl * max_stable_dt`; an explicit count that would be unstable is refused.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .params import ParameterError, RodParams
+from .rod import Rod, RodState
+from .stability import max_frequency, max_stable_dt
+
+
+class BlowUpError(RuntimeError):
+    """The state left the finite range (NaN/Inf or a strain beyond any physical meaning)."""
+
+
+class Simulator:
+    """Advance a clamped-free rod by whole control periods.
+
+    control_dt [s]: the period at which inputs change and states are published.
+    substeps: "auto" or a positive integer; cfl in (0, 1]: safety factor on the stability limit.
+    """
+
+    def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
+                 state: RodState | None = None):
+        if not (isinstance(control_dt, (int, float)) and math.isfinite(control_dt) and control_dt > 0):
+            raise ParameterError(f"control_dt = {control_dt!r}: must be a finite number > 0")
+        if not (isinstance(cfl, (int, float)) and 0 < cfl <= 1):
+            raise ParameterError(f"cfl = {cfl!r}: must be in (0, 1]")
+        self.params = params
+        self.rod = Rod(params)
+        self.control_dt = float(control_dt)
+        self.dt_limit = max_stable_dt(params)
+        self.omega_max = max_frequency(params)
+        self.substeps = self._choose_substeps(substeps, cfl)
+        self.dt = self.control_dt / self.substeps
+        self.state = state.copy() if state is not None else RodState.straight(self.rod.grid)
+        self.step_count = 0
+        self._acc = None
+        self._inputs = (None, None, None)
+
+    def _choose_substeps(self, substeps, cfl) -> int:
+        if substeps == "auto":
+            return max(1, math.ceil(self.control_dt / (cfl * self.dt_limit) - 1e-12))
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1")
+        dt = self.control_dt / substeps
+        if dt >= self.dt_limit:
+            need = math.ceil(self.control_dt / self.dt_limit + 1e-12)
+            raise ParameterError(
+                f"substeps = {substeps}: dt_sub = {dt:.3e} s exceeds the stability limit {self.dt_limit:.3e} s "
+                f"(2/omega_max, omega_max = {self.omega_max:.4g} rad/s at N = {self.params.n_nodes}); "
+                f"use substeps >= {need} or 'auto'")
+        return substeps
+
+    def step(self, m_c=None, n_c=None, loads=None) -> RodState:
+        """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads
+        (forcing.ExternalLoads) held constant. Returns the state (owned by the simulator)."""
+        rod, st, dt = self.rod, self.state, self.dt
+        inputs = (m_c, n_c, loads)
+        if self._acc is None or any(a is not b for a, b in zip(inputs, self._inputs, strict=True)):
+            self._acc = rod.accelerations(st, m_c, n_c, loads)
+            self._inputs = inputs
+        acc_p, acc_th = self._acc
+        half = 0.5 * dt
+        for _ in range(self.substeps):
+            st.v += half * acc_p
+            st.omega += half * acc_th
+            st.p += dt * st.v
+            st.theta += dt * st.omega
+            acc_p, acc_th = rod.accelerations(st, m_c, n_c, loads)
+            st.v += half * acc_p
+            st.omega += half * acc_th
+        st.v[0] = 0.0
+        self._acc = (acc_p, acc_th)
+        self.step_count += 1
+        st.t = self.step_count * self.control_dt
+        self._check(st)
+        return st
+
+    def energy(self, m_c=None, n_c=None) -> dict:
+        return self.rod.energy(self.state, m_c, n_c)
+
+    def _check(self, st: RodState) -> None:
+        stretch = np.linalg.norm(st.p[1:] - st.p[:-1], axis=1) / self.rod.ds
+        if not (np.all(np.isfinite(st.p)) and np.all(np.isfinite(st.theta))
+                and np.all(np.isfinite(st.v)) and np.all(np.isfinite(st.omega))):
+            raise BlowUpError(f"non-finite state at t = {st.t:.6g} s (step {self.step_count})")
+        if stretch.max() > 100.0:
+            raise BlowUpError(f"element stretch {stretch.max():.3g} > 100 at t = {st.t:.6g} s: numerical blow-up")
