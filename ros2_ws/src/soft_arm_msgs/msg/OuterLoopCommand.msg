@@ -1,6 +1,6 @@
 # Outer-loop command: desired rotation theta*(s) and damping gains K_v(s) that solve
 # paper eq. (desired rotation differential form) with theta*(0) = 0 and theta*_s(l) = theta_s(l).
-# Node arrays have length N, base (s = 0) to tip (s = l).
+# theta* arrays live on the N - 1 elements (s_theta), K_v on the N nodes (s); base to tip.
 
 uint8 STATUS_OK = 0               # solved; residual within tolerance
 uint8 STATUS_NOT_CONVERGED = 1    # best iterate returned; residual above tolerance
@@ -11,7 +11,8 @@ std_msgs/Header header   # stamp: equal to the stamp of the RodState this comman
 uint64 step              # control-step index of that state
 
 float64[] s              # [m] arc length of each node (same grid as RodState.s)
-float64[] theta_star     # [rad] desired rotation theta*(s)
+float64[] s_theta        # [m] arc length of the element midpoints (same as RodState.s_theta)
+float64[] theta_star     # [rad] desired rotation theta*(s) on the elements (N - 1)
 float64[] theta_star_t   # [rad/s] estimate of theta*_t (see soft_arm_control docs for the estimator)
 float64[] theta_star_tt  # [rad/s^2] estimate of theta*_tt
 float64[] k_v_y          # [1/s] K_v(s) = diag(k_v_y, k_v_z), first diagonal entry (> 0)

@@ -1,0 +1,234 @@
+"""Simulator node: advances the rod core and publishes its state in sim time.
+
+Topics
+  pub  /clock                 rosgraph_msgs/Clock            sim time, one tick per control period
+  pub  /soft_arm/state        soft_arm_msgs/RodState         every control period
+  pub  /soft_arm/markers      visualization_msgs/MarkerArray rod (and target) every `marker_every` steps
+  pub  /soft_arm/events       soft_arm_msgs/SimEvent         rejected inputs, stale commands, end of run
+  sub  /soft_arm/actuation    soft_arm_msgs/Actuation        m_c (and n_c) for the stamped state
+  sub  /soft_arm/target       soft_arm_msgs/Target           only for the markers
+Modes
+  lockstep (default): state k is published; the node advances only when the actuation stamped
+    with state k's stamp arrives. Deterministic, as fast as the graph allows.
+  realtime: a wall timer at control_period / rate_factor with a zero-order hold on the latest
+    actuation; commands for an older state are counted as stale.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from soft_arm_msgs.msg import Actuation, RodState, SimEvent, Target
+from visualization_msgs.msg import MarkerArray
+
+from .config import ROD_FIELDS, SIM_FIELDS, SimConfig, sim_config_from_dicts
+from .markers import rod_markers
+from .params import ParameterError
+from .ros_convert import InputError, array, set_time, stamp_to_ns, state_to_msg
+from .stepper import BlowUpError, Simulator
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _ros_default(v):
+    return "auto" if v == "auto" else v
+
+
+class SimNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("soft_arm_sim", **kwargs)
+        for k, v in ROD_FIELDS.items():
+            self.declare_parameter(f"rod.{k}", _ros_default(v))
+        for k, v in SIM_FIELDS.items():
+            self.declare_parameter(f"sim.{k}", str(v) if k == "substeps" else v)
+        self.declare_parameter("marker_every", 4)
+        self.declare_parameter("wait_for_subscribers", 1)
+        self.declare_parameter("log_every", 2.0)  # [s] sim time between progress lines
+        self.config = self._config_from(self._param_dicts({}))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self.sim = Simulator(self.config.rod, self.config.control_period, self.config.substeps, self.config.cfl)
+        self.grid = self.sim.rod.grid
+        self.n = self.config.rod.n_nodes
+        self.dt_ns = round(self.config.control_period * 1e9)
+        self.step = 0
+        self.finished = False
+        self.stale_commands = 0
+        self.rejected = 0
+        self._latest = None  # (step, m_c, n_c) of the newest valid actuation
+        self._target = None
+        self._state_msg = RodState()
+        self._wall0 = None
+
+        self.pub_state = self.create_publisher(RodState, "/soft_arm/state", RELIABLE)
+        self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
+        self.pub_markers = self.create_publisher(MarkerArray, "/soft_arm/markers", 10)
+        self.pub_events = self.create_publisher(SimEvent, "/soft_arm/events", RELIABLE)
+        self.create_subscription(Actuation, "/soft_arm/actuation", self._on_actuation, RELIABLE)
+        self.create_subscription(Target, "/soft_arm/target", self._on_target, 10)
+        self._start_timer = self.create_timer(0.05, self._try_start)
+        self._rt_timer = None
+        self.get_logger().info(
+            f"rod '{self.config.rod.name}' N={self.n}, control_period={self.config.control_period} s, "
+            f"substeps={self.sim.substeps} (stability limit {self.sim.dt_limit:.3e} s), mode={self.config.mode}")
+
+    # --- parameters -------------------------------------------------------------------------
+    def _param_dicts(self, overrides: dict):
+        rod, sim = {}, {}
+        for name in list(ROD_FIELDS):
+            rod[name] = overrides.get(f"rod.{name}", self.get_parameter(f"rod.{name}").value)
+        for name in list(SIM_FIELDS):
+            sim[name] = overrides.get(f"sim.{name}", self.get_parameter(f"sim.{name}").value)
+        for k in ("gravity", "k3"):
+            rod[k] = list(rod[k])
+        return rod, sim
+
+    @staticmethod
+    def _config_from(dicts) -> SimConfig:
+        return sim_config_from_dicts(*dicts)
+
+    def _on_set_parameters(self, params):
+        overrides = {p.name: p.value for p in params}
+        try:
+            cfg = self._config_from(self._param_dicts(overrides))
+        except (ParameterError, TypeError, ValueError) as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        if self.step > 0 and (cfg.rod != self.config.rod or cfg.control_period != self.config.control_period):
+            return SetParametersResult(successful=False,
+                                       reason="rod.* and sim.control_period cannot change during a run")
+        self.config = cfg
+        return SetParametersResult(successful=True)
+
+    # --- run --------------------------------------------------------------------------------
+    def _try_start(self):
+        need = self.get_parameter("wait_for_subscribers").value
+        if self.pub_state.get_subscription_count() < need:
+            return
+        self._start_timer.cancel()
+        self._wall0 = time.monotonic()
+        self._publish_state()
+        if self.config.mode == "realtime":
+            self._rt_timer = self.create_timer(self.config.control_period / self.config.rate_factor, self._rt_tick)
+
+    def _publish_state(self):
+        t_ns = self.step * self.dt_ns
+        clock = Clock()
+        set_time(clock.clock, t_ns)
+        self.pub_clock.publish(clock)
+        msg = state_to_msg(self._state_msg, self.sim.state, self.grid, self.step, t_ns,
+                           energy=self.sim.energy()["total"])
+        self.pub_state.publish(msg)
+        if self.step % max(1, self.get_parameter("marker_every").value) == 0:
+            target = None if self._target is None else self._target
+            self.pub_markers.publish(rod_markers(msg.header, self.sim.state.p, target))
+        self._log_progress()
+
+    def _log_progress(self):
+        every = max(1, round(self.get_parameter("log_every").value / self.config.control_period))
+        if self.step % every == 0 and self.step > 0:
+            t = self.step * self.config.control_period
+            wall = time.monotonic() - self._wall0
+            self.get_logger().info(f"t = {t:.2f} s sim, real-time factor {t / max(wall, 1e-9):.2f}, "
+                                   f"stale={self.stale_commands} rejected={self.rejected}")
+
+    def _advance(self, m_c, n_c):
+        try:
+            self.sim.step(m_c, n_c)
+        except BlowUpError as e:
+            self._event(SimEvent.ERROR, "blow_up", str(e))
+            self.get_logger().error(f"stopping: {e}")
+            self.finished = True
+            return
+        self.step += 1
+        self._publish_state()
+        if self.config.duration > 0 and self.step * self.dt_ns >= round(self.config.duration * 1e9):
+            self._event(SimEvent.INFO, "end_of_run", f"reached duration {self.config.duration} s at step {self.step}")
+            self.get_logger().info(f"run complete: {self.step} steps, t = {self.step * self.config.control_period} s")
+            self.finished = True
+            if self._rt_timer is not None:
+                self._rt_timer.cancel()
+
+    def _on_actuation(self, msg: Actuation):
+        if self.finished:
+            return
+        try:
+            m_c = array(msg, "m_c", self.n - 1)
+            n2 = array(msg, "n_c_2", self.n - 1, allow_empty=True)
+            n3 = array(msg, "n_c_3", self.n - 1, allow_empty=True)
+        except InputError as e:
+            self._reject(str(e))
+            return
+        n_c = None if n2 is None and n3 is None else np.stack(
+            [np.zeros(self.n - 1) if n2 is None else n2, np.zeros(self.n - 1) if n3 is None else n3], axis=1)
+        stamp = stamp_to_ns(msg.header.stamp)
+        if self.config.mode == "lockstep":
+            if stamp != self.step * self.dt_ns or msg.step != self.step:
+                self._reject(f"Actuation for step {msg.step} (stamp {stamp} ns) does not match the current state "
+                             f"step {self.step} (stamp {self.step * self.dt_ns} ns)")
+                return
+            self._advance(m_c, n_c)
+        else:
+            if self._latest is not None and msg.step < self._latest[0]:
+                self._reject(f"Actuation step {msg.step} is older than the held step {self._latest[0]}")
+                return
+            self._latest = (msg.step, m_c, n_c)
+
+    def _rt_tick(self):
+        if self.finished:
+            return
+        if self._latest is None:
+            m_c = n_c = None
+        else:
+            k, m_c, n_c = self._latest
+            if k != self.step:
+                self.stale_commands += 1
+        self._advance(m_c, n_c)
+
+    def _on_target(self, msg: Target):
+        try:
+            self._target = np.stack([array(msg, "p_y", self.n), array(msg, "p_z", self.n)], axis=1)
+        except InputError as e:
+            self._reject(str(e))
+
+    def _reject(self, text: str):
+        self.rejected += 1
+        self.get_logger().error(f"rejected input: {text}")
+        self._event(SimEvent.WARN, "invalid_input", text)
+
+    def _event(self, level: int, code: str, text: str):
+        ev = SimEvent(level=level, source=self.get_name(), code=code, text=text)
+        set_time(ev.header.stamp, self.step * self.dt_ns)
+        self.pub_events.publish(ev)
+
+
+def main(argv=None):
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    try:
+        node = SimNode()
+    except ParameterError as e:
+        print(f"soft_arm_sim: invalid parameters: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        # Let the last messages leave before the process goes.
+        end = time.monotonic() + 0.5
+        while rclpy.ok() and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,89 @@
+"""The real simulator node, spun with an rclpy executor: lockstep states equal the core's run,
+invalid actuation is rejected with a named field while the node keeps going, and invalid
+parameters are refused when set."""
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+pytestmark = pytest.mark.ros
+
+
+def _m_c(step, n):
+    s = np.linspace(0.0, 1.0, n - 1)
+    return 0.05 * np.sin(0.02 * step) * (1.0 - s)
+
+
+def _run_graph(ctx, steps, bad_every=None):
+    import rclpy
+    from soft_arm_msgs.msg import Actuation, RodState
+    from soft_arm_sim.sim_node import SimNode
+
+    sim = SimNode(context=ctx, parameter_overrides=[Parameter("sim.duration", value=steps * 0.005)])
+    ctl = rclpy.create_node("fake_controller", context=ctx)
+    pub = ctl.create_publisher(Actuation, "/soft_arm/actuation", 100)
+    states = []
+
+    def on_state(msg):
+        states.append(msg)
+        n = len(msg.s)
+        if bad_every and msg.step % bad_every == 1:
+            bad = Actuation(step=msg.step, m_c=np.full(n - 1, np.nan))
+            bad.header.stamp = msg.header.stamp
+            pub.publish(bad)
+        out = Actuation(step=msg.step, m_c=_m_c(msg.step, n))
+        out.header.stamp = msg.header.stamp
+        pub.publish(out)
+
+    ctl.create_subscription(RodState, "/soft_arm/state", on_state, 100)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(sim)
+    ex.add_node(ctl)
+    import time
+    end = time.monotonic() + 60
+    while (not sim.finished or len(states) < steps + 1) and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.1)
+    rejected = sim.rejected
+    ex.shutdown()
+    sim.destroy_node()
+    ctl.destroy_node()
+    return states, rejected
+
+
+def test_lockstep_node_reproduces_the_core(ros_context):
+    from soft_arm_sim.params import RodParams
+    from soft_arm_sim.stepper import Simulator
+
+    steps = 200
+    states, rejected = _run_graph(ros_context, steps, bad_every=50)
+    assert [m.step for m in states] == list(range(steps + 1))
+    assert rejected == 4  # one NaN command every 50 steps, each named and skipped
+    core = Simulator(RodParams.paper(), 0.005)
+    worst = 0.0
+    for k, msg in enumerate(states):
+        if k > 0:
+            core.step(_m_c(k - 1, 11))
+        got = np.stack([msg.p_y, msg.p_z], axis=1)
+        worst = max(worst, np.abs(got - core.state.p).max(), np.abs(np.asarray(msg.theta) - core.state.theta).max())
+        assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == k * 5_000_000
+    print(f"\nnode vs core over {steps} lockstep steps: max |difference| = {worst:.1e}")
+    assert worst == 0.0
+    assert np.abs(core.state.p[:, 0]).max() > 1e-4  # the actuation really moved the rod
+
+
+def test_invalid_parameters_are_rejected_when_set(ros_context):
+    from soft_arm_sim.sim_node import SimNode
+
+    node = SimNode(context=ros_context)
+    cases = [("rod.n_nodes", 2, "n_nodes"), ("rod.k4", -1.0, "k4"), ("sim.mode", "fast", "mode"),
+             ("rod.model", "physical", None), ("rod.youngs_modulus", 0.0, "youngs_modulus"),
+             ("sim.substeps", "1", "stability limit")]
+    for name, value, word in cases:
+        if word is None:
+            assert node.set_parameters([Parameter(name, value=value)])[0].successful
+            continue
+        res = node.set_parameters([Parameter(name, value=value)])[0]
+        assert not res.successful and word in res.reason, (name, res.reason)
+    res = node.set_parameters([Parameter("sim.rate_factor", value=2.0)])[0]
+    assert res.successful
+    node.destroy_node()
