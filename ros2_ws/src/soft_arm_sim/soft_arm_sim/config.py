@@ -62,11 +62,23 @@ class SimConfig:
                     f">= {math.ceil(cp / limit + 1e-12)}")
 
 
-def rod_from_dict(d: dict) -> RodParams:
-    unknown = set(d) - set(ROD_FIELDS)
+def _coerce(section: str, defaults: dict, d: dict) -> dict:
+    """Merge d over defaults; numbers written as strings (YAML 1.1 reads '5.0e5' as text) become floats."""
+    unknown = set(d) - set(defaults)
     if unknown:
-        raise ParameterError(f"rod: unknown field(s) {sorted(unknown)}; known: {sorted(ROD_FIELDS)}")
-    v = {**ROD_FIELDS, **d}
+        raise ParameterError(f"{section}: unknown field(s) {sorted(unknown)}; known: {sorted(defaults)}")
+    out = {**defaults, **d}
+    for k, default in defaults.items():
+        if isinstance(default, float) and isinstance(out[k], str):
+            try:
+                out[k] = float(out[k])
+            except ValueError:
+                raise ParameterError(f"{section}.{k} = {out[k]!r}: must be a number") from None
+    return out
+
+
+def rod_from_dict(d: dict) -> RodParams:
+    v = _coerce("rod", ROD_FIELDS, d)
     damping = Damping(viscous_linear=v["viscous_linear"], viscous_angular=v["viscous_angular"],
                       kelvin_voigt=v["kelvin_voigt"])
     if v["model"] == "paper":
@@ -80,10 +92,7 @@ def rod_from_dict(d: dict) -> RodParams:
 
 
 def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:
-    unknown = set(sim) - set(SIM_FIELDS)
-    if unknown:
-        raise ParameterError(f"sim: unknown field(s) {sorted(unknown)}; known: {sorted(SIM_FIELDS)}")
-    v = {**SIM_FIELDS, **sim}
+    v = _coerce("sim", SIM_FIELDS, sim)
     substeps = v["substeps"]
     if isinstance(substeps, str) and substeps != "auto":
         try:

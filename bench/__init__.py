@@ -1,0 +1,1 @@
+"""Benchmarks of soft_arm (make bench). Results: bench/results.json and bench/results.md."""

@@ -1,0 +1,70 @@
+"""Shared benchmark plumbing: timing with repeats, machine description, result files."""
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+RESULTS_JSON = Path(__file__).with_name("results.json")
+RESULTS_MD = Path(__file__).with_name("results.md")
+
+
+def machine() -> dict:
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "date": datetime.date.today().isoformat()}
+
+
+def repeat(fn, repeats: int) -> dict:
+    """Run fn() `repeats` times; fn returns a number (e.g. a rate). Median and spread."""
+    values = [fn() for _ in range(repeats)]
+    return {"median": statistics.median(values), "min": min(values), "max": max(values), "n": repeats}
+
+
+def timed(fn, *args) -> float:
+    t0 = time.perf_counter()
+    fn(*args)
+    return time.perf_counter() - t0
+
+
+def save(section: str, rows: list[dict], columns: list[tuple[str, str]], notes: str = "") -> None:
+    """Merge one section into results.json and rewrite results.md from all sections."""
+    data = json.loads(RESULTS_JSON.read_text()) if RESULTS_JSON.exists() else {"sections": {}}
+    data["machine"] = machine()
+    data["sections"][section] = {"rows": rows, "columns": columns, "notes": notes}
+    RESULTS_JSON.write_text(json.dumps(data, indent=2) + "\n")
+    m = data["machine"]
+    out = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, {m['date']}.", ""]
+    for name, sec in data["sections"].items():
+        out += [f"### {name}", ""]
+        if sec["notes"]:
+            out += [sec["notes"], ""]
+        out.append("| " + " | ".join(title for _, title in sec["columns"]) + " |")
+        out.append("|" + "---|" * len(sec["columns"]))
+        for row in sec["rows"]:
+            out.append("| " + " | ".join(_fmt(row.get(key)) for key, _ in sec["columns"]) + " |")
+        out.append("")
+    RESULTS_MD.write_text("\n".join(out))
+
+
+def _fmt(v) -> str:
+    if isinstance(v, dict) and "median" in v:
+        return f"{_num(v['median'])} ({_num(v['min'])}-{_num(v['max'])})"
+    return _num(v) if isinstance(v, float) else str(v)
+
+
+def _num(x: float) -> str:
+    if x == 0 or 1e-3 <= abs(x) < 1e5:
+        return f"{x:.4g}"
+    return f"{x:.3e}"
