@@ -15,17 +15,22 @@ def cases():
         yield "silicone E=1 MPa", RodParams.silicone(n, gravity=(0.0, 9.81))
 
 
+def _advance(sim, n):
+    for _ in range(n):
+        sim.step()
+
+
 def run(repeats: int = 5, seconds: float = 0.4) -> list[dict]:
     rows = []
     for label, params in cases():
         sim = Simulator(params, CONTROL_DT)
         for _ in range(10):
             sim.step()
-        probe = timed(lambda: [sim.step() for _ in range(5)]) / 5
+        probe = timed(_advance, sim, 5) / 5
         n_steps = max(5, int(seconds / probe))
 
         def rate(sim=sim, n_steps=n_steps):
-            return n_steps / timed(lambda: [sim.step() for _ in range(n_steps)])
+            return n_steps / timed(_advance, sim, n_steps)
         r = repeat(rate, repeats)
         rows.append({"case": label, "N": params.n_nodes, "substeps": sim.substeps,
                      "dt_limit": sim.dt_limit, "steps_per_s": r,

@@ -25,7 +25,7 @@ def test_pure_tip_moment_gives_circular_arc_with_second_order_convergence():
         st = solve_static(p, loads=ExternalLoads.tip(Grid(p.length, n), moment=p.k2 * u), load_steps=1)
         errors.append(np.linalg.norm(st.p[-1] - arc_tip(p.length, u)))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    print(f"\narc tip error |p_tip - p_arc|_2 [m] at N={ns}: {['%.3e' % e for e in errors]}, orders {orders.round(3)}")
+    print(f"\narc tip error |p_tip - p_arc|_2 [m] at N={ns}: {[f'{e:.3e}' for e in errors]}, orders {orders.round(3)}")
     assert errors[-1] < 2e-5
     assert np.all(np.abs(orders - 2.0) < 0.05)
 
