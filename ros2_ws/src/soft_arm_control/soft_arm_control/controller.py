@@ -66,10 +66,10 @@ class Controller:
     def __init__(self, params: RodParams, dt: float, outer_gains=OuterLoopGains(), inner_gains=InnerLoopGains(),
                  filt=FilterParams(), solver: str = "sweep"):
         self.outer = OuterStage(params, dt, outer_gains, filt, solver)
-        self.inner = InnerLoop(params, inner_gains)
+        self.inner = InnerLoop(params, inner_gains, dt)
 
     def step(self, state: RodState, target: TargetSample):
         cmd = self.outer.step(state, target)
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
-                             cmd.theta_star_tt)
+                             cmd.theta_star_tt, v=state.v)
         return cmd, m_c

@@ -9,7 +9,13 @@ on every element and summing from the free tip gives
     a_e = theta*_tt + [(k_u theta~_s)_s]_e - k_w theta~_t,e - k_theta theta~_e,
 which is eq. (m_c) with its boundary condition m_c(l) = K_2 theta_s(l) (no moment beyond the tip).
 The discrete Laplacian telescopes to -k_u theta~_s at the hinge, the paper's rho J k_u theta~_s term.
-With this m_c held over a control period the discrete closed loop is the discrete wave equation.
+
+Sampled-data matching. m_c is held over a control period dt while theta, p and the rod's own
+elastic and shear moments keep moving. Evaluating everything at the sample instant leaves an
+O(dt) error in the modal damping (15 % on the third mode at dt = 5 ms). With `midpoint=True`
+(default) the law is evaluated on the state predicted to the middle of the hold interval,
+x + dt/2 x_t (and theta* likewise from its derivatives), which makes the held m_c equal to the
+continuous law at the interval's midpoint and the error O(dt^2).
 """
 from __future__ import annotations
 
@@ -22,8 +28,10 @@ from .gains import InnerLoopGains
 
 
 class InnerLoop:
-    def __init__(self, params: RodParams, gains: InnerLoopGains = InnerLoopGains()):
+    def __init__(self, params: RodParams, gains: InnerLoopGains = InnerLoopGains(), dt: float = 0.0,
+                 midpoint: bool = True):
         self.params, self.gains = params, gains
+        self.half = 0.5 * dt if midpoint else 0.0
         self.grid = Grid(params.length, params.n_nodes)
         self.ds = self.grid.ds
         self.hinge_lengths = self.grid.hinge_lengths
@@ -45,8 +53,15 @@ class InnerLoop:
         lap = hinge_divergence(g.k_u * curvature(th_err, self.hinge_lengths)) / self.ds
         return theta_star_tt + lap - g.k_w * (omega - theta_star_t) - g.k_theta * th_err
 
-    def m_c(self, p, theta, omega, theta_star, theta_star_t, theta_star_tt) -> np.ndarray:
-        """m_c [N m] at the hinges (N-1,) for state (p (N,2), theta, omega (N-1,)) and theta* triple."""
+    def m_c(self, p, theta, omega, theta_star, theta_star_t, theta_star_tt, v=None) -> np.ndarray:
+        """m_c [N m] at the hinges (N-1,) for state (p, v (N,2), theta, omega (N-1,)) and theta* triple."""
+        h = self.half
+        if h > 0.0:
+            if v is not None:
+                p = p + h * v
+            theta = theta + h * omega
+            theta_star = theta_star + h * theta_star_t + 0.5 * h * h * theta_star_tt
+            theta_star_t = theta_star_t + h * theta_star_tt
         acc = self.desired_acceleration(theta, omega, theta_star, theta_star_t, theta_star_tt)
         per_element = self.shear_torque(p, theta) - self.params.rho_j * self.ds * acc
         # M_e = M_{e+1} + per_element_e with M_{N-1} = 0: a cumulative sum from the tip.
