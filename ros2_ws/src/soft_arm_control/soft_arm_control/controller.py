@@ -64,9 +64,15 @@ class Controller:
     """Outer stage + inner loop, in process."""
 
     def __init__(self, params: RodParams, dt: float, outer_gains=OuterLoopGains(), inner_gains=InnerLoopGains(),
-                 filt=FilterParams(), solver: str = "sweep"):
-        self.outer = OuterStage(params, dt, outer_gains, filt, solver)
-        self.inner = InnerLoop(params, inner_gains, dt)
+                 filt=FilterParams(), solver: str = "sweep", baseline_max_nfev: int | None = 30,
+                 midpoint: bool = True):
+        self.outer = OuterStage(params, dt, outer_gains, filt, solver, baseline_max_nfev)
+        self.inner = InnerLoop(params, inner_gains, dt, midpoint)
+
+    @classmethod
+    def from_settings(cls, params: RodParams, dt: float, settings) -> Controller:
+        return cls(params, dt, settings.outer, settings.inner, settings.filter, settings.solver,
+                   settings.baseline_max_nfev, settings.midpoint)
 
     def step(self, state: RodState, target: TargetSample):
         cmd = self.outer.step(state, target)

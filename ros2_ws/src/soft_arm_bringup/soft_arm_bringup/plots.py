@@ -1,0 +1,74 @@
+"""The paper's figures as PNG: Fig. tracking (snapshots, black desired / blue actual) and
+Fig. error (solid ||p~||_L2, dashed ||p~_t||_L2), plus controls and comparisons."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def tracking(path: Path, t, p, p_star, times=(0.0, 0.5, 2.0, None), title: str = "") -> Path:
+    """Snapshots of p(s, t) (blue) and p*(s, t) (black) at the given times (None: the last)."""
+    fig, axes = plt.subplots(1, len(times), figsize=(2.6 * len(times), 3.6), sharex=True, sharey=True)
+    for ax, tk in zip(np.atleast_1d(axes), times, strict=True):
+        k = len(t) - 1 if tk is None else int(np.argmin(np.abs(t - tk)))
+        ax.plot(p_star[k, :, 0], p_star[k, :, 1], "k-o", ms=2.5, lw=1.5, label="desired p*")
+        ax.plot(p[k, :, 0], p[k, :, 1], "b-o", ms=2.5, lw=1.5, label="actual p")
+        ax.set_title(f"t = {t[k]:.2f} s", fontsize=9)
+        ax.set_xlabel("y [m]")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("z [m]")
+    np.atleast_1d(axes)[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title or "Fig. tracking: position tracking (black desired, blue actual)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def errors(path: Path, series: dict, title: str = "") -> Path:
+    """series: label -> (t, ||p~||_L2, ||p~_t||_L2). Solid position error, dashed velocity error."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    top = max(max(np.max(pe), np.max(ve)) for _, pe, ve in series.values())
+    floor = 1e-9 * top  # a rod at rest has ||p~_t|| = 0 exactly at t = 0
+    for i, (label, (t, pe, ve)) in enumerate(series.items()):
+        c = f"C{i}"
+        ax.semilogy(t, np.maximum(pe, floor), "-", color=c, label=f"||p~||_L2 {label}")
+        ax.semilogy(t, np.maximum(ve, floor), "--", color=c, label=f"||p~_t||_L2 {label}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[m^1.5], [m^1.5/s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    ax.set_title(title or "Fig. error: tracking errors (solid ||p~||, dashed ||p~_t||)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def controls(path: Path, t, s_m, m_c, residual, solve_time, pressures=None) -> Path:
+    rows = 3 if pressures is None else 4
+    fig, ax = plt.subplots(rows, 1, figsize=(6.4, 2.2 * rows), sharex=True)
+    for j in np.linspace(0, m_c.shape[1] - 1, min(5, m_c.shape[1])).astype(int):
+        ax[0].plot(t, m_c[:, j], label=f"s = {s_m[j]:.3f} m")
+    ax[0].set_ylabel("m_c [N m]")
+    ax[0].legend(fontsize=6)
+    ax[1].semilogy(t, np.maximum(residual, 1e-16))
+    ax[1].set_ylabel("outer residual [-]")
+    ax[2].semilogy(t, np.maximum(solve_time, 1e-7) * 1e3)
+    ax[2].set_ylabel("solve time [ms]")
+    if pressures is not None:
+        ax[3].plot(t, pressures / 1e3)
+        ax[3].set_ylabel("pressure [kPa]")
+    ax[-1].set_xlabel("t [s]")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,25 @@
+# The paper's simulation study (Section IV), on the model as the paper states it: no damping.
+# Desired shape: the equilibrium of this rod under a uniform m_c = K_2 * 2 N m (curvature 2 1/m,
+# tip turned by 1 rad, slightly stretched by gravity): the paper gives no formula for its
+# "initially bent" target. Gravity: the paper gives no value; g = 0.1 m/s^2 along +z (the arm
+# hangs), which stretches the rod by 0.8 % (g = 9.81 would stretch it by 82 %).
+name: paper
+rod:
+  model: paper
+  n_nodes: 11              # ds = 0.05
+  length: 0.5
+  k3: [1.0, 1.5]
+  k4: 1.0
+  k5: 1.5
+  k5_reading: proportional  # K_5 = (sigma/J) K_3 = diag[1, 1.5]; see RodParams.paper
+  gravity: [0.0, 0.1]
+sim:
+  control_period: 0.005    # dt
+  substeps: auto
+  duration: 10.0
+initial: {type: straight}
+target: {type: static_shape, curvature: 2.0}
+controller:
+  outer: {solver: sweep, k_q: 1.0, k_p: 4.0}
+  inner: {k_u: 0.5, k_theta: 4.0, k_w: 2.0}
+output: {dir: runs/paper}

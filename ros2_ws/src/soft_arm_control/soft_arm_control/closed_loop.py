@@ -1,0 +1,100 @@
+"""In-process closed loop: simulator core + controller core, no ROS. The node graph runs the
+same computations in separate processes; this is the reference it must reproduce."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from soft_arm_sim.scenario import Scenario
+from soft_arm_sim.statics import solve_static
+from soft_arm_sim.stepper import BlowUpError, Simulator
+
+from .controller import Controller
+from .setup_from_scenario import build_target, controller_settings
+
+
+@dataclass
+class ClosedLoopLog:
+    t: np.ndarray            # [s] (T,)
+    p: np.ndarray            # [m] (T, N, 2)
+    v: np.ndarray            # [m/s] (T, N, 2)
+    theta: np.ndarray        # [rad] (T, N-1)
+    p_star: np.ndarray       # [m] (T, N, 2)
+    v_star: np.ndarray       # [m/s] (T, N, 2)
+    theta_star: np.ndarray   # [rad] (T, N-1)
+    k_v: np.ndarray          # [1/s] (T, N, 2)
+    m_c: np.ndarray          # [N m] (T, N-1)
+    residual_rel: np.ndarray  # [-] (T,)
+    solve_time: np.ndarray   # [s] (T,)
+    status: np.ndarray       # (T,)
+    weights: np.ndarray      # [m] (N,) node weights of the L2 norm over s
+    error: str | None = None
+    wall_time: float = 0.0
+
+    def l2(self, x: np.ndarray) -> np.ndarray:
+        """||x(., t)||_L2 over s for node fields x (T, N, 2)."""
+        return np.sqrt(np.einsum("n,tnk->t", self.weights, x**2))
+
+    @property
+    def p_err(self):
+        return self.l2(self.p - self.p_star)
+
+    @property
+    def v_err(self):
+        return self.l2(self.v - self.v_star)
+
+    def summary(self) -> dict:
+        pe, ve = self.p_err, self.v_err
+        return {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": float(pe[-1] / pe[0]),
+                "v_err_peak": float(ve.max()), "v_err_final": float(ve[-1]),
+                "residual_median": float(np.median(self.residual_rel[:-1])),
+                "solve_time_median": float(np.median(self.solve_time[:-1])),
+                "solve_time_p99": float(np.percentile(self.solve_time[:-1], 99)),
+                "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
+
+
+def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = None) -> ClosedLoopLog:
+    cfg = scenario.sim
+    params = cfg.rod
+    dt = cfg.control_period
+    sim = Simulator(params, dt, cfg.substeps, cfg.cfl)
+    if scenario.initial == "static":
+        sim.state = solve_static(params)
+    target = build_target(scenario.sections.get("target"), params)
+    ctl = Controller.from_settings(params, dt, controller_settings(scenario.sections.get("controller")))
+    n_steps = round((cfg.duration if duration is None else duration) / dt)
+    n = params.n_nodes
+    T = n_steps + 1
+    log = ClosedLoopLog(np.zeros(T), np.zeros((T, n, 2)), np.zeros((T, n, 2)), np.zeros((T, n - 1)),
+                        np.zeros((T, n, 2)), np.zeros((T, n, 2)), np.zeros((T, n - 1)), np.zeros((T, n, 2)),
+                        np.zeros((T, n - 1)), np.zeros(T), np.zeros(T), np.zeros(T, dtype=np.uint8),
+                        sim.rod.grid.node_weights)
+    wall0 = time.perf_counter()
+    k_last = n_steps
+    for k in range(n_steps + 1):
+        t = k * dt
+        tg = target(t)
+        cmd, m_c = ctl.step(sim.state, tg)
+        st = sim.state
+        log.t[k], log.p[k], log.v[k], log.theta[k] = t, st.p, st.v, st.theta
+        log.p_star[k], log.v_star[k], log.theta_star[k] = tg.p, tg.p_t, cmd.theta_star
+        log.k_v[k], log.m_c[k] = cmd.result.k_v, m_c
+        log.residual_rel[k], log.solve_time[k], log.status[k] = (cmd.result.residual_rel, cmd.result.solve_time,
+                                                                cmd.result.status)
+        if k == n_steps:
+            break
+        try:
+            sim.step(m_c)
+        except BlowUpError as e:
+            log.error, k_last = str(e), k
+            break
+        if progress and (k + 1) % max(1, round(1.0 / dt)) == 0:
+            wall = time.perf_counter() - wall0
+            progress(f"t = {(k + 1) * dt:.2f} s sim, real-time factor {(k + 1) * dt / wall:.1f}")
+    log.wall_time = time.perf_counter() - wall0
+    if k_last < n_steps:
+        for name in ("t", "p", "v", "theta", "p_star", "v_star", "theta_star", "k_v", "m_c", "residual_rel",
+                     "solve_time", "status"):
+            setattr(log, name, getattr(log, name)[: k_last + 1])
+    return log
