@@ -1,5 +1,7 @@
 """Inner loop: with a prescribed smooth theta*(s, t), theta~ decays at the modal rate of
 paper eq. (angular error system) in the closed loop with the real simulator."""
+import os
+
 import numpy as np
 import pytest
 from scipy.optimize import curve_fit
@@ -9,7 +11,6 @@ from soft_arm_sim.grid import curvature, hinge_divergence
 from soft_arm_sim.params import RodParams
 from soft_arm_sim.stepper import Simulator
 
-import os
 DT = float(os.environ.get("DT", 0.005))
 
 

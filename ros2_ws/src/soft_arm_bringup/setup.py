@@ -24,6 +24,8 @@ setup(
     entry_points={
         "console_scripts": [
             "smoke_graph = soft_arm_bringup.smoke:main",
+            "recorder_node = soft_arm_bringup.recorder_node:main",
+            "launch_graph = soft_arm_bringup.main_job:main",
         ],
     },
 )

@@ -48,7 +48,10 @@ class SimNode(Node):
         for k, v in SIM_FIELDS.items():
             self.declare_parameter(f"sim.{k}", str(v) if k == "substeps" else v)
         self.declare_parameter("marker_every", 4)
-        self.declare_parameter("wait_for_subscribers", 1)
+        self.declare_parameter("wait_for_subscribers", 1)   # state subscribers needed before step 0
+        # Topics that need a publisher and a subscriber before step 0 (the loop's other links).
+        self.declare_parameter("wait_for_topics", ["/soft_arm/actuation"])
+        self.declare_parameter("settle_time", 0.3)  # [s] wall time after the graph is complete
         self.declare_parameter("log_every", 2.0)  # [s] sim time between progress lines
         self.config = self._config_from(self._param_dicts({}))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -65,6 +68,7 @@ class SimNode(Node):
         self._target = None
         self._state_msg = RodState()
         self._wall0 = None
+        self._ready_since = None
 
         self.pub_state = self.create_publisher(RodState, "/soft_arm/state", RELIABLE)
         self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
@@ -109,6 +113,13 @@ class SimNode(Node):
     def _try_start(self):
         need = self.get_parameter("wait_for_subscribers").value
         if self.pub_state.get_subscription_count() < need:
+            return
+        for topic in self.get_parameter("wait_for_topics").value:
+            if self.count_publishers(topic) < 1 or self.count_subscribers(topic) < 1:
+                return
+        if self._ready_since is None:
+            self._ready_since = time.monotonic()
+        if time.monotonic() - self._ready_since < self.get_parameter("settle_time").value:
             return
         self._start_timer.cancel()
         self._wall0 = time.monotonic()

@@ -1,0 +1,56 @@
+"""Turn a scenario into the ROS parameter file of the node graph (one section per node), with
+every value cast to the type its node declares (rclpy refuses an int for a double parameter)."""
+from __future__ import annotations
+
+from soft_arm_control.inner_loop_node import INNER_DEFAULTS
+from soft_arm_control.outer_loop_node import FILTER_DEFAULTS, OUTER_DEFAULTS
+from soft_arm_control.target_node import TARGET_DEFAULTS
+from soft_arm_sim.config import ROD_FIELDS, SIM_FIELDS
+from soft_arm_sim.params import ParameterError
+from soft_arm_sim.scenario import Scenario
+
+NODES = ("soft_arm_sim", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop")
+
+
+def _cast(section: str, defaults: dict, given: dict) -> dict:
+    unknown = set(given) - set(defaults)
+    if unknown:
+        raise ParameterError(f"{section}: unknown field(s) {sorted(unknown)}; known: {sorted(defaults)}")
+    out = {}
+    for key, default in defaults.items():
+        v = given.get(key, default)
+        if isinstance(default, tuple):
+            v = [float(x) for x in (v if isinstance(v, (list, tuple)) else (v, v))]
+        elif isinstance(default, list):
+            v = [float(x) for x in v]
+        elif isinstance(default, bool):
+            v = bool(v)
+        elif isinstance(default, float):
+            v = float(v)
+        elif key == "substeps":
+            v = str(v)
+        elif v is None:
+            v = ""
+        out[key] = v
+    return out
+
+
+def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0) -> dict:
+    d = sc.sections
+    rod = _cast("rod", ROD_FIELDS, d.get("rod", {}))
+    sim = _cast("sim", SIM_FIELDS, d.get("sim", {}))
+    dt = float(sim["control_period"])
+    ctl = d.get("controller", {}) or {}
+    target = dict(d.get("target", {}) or {})
+    common = {"rod": rod, "control_period": dt}
+    return {
+        "soft_arm_sim": {"ros__parameters": {
+            "rod": rod, "sim": sim, "wait_for_subscribers": 3 + extra_state_subscribers,
+            "wait_for_topics": ["/soft_arm/actuation", "/soft_arm/target", "/soft_arm/outer_command"]}},
+        "soft_arm_target": {"ros__parameters": {**common, "target": _cast("target", TARGET_DEFAULTS, target)}},
+        "soft_arm_outer_loop": {"ros__parameters": {**common, "controller": {
+            "outer": _cast("controller.outer", OUTER_DEFAULTS, ctl.get("outer", {}) or {}),
+            "filter": _cast("controller.filter", FILTER_DEFAULTS, ctl.get("filter", {}) or {})}}},
+        "soft_arm_inner_loop": {"ros__parameters": {**common, "controller": {
+            "inner": _cast("controller.inner", INNER_DEFAULTS, ctl.get("inner", {}) or {})}}},
+    }

@@ -1,0 +1,148 @@
+"""Process launcher for the node graph (the pip environment has no `ros2 launch`).
+
+Starts every node as its own process from install/<pkg>/lib/<pkg>/<exe> with
+`--ros-args --params-file`, watches them, forwards SIGINT/SIGTERM, and stops the graph when the
+simulator finishes its run or any node dies. Node logs go to <out>/logs/<node>.log; the
+simulator's progress lines are echoed.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from ament_index_python.packages import get_package_prefix
+
+from .graph_params import graph_parameters
+
+EXECUTABLES = {
+    "soft_arm_sim": ("soft_arm_sim", "sim_node"),
+    "soft_arm_target": ("soft_arm_control", "target_node"),
+    "soft_arm_outer_loop": ("soft_arm_control", "outer_loop_node"),
+    "soft_arm_inner_loop": ("soft_arm_control", "inner_loop_node"),
+    "soft_arm_recorder": ("soft_arm_bringup", "recorder_node"),
+}
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """rcl's YAML parser refuses anchors and aliases: write every section out in full."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
+def executable(package: str, name: str) -> Path:
+    path = Path(get_package_prefix(package)) / "lib" / package / name
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f"{path} is not an executable: run scripts/setup.sh (colcon build) first")
+    return path
+
+
+@dataclass
+class Proc:
+    name: str
+    popen: subprocess.Popen
+    log: object = None
+
+
+@dataclass
+class Launcher:
+    scenario: object
+    out_dir: Path
+    nodes: tuple = ("soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop", "soft_arm_sim")
+    extra_state_subscribers: int = 0
+    extra_params: dict = field(default_factory=dict)
+    env: dict | None = None
+    echo: bool = True
+    procs: list = field(default_factory=list)
+
+    def params_file(self) -> Path:
+        params = graph_parameters(self.scenario, self.extra_state_subscribers)
+        for node, values in self.extra_params.items():
+            params.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        path = self.out_dir / "graph_params.yaml"
+        path.write_text(yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False))
+        return path
+
+    def start(self) -> None:
+        pfile = self.params_file()
+        logs = self.out_dir / "logs"
+        logs.mkdir(parents=True, exist_ok=True)
+        env = dict(os.environ if self.env is None else self.env)
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        env["PYTHONUNBUFFERED"] = "1"
+        env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
+        for name in self.nodes:
+            exe = executable(*EXECUTABLES[name])
+            log = open(logs / f"{name}.log", "w")  # noqa: SIM115 (closed in stop())
+            cmd = [str(exe), "--ros-args", "--params-file", str(pfile)]
+            # Each node leads its own process group, so a terminal's Ctrl-C reaches only us and
+            # we stop the nodes in order.
+            p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+            self.procs.append(Proc(name, p, log))
+
+    def alive(self) -> dict:
+        return {p.name: p.popen.poll() is None for p in self.procs}
+
+    def wait(self, timeout: float, main: str = "soft_arm_sim") -> str:
+        """Wait until `main` exits (the run is over), a node dies, or the timeout. Returns the reason."""
+        end = time.monotonic() + timeout
+        sim_log = self.out_dir / "logs" / f"{main}.log"
+        echoed = 0
+        while time.monotonic() < end:
+            echoed = self._echo(sim_log, echoed)
+            for p in self.procs:
+                rc = p.popen.poll()
+                if rc is not None:
+                    self._echo(sim_log, echoed)
+                    return "finished" if p.name == main and rc == 0 else f"{p.name} exited with code {rc}"
+            time.sleep(0.05)
+        return "timeout"
+
+    def _echo(self, path: Path, offset: int) -> int:
+        if not self.echo or not path.exists():
+            return offset
+        with open(path) as f:
+            f.seek(offset)
+            chunk = f.read()
+        for line in chunk.splitlines():
+            if "real-time factor" in line or "run complete" in line or "ERROR" in line:
+                print(f"[{path.stem}] {line.split(']: ', 1)[-1]}", flush=True)
+        return offset + len(chunk.encode())
+
+    def stop(self, grace: float = 5.0) -> dict:
+        """SIGINT every node, then SIGTERM, then SIGKILL; returns exit codes. No orphan is left."""
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            running = [p for p in self.procs if p.popen.poll() is None]
+            if not running:
+                break
+            for p in running:
+                try:
+                    os.killpg(p.popen.pid, sig)
+                except ProcessLookupError:
+                    pass
+            end = time.monotonic() + wait
+            while time.monotonic() < end and any(p.popen.poll() is None for p in running):
+                time.sleep(0.05)
+        codes = {}
+        for p in self.procs:
+            codes[p.name] = p.popen.wait()
+            if p.log:
+                p.log.close()
+        return codes
+
+
+def install_signal_forwarding(launcher: Launcher) -> None:
+    """SIGINT/SIGTERM on the launcher stop the graph cleanly before the launcher exits."""
+    def handler(signum, _frame):
+        print(f"[launcher] signal {signum}: stopping the graph", file=sys.stderr, flush=True)
+        launcher.stop()
+        raise SystemExit(128 + signum)
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)

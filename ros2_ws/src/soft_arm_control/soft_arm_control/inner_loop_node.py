@@ -1,0 +1,92 @@
+"""Inner-loop node: RodState + OuterLoopCommand (same stamp) -> Actuation (m_c, eq. (m_c)).
+
+  sub /soft_arm/state          soft_arm_msgs/RodState
+  sub /soft_arm/outer_command  soft_arm_msgs/OuterLoopCommand
+  pub /soft_arm/actuation      soft_arm_msgs/Actuation  (stamped with the state's stamp)
+Parameters: rod.*, control_period, controller.inner.{k_u, k_theta, k_w, midpoint}.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
+from soft_arm_sim.grid import Grid
+from soft_arm_sim.ros_convert import InputError, msg_to_state, set_time, stamp_to_ns
+from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
+
+from .gains import InnerLoopGains
+from .inner_loop import InnerLoop
+from .matching import StampMatcher
+from .node_common import RELIABLE, ControllerNode, dataclass_defaults, spin
+from .ros_convert import check_grid, msg_to_command_arrays
+from .setup_from_scenario import controller_settings
+
+INNER_DEFAULTS = {**dataclass_defaults(InnerLoopGains), "midpoint": True}
+
+
+class InnerLoopNode(ControllerNode):
+    def __init__(self, **kwargs):
+        super().__init__("soft_arm_inner_loop", **kwargs)
+        declare_group(self, "controller.inner", INNER_DEFAULTS)
+        settings = self._settings({})
+        self.grid = Grid(self.rod.length, self.rod.n_nodes)
+        self.inner = InnerLoop(self.rod, settings.inner, self.control_period, settings.midpoint)
+        self.add_on_set_parameters_callback(validating_callback(self._settings, self._apply))
+        self.matcher = StampMatcher()
+        self.pub = self.create_publisher(Actuation, "/soft_arm/actuation", RELIABLE)
+        self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
+        self.create_subscription(OuterLoopCommand, "/soft_arm/outer_command", self._on_command, RELIABLE)
+
+    def _settings(self, overrides):
+        return controller_settings({"inner": read_group(self, "controller.inner", INNER_DEFAULTS, overrides)})
+
+    def _apply(self, settings):
+        self.inner = InnerLoop(self.rod, settings.inner, self.control_period, settings.midpoint)
+
+    def _on_state(self, msg: RodState):
+        stamp = stamp_to_ns(msg.header.stamp)
+        if not self.fresh(stamp, "RodState"):
+            return
+        try:
+            check_grid(msg, self.grid.s_nodes)
+            state = msg_to_state(msg, self.rod.n_nodes)
+        except InputError as e:
+            self.reject(str(e), stamp)
+            return
+        self.matcher.put_left(stamp, (msg.step, state))
+        self._try(stamp)
+
+    def _on_command(self, msg: OuterLoopCommand):
+        stamp = stamp_to_ns(msg.header.stamp)
+        try:
+            check_grid(msg, self.grid.s_nodes)
+            arrays = msg_to_command_arrays(msg, self.rod.n_nodes)
+        except InputError as e:
+            self.reject(str(e), stamp)
+            return
+        self.matcher.put_right(stamp, arrays)
+        self._try(stamp)
+
+    def _try(self, stamp):
+        pair = self.matcher.pop_pair(stamp)
+        if pair is None:
+            return
+        t0 = time.perf_counter()
+        (step, st), (th, th_t, th_tt) = pair
+        self.last_stamp = stamp
+        m_c = self.inner.m_c(st.p, st.theta, st.omega, th, th_t, th_tt, v=st.v)
+        out = Actuation(step=step, s_m=self.grid.s_hinges, m_c_design=m_c, m_c=m_c,
+                        n_segments=0, n_chambers=0, status=Actuation.STATUS_OK)
+        set_time(out.header.stamp, stamp)
+        out.header.frame_id = "base"
+        out.compute_time = time.perf_counter() - t0
+        self.pub.publish(out)
+
+
+def main(argv=None):
+    return spin(InnerLoopNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

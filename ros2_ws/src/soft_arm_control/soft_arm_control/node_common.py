@@ -1,0 +1,74 @@
+"""What the controller-side nodes share: rod parameters, QoS, events, the spin loop."""
+from __future__ import annotations
+
+import sys
+from dataclasses import fields
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from soft_arm_msgs.msg import SimEvent
+from soft_arm_sim.config import ROD_FIELDS, rod_from_dict
+from soft_arm_sim.params import ParameterError
+from soft_arm_sim.ros_convert import set_time
+from soft_arm_sim.ros_params import declare_group, read_group
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def dataclass_defaults(cls) -> dict:
+    return {f.name: f.default for f in fields(cls)}
+
+
+class ControllerNode(Node):
+    """Declares rod.* and control_period; publishes SimEvents; rejects bad input loudly."""
+
+    def __init__(self, name: str, **kwargs):
+        super().__init__(name, **kwargs)
+        declare_group(self, "rod", ROD_FIELDS)
+        self.declare_parameter("control_period", 0.005)
+        self.rod = rod_from_dict(read_group(self, "rod", ROD_FIELDS))
+        self.control_period = float(self.get_parameter("control_period").value)
+        if not self.control_period > 0:
+            raise ParameterError(f"control_period = {self.control_period!r}: must be > 0")
+        self.pub_events = self.create_publisher(SimEvent, "/soft_arm/events", RELIABLE)
+        self.rejected = 0
+        self.last_stamp = -1
+
+    def rod_unchanged(self, overrides: dict) -> str | None:
+        if any(k.startswith("rod.") or k == "control_period" for k in overrides):
+            return "rod.* and control_period are fixed once the node runs (restart it to change them)"
+        return None
+
+    def reject(self, text: str, stamp_ns: int = 0) -> None:
+        self.rejected += 1
+        self.get_logger().error(f"rejected input: {text}")
+        ev = SimEvent(level=SimEvent.WARN, source=self.get_name(), code="invalid_input", text=text)
+        set_time(ev.header.stamp, stamp_ns)
+        self.pub_events.publish(ev)
+
+    def fresh(self, stamp: int, what: str) -> bool:
+        """True for a stamp newer than the last one acted on; stale or duplicate ones are rejected."""
+        if stamp <= self.last_stamp:
+            self.reject(f"{what} stamp {stamp} ns is not newer than the last processed {self.last_stamp} ns "
+                        f"(stale, duplicated or out of order)", stamp)
+            return False
+        return True
+
+
+def spin(node_factory, argv=None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    try:
+        node = node_factory()
+    except ParameterError as e:
+        print(f"invalid parameters: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,55 @@
+"""The node graph (four processes over DDS, lockstep) reproduces the in-process closed loop."""
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from soft_arm_bringup.launcher import Launcher
+from soft_arm_control.closed_loop import run_closed_loop
+from soft_arm_sim.scenario import load_scenario
+
+pytestmark = pytest.mark.ros
+CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_control/config"
+
+
+def test_graph_matches_in_process_run(tmp_path, ros_context):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from soft_arm_msgs.msg import Actuation, RodState
+
+    duration = 1.0
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": duration})
+    ref = run_closed_loop(sc)
+    n_steps = round(duration / 0.005)
+
+    probe = rclpy.create_node("probe", context=ros_context)
+    states, actuations = {}, {}
+    probe.create_subscription(RodState, "/soft_arm/state", lambda m: states.setdefault(m.step, m), 100)
+    probe.create_subscription(Actuation, "/soft_arm/actuation", lambda m: actuations.setdefault(m.step, m), 100)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(probe)
+    launcher = Launcher(sc, tmp_path, extra_state_subscribers=1, echo=False)
+    launcher.start()
+    try:
+        t0 = time.monotonic()
+        while len(states) < n_steps + 1 and time.monotonic() - t0 < 120:
+            ex.spin_once(timeout_sec=0.05)
+            if not all(launcher.alive().values()) and len(states) < n_steps + 1:
+                break
+        wall = time.monotonic() - t0
+        reason = launcher.wait(timeout=30)
+    finally:
+        codes = launcher.stop()
+        ex.shutdown()
+        probe.destroy_node()
+    assert reason == "finished", (reason, (tmp_path / "logs").iterdir())
+    assert sorted(states) == list(range(n_steps + 1))
+    p_graph = np.array([np.stack([states[k].p_y, states[k].p_z], axis=1) for k in range(n_steps + 1)])
+    th_graph = np.array([states[k].theta for k in range(n_steps + 1)])
+    m_graph = np.array([actuations[k].m_c for k in range(n_steps)])
+    gap = max(np.abs(p_graph - ref.p).max(), np.abs(th_graph - ref.theta).max())
+    gap_m = np.abs(m_graph - ref.m_c[:n_steps]).max()
+    print(f"\ngraph vs in-process over {n_steps} steps: max |p, theta gap| = {gap:.1e}, max |m_c gap| = {gap_m:.1e}; "
+          f"{n_steps * 0.005 / wall:.2f}x real time through the graph")
+    assert gap <= 1e-9 and gap_m <= 1e-9
+    assert all(c == 0 for c in codes.values()), codes
