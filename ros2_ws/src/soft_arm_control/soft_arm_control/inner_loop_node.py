@@ -12,7 +12,7 @@ import time
 
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 from soft_arm_sim.grid import Grid
-from soft_arm_sim.ros_convert import InputError, msg_to_state, set_time, stamp_to_ns
+from soft_arm_sim.ros_convert import InputError, f64, msg_to_state, set_time, stamp_to_ns
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 
 from .gains import InnerLoopGains
@@ -76,7 +76,7 @@ class InnerLoopNode(ControllerNode):
         (step, st), (th, th_t, th_tt) = pair
         self.last_stamp = stamp
         m_c = self.inner.m_c(st.p, st.theta, st.omega, th, th_t, th_tt, v=st.v)
-        out = Actuation(step=step, s_m=self.grid.s_hinges, m_c_design=m_c, m_c=m_c,
+        out = Actuation(step=step, s_m=f64(self.grid.s_hinges), m_c_design=f64(m_c), m_c=f64(m_c),
                         n_segments=0, n_chambers=0, status=Actuation.STATUS_OK)
         set_time(out.header.stamp, stamp)
         out.header.frame_id = "base"

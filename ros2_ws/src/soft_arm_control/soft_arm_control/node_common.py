@@ -9,6 +9,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from soft_arm_msgs.msg import SimEvent
 from soft_arm_sim.config import ROD_FIELDS, rod_from_dict
+from soft_arm_sim.executors import make_executor
 from soft_arm_sim.params import ParameterError
 from soft_arm_sim.ros_convert import set_time
 from soft_arm_sim.ros_params import declare_group, read_group
@@ -64,11 +65,14 @@ def spin(node_factory, argv=None) -> int:
         print(f"invalid parameters: {e}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = make_executor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        executor.spin()
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

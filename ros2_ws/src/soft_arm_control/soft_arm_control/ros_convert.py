@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
-from soft_arm_sim.ros_convert import InputError, array, set_time
+from soft_arm_sim.ros_convert import InputError, array, f64, set_time
 
 from .targets import TargetSample
 
@@ -13,10 +13,10 @@ def target_to_msg(msg, sample: TargetSample, s_nodes, step: int, t_ns: int):
     set_time(msg.header.stamp, t_ns)
     msg.header.frame_id = "base"
     msg.step = int(step)
-    msg.s = s_nodes
-    msg.p_y, msg.p_z = sample.p[:, 0].copy(), sample.p[:, 1].copy()
-    msg.v_y, msg.v_z = sample.p_t[:, 0].copy(), sample.p_t[:, 1].copy()
-    msg.a_y, msg.a_z = sample.p_tt[:, 0].copy(), sample.p_tt[:, 1].copy()
+    msg.s = f64(s_nodes)
+    msg.p_y, msg.p_z = f64(sample.p[:, 0]), f64(sample.p[:, 1])
+    msg.v_y, msg.v_z = f64(sample.p_t[:, 0]), f64(sample.p_t[:, 1])
+    msg.a_y, msg.a_z = f64(sample.p_tt[:, 0]), f64(sample.p_tt[:, 1])
     return msg
 
 
@@ -31,9 +31,10 @@ def command_to_msg(msg, cmd, grid, step: int, t_ns: int):
     set_time(msg.header.stamp, t_ns)
     msg.header.frame_id = "base"
     msg.step = int(step)
-    msg.s, msg.s_theta = grid.s_nodes, grid.s_elements
-    msg.theta_star, msg.theta_star_t, msg.theta_star_tt = cmd.theta_star, cmd.theta_star_t, cmd.theta_star_tt
-    msg.k_v_y, msg.k_v_z = r.k_v[:, 0].copy(), r.k_v[:, 1].copy()
+    msg.s, msg.s_theta = f64(grid.s_nodes), f64(grid.s_elements)
+    msg.theta_star, msg.theta_star_t = f64(cmd.theta_star), f64(cmd.theta_star_t)
+    msg.theta_star_tt = f64(cmd.theta_star_tt)
+    msg.k_v_y, msg.k_v_z = f64(r.k_v[:, 0]), f64(r.k_v[:, 1])
     msg.residual, msg.residual_abs = float(r.residual_rel), float(r.residual_abs)
     msg.iterations, msg.solve_time = int(r.iterations), float(r.solve_time)
     msg.solver, msg.status, msg.message = r.solver, int(r.status), r.message
@@ -46,7 +47,7 @@ def msg_to_command_arrays(msg, n: int):
 
 
 def check_grid(msg, s_expected) -> None:
-    s = np.asarray(msg.s, dtype=float)
+    s = np.frombuffer(msg.s, dtype=np.float64) if len(msg.s) else np.zeros(0)
     if s.shape != s_expected.shape or np.max(np.abs(s - s_expected)) > 1e-9 * max(1.0, float(s_expected[-1])):
         raise InputError(f"{type(msg).__name__}.s: grid with N = {s.size} "
                          f"[{s[0] if s.size else float('nan'):.6g} .. {s[-1] if s.size else float('nan'):.6g}] "

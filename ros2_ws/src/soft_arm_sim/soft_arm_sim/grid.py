@@ -11,12 +11,15 @@ the boundary condition K_2 theta_s(l) = m_c(l) of paper eq. (BC).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 
 @dataclass(frozen=True)
 class Grid:
+    """Arc-length grid; the arrays are computed once (cached) and must not be modified."""
+
     length: float
     n_nodes: int
 
@@ -24,30 +27,30 @@ class Grid:
     def ds(self) -> float:
         return self.length / (self.n_nodes - 1)
 
-    @property
+    @cached_property
     def s_nodes(self) -> np.ndarray:
         """[m] (N,) arc length of the nodes."""
         return np.linspace(0.0, self.length, self.n_nodes)
 
-    @property
+    @cached_property
     def s_elements(self) -> np.ndarray:
         """[m] (N-1,) arc length of the element midpoints."""
         s = self.s_nodes
         return 0.5 * (s[1:] + s[:-1])
 
-    @property
+    @cached_property
     def s_hinges(self) -> np.ndarray:
         """[m] (N-1,) arc length of the hinges where curvature and m_c live."""
         return self.s_nodes[:-1]
 
-    @property
+    @cached_property
     def node_weights(self) -> np.ndarray:
         """[m] (N,) lumped length of each node: ds inside, ds/2 at both ends."""
         w = np.full(self.n_nodes, self.ds)
         w[0] = w[-1] = 0.5 * self.ds
         return w
 
-    @property
+    @cached_property
     def hinge_lengths(self) -> np.ndarray:
         """[m] (N-1,) distance between the two frames a hinge joins: ds/2 at the base, ds elsewhere."""
         d = np.full(self.n_nodes - 1, self.ds)

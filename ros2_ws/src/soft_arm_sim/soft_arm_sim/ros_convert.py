@@ -5,6 +5,8 @@ log it, record an event and keep running.
 """
 from __future__ import annotations
 
+import array as _array
+
 import numpy as np
 
 from .grid import Grid
@@ -13,6 +15,14 @@ from .rod import RodState
 
 class InputError(ValueError):
     pass
+
+
+def f64(x) -> _array.array:
+    """float64 array for a float64[] field by one memory copy (the generated setter would
+    otherwise convert element by element)."""
+    out = _array.array("d")
+    out.frombytes(np.ascontiguousarray(x, dtype=np.float64).tobytes())
+    return out
 
 
 def stamp_to_ns(stamp) -> int:
@@ -26,7 +36,8 @@ def set_time(time_msg, t_ns: int) -> None:
 
 def array(msg, field: str, length: int, allow_empty: bool = False) -> np.ndarray | None:
     """msg.field as float64 (length,), checked for length and finiteness."""
-    a = np.asarray(getattr(msg, field), dtype=float)
+    raw = getattr(msg, field)
+    a = np.frombuffer(raw, dtype=np.float64) if isinstance(raw, _array.array) else np.asarray(raw, dtype=float)
     if allow_empty and a.size == 0:
         return None
     if a.shape != (length,):
@@ -43,12 +54,12 @@ def state_to_msg(msg, state: RodState, grid: Grid, step: int, t_ns: int, energy:
     set_time(msg.header.stamp, t_ns)
     msg.header.frame_id = frame_id
     msg.step = int(step)
-    msg.s = grid.s_nodes
-    msg.s_theta = grid.s_elements
-    msg.p_y, msg.p_z = state.p[:, 0].copy(), state.p[:, 1].copy()
-    msg.v_y, msg.v_z = state.v[:, 0].copy(), state.v[:, 1].copy()
-    msg.theta = state.theta.copy()
-    msg.omega = state.omega.copy()
+    msg.s = f64(grid.s_nodes)
+    msg.s_theta = f64(grid.s_elements)
+    msg.p_y, msg.p_z = f64(state.p[:, 0]), f64(state.p[:, 1])
+    msg.v_y, msg.v_z = f64(state.v[:, 0]), f64(state.v[:, 1])
+    msg.theta = f64(state.theta)
+    msg.omega = f64(state.omega)
     msg.energy = float(energy)
     return msg
 

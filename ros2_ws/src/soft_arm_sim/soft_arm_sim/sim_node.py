@@ -23,6 +23,7 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from soft_arm_msgs.msg import Actuation, RodState, SimEvent, Target
 from visualization_msgs.msg import MarkerArray
@@ -47,7 +48,7 @@ class SimNode(Node):
             self.declare_parameter(f"rod.{k}", _ros_default(v))
         for k, v in SIM_FIELDS.items():
             self.declare_parameter(f"sim.{k}", str(v) if k == "substeps" else v)
-        self.declare_parameter("marker_every", 4)
+        self.declare_parameter("marker_every", 10)  # markers at 20 Hz for a 5 ms period
         self.declare_parameter("wait_for_subscribers", 1)   # state subscribers needed before step 0
         # Topics that need a publisher and a subscriber before step 0 (the loop's other links).
         self.declare_parameter("wait_for_topics", ["/soft_arm/actuation"])
@@ -62,6 +63,7 @@ class SimNode(Node):
         self.dt_ns = round(self.config.control_period * 1e9)
         self.step = 0
         self.finished = False
+        self.done = Future()  # completes when the run is over
         self.stale_commands = 0
         self.rejected = 0
         self._latest = None  # (step, m_c, n_c) of the newest valid actuation
@@ -154,16 +156,21 @@ class SimNode(Node):
         except BlowUpError as e:
             self._event(SimEvent.ERROR, "blow_up", str(e))
             self.get_logger().error(f"stopping: {e}")
-            self.finished = True
+            self._finish()
             return
         self.step += 1
         self._publish_state()
         if self.config.duration > 0 and self.step * self.dt_ns >= round(self.config.duration * 1e9):
             self._event(SimEvent.INFO, "end_of_run", f"reached duration {self.config.duration} s at step {self.step}")
             self.get_logger().info(f"run complete: {self.step} steps, t = {self.step * self.config.control_period} s")
-            self.finished = True
-            if self._rt_timer is not None:
-                self._rt_timer.cancel()
+            self._finish()
+
+    def _finish(self):
+        self.finished = True
+        if self._rt_timer is not None:
+            self._rt_timer.cancel()
+        if not self.done.done():
+            self.done.set_result(self.step)
 
     def _on_actuation(self, msg: Actuation):
         if self.finished:
@@ -226,16 +233,17 @@ def main(argv=None):
         print(f"soft_arm_sim: invalid parameters: {e}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    from .executors import make_executor
+
+    executor = make_executor()
+    executor.add_node(node)
     try:
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        # Let the last messages leave before the process goes.
-        end = time.monotonic() + 0.5
-        while rclpy.ok() and time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-    except KeyboardInterrupt:
+        executor.spin_until_future_complete(node.done)
+        time.sleep(0.5)  # let DDS deliver the last messages before the participant goes
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
