@@ -89,43 +89,41 @@ class OuterLoop:
         ks, ka = self.params.k1
         b, pt, lap, kp = self.design_terms(p, v, target)
         a = (p[1:] - p[:-1]) / self.grid.ds
-        warm = self.theta_prev if self.theta_prev is not None else (
-            theta.copy() if theta is not None else np.zeros(n - 1))
+        warm = (self.theta_prev if self.theta_prev is not None else
+                theta if theta is not None else np.zeros(n - 1)).tolist()
         theta_star = np.empty(n - 1)
         k_v = np.tile(np.asarray(g.k_v_ref, dtype=float), (n, 1))
         res = np.zeros((n, 2))
         forces = np.zeros((n, 2))  # forces[e] = N_e(theta*_e); forces[N-1] = 0 beyond the tip
-        f_next = (0.0, 0.0)  # N_j of the element beyond node j (none beyond the tip)
+        # The sweep is sequential scalar work: plain floats are several times faster than numpy scalars.
+        a_l, b_l, pt_l, m_l, warm_l = a.tolist(), b.tolist(), pt.tolist(), self.mass.tolist(), list(warm)
+        kref, kmin, kmax, mu, lam = tuple(g.k_v_ref), g.k_v_min, g.k_v_max, g.ref_weight, g.smoothing
+        f0 = f1 = 0.0  # N_j of the element beyond node j (none beyond the tip)
         iters = 0
         ok = True
-        kref, kmin, kmax, mu = g.k_v_ref, g.k_v_min, g.k_v_max, g.ref_weight
         for j in range(n - 1, 0, -1):
-            m = self.mass[j]
-            c0 = f_next[0] - m * b[j, 0]
-            c1 = f_next[1] - m * b[j, 1]
-            d0, d1 = m * pt[j, 0], m * pt[j, 1]
-            th, it, conv = _node_solve(warm[j - 1], a[j - 1, 0], a[j - 1, 1], ks, ka, c0, c1, d0, d1,
-                                       kref, kmin, kmax, mu, g.smoothing, self.max_iter)
+            m = m_l[j]
+            c0, c1 = f0 - m * b_l[j][0], f1 - m * b_l[j][1]
+            d0, d1 = m * pt_l[j][0], m * pt_l[j][1]
+            a0, a1 = a_l[j - 1]
+            th, it, conv = _node_solve(warm_l[j - 1], a0, a1, ks, ka, c0, c1, d0, d1, kref, kmin, kmax, mu, lam,
+                                       self.max_iter)
             iters += it
             ok &= conv
-            f0, f1, _, _ = element_force(th, a[j - 1, 0], a[j - 1, 1], ks, ka)
-            for i, (dev, dd) in enumerate(((f0 - c0, d0), (f1 - c1, d1))):
-                kk = _gain(dev, dd, kref[i], kmin, kmax)
-                k_v[j, i] = kk
-                res[j, i] = (dev - dd * kk) / m
+            f0, f1, _, _ = element_force(th, a0, a1, ks, ka)
+            k0 = _gain(f0 - c0, d0, kref[0], kmin, kmax)
+            k1 = _gain(f1 - c1, d1, kref[1], kmin, kmax)
+            k_v[j] = k0, k1
+            res[j] = (f0 - c0 - d0 * k0) / m, (f1 - c1 - d1 * k1) / m
             theta_star[j - 1] = th
             forces[j - 1] = f0, f1
-            f_next = (f0, f1)
-        # Residual and the size of the equation's terms, as L2 norms over s.
-        w = self.weights
-
-        def l2(x):
-            return float(np.sqrt(np.sum(w[1:] * np.sum(x[1:] ** 2, axis=1))))
-        r_abs = l2(res)
         rod_term = np.zeros((n, 2))
         rod_term[1:] = (forces[1:] - forces[:-1]) / self.mass[1:, None]
-        scale = l2(rod_term) + l2(target.p_tt - self.gravity) + l2(lap) + l2(k_v * pt) + l2(kp) + 1e-300
-        r_rel = r_abs / scale
+        # L2 norms over s of the residual and of each term of the equation, in one pass.
+        terms = np.stack([res, rod_term, target.p_tt - self.gravity, lap, k_v * pt, kp])
+        norms = np.sqrt(np.einsum("n,knc->k", self.weights[1:], terms[:, 1:] ** 2))
+        r_abs = float(norms[0])
+        r_rel = r_abs / (float(norms[1:].sum()) + 1e-300)
         self.theta_prev = theta_star.copy()
         self.k_v_prev = k_v.copy()
         status = STATUS_OK if ok and r_rel <= g.tolerance else STATUS_NOT_CONVERGED
@@ -136,7 +134,7 @@ class OuterLoop:
 
 def _gain(dev, dd, kref, kmin, kmax):
     """K_v component for the deviation dev = D K: dev/D within bounds (k_v_ref when D gives no grip)."""
-    if abs(dd) < 1e-300:
+    if dd == 0.0:
         return kref
     k = dev / dd
     return kmin if k < kmin else kmax if k > kmax else k
@@ -144,27 +142,47 @@ def _gain(dev, dd, kref, kmin, kmax):
 
 def _node_solve(th, a0, a1, ks, ka, c0, c1, d0, d1, kref, kmin, kmax, mu, lam, max_iter):
     """Gauss-Newton on one node's angle: minimise saturated residual^2 + mu |N - c - D k_v_ref|^2
-    + lam |dN/dtheta|^2 (theta - theta_warm)^2 (the last term keeps theta* continuous in time)."""
+    + lam |dN/dtheta|^2 (theta - theta_warm)^2 (the last term keeps theta* continuous in time).
+
+    element_force and _gain are inlined: this loop is the hot path of the outer loop."""
+    cos, sin = math.cos, math.sin
     th_warm = th
+    kr0, kr1 = kref
+    step = 0.0
     for it in range(1, max_iter + 1):
-        f0, f1, g0, g1 = element_force(th, a0, a1, ks, ka)
-        grad = hess = 0.0
-        for dev, dd, der, kr in ((f0 - c0, d0, g0, kref[0]), (f1 - c1, d1, g1, kref[1])):
-            k = _gain(dev, dd, kr, kmin, kmax)
-            sat = abs(dd) < 1e-300 or k in (kmin, kmax)
-            r_ref = dev - dd * kr
-            if sat:
-                r_sat = dev - dd * k
-                grad += r_sat * der
-                hess += der * der
-            grad += mu * r_ref * der
-            hess += mu * der * der
-        dn2 = g0 * g0 + g1 * g1
-        grad += lam * dn2 * (th - th_warm)
-        hess += lam * dn2
-        step = -grad / hess if hess > 0 else 0.0
-        step = max(-0.3, min(0.3, step))
+        c, s = cos(th), sin(th)
+        al1, al2 = c * a0 + s * a1, -s * a0 + c * a1
+        n1, n2 = ks * al1, ka * (al2 - 1.0)
+        dn1, dn2 = ks * al2, -ka * al1
+        f0, f1 = c * n1 - s * n2, s * n1 + c * n2
+        g0, g1 = -f1 + (c * dn1 - s * dn2), f0 + (s * dn1 + c * dn2)
+        dev0, dev1 = f0 - c0, f1 - c1
+        r0, r1 = dev0 - d0 * kr0, dev1 - d1 * kr1
+        grad = mu * (r0 * g0 + r1 * g1)
+        hess = mu * (g0 * g0 + g1 * g1)
+        # A component whose gain would leave [kmin, kmax] (or has no grip, D = 0) keeps a residual.
+        if d0 == 0.0:
+            grad += dev0 * g0
+            hess += g0 * g0
+        else:
+            k = dev0 / d0
+            if k < kmin or k > kmax:
+                grad += (dev0 - d0 * (kmin if k < kmin else kmax)) * g0
+                hess += g0 * g0
+        if d1 == 0.0:
+            grad += dev1 * g1
+            hess += g1 * g1
+        else:
+            k = dev1 / d1
+            if k < kmin or k > kmax:
+                grad += (dev1 - d1 * (kmin if k < kmin else kmax)) * g1
+                hess += g1 * g1
+        dn = g0 * g0 + g1 * g1
+        grad += lam * dn * (th - th_warm)
+        hess += lam * dn
+        step = -grad / hess if hess > 0.0 else 0.0
+        step = -0.3 if step < -0.3 else 0.3 if step > 0.3 else step
         th += step
-        if abs(step) < 1e-12:
+        if abs(step) < 1e-11:
             return th, it, True
     return th, max_iter, abs(step) < 1e-8
