@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import argparse
 
-from . import sim_core
+from . import controller, sim_core
 
-SECTIONS = {"sim": sim_core.run}
+SECTIONS = {"sim": sim_core.run, "controller": controller.run}
 
 
 def main(argv=None) -> int:
