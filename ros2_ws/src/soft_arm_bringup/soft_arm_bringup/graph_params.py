@@ -2,7 +2,7 @@
 every value cast to the type its node declares (rclpy refuses an int for a double parameter)."""
 from __future__ import annotations
 
-from soft_arm_control.inner_loop_node import INNER_DEFAULTS
+from soft_arm_control.inner_loop_node import ALLOC_DEFAULTS, INNER_DEFAULTS
 from soft_arm_control.outer_loop_node import FILTER_DEFAULTS, OUTER_DEFAULTS
 from soft_arm_control.target_node import TARGET_DEFAULTS
 from soft_arm_sim.config import ROD_FIELDS, SIM_FIELDS
@@ -19,6 +19,8 @@ def _cast(section: str, defaults: dict, given: dict) -> dict:
     out = {}
     for key, default in defaults.items():
         v = given.get(key, default)
+        if isinstance(v, (list, tuple)) and len(v) == 0:
+            v = default
         if isinstance(default, tuple):
             v = [float(x) for x in (v if isinstance(v, (list, tuple)) else (v, v))]
         elif isinstance(default, list):
@@ -52,5 +54,7 @@ def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0) -> dict:
             "outer": _cast("controller.outer", OUTER_DEFAULTS, ctl.get("outer", {}) or {}),
             "filter": _cast("controller.filter", FILTER_DEFAULTS, ctl.get("filter", {}) or {})}}},
         "soft_arm_inner_loop": {"ros__parameters": {**common, "controller": {
-            "inner": _cast("controller.inner", INNER_DEFAULTS, ctl.get("inner", {}) or {})}}},
+            "inner": _cast("controller.inner", INNER_DEFAULTS, ctl.get("inner", {}) or {})},
+            "allocation": _cast("allocation", ALLOC_DEFAULTS,
+                                {**(d.get("allocation") or {}), "enabled": bool(d.get("allocation"))})}},
     }

@@ -10,6 +10,7 @@ from soft_arm_sim.scenario import Scenario
 from soft_arm_sim.statics import solve_static
 from soft_arm_sim.stepper import BlowUpError, Simulator
 
+from .allocation import geometry_from_section
 from .controller import Controller
 from .setup_from_scenario import build_target, controller_settings
 
@@ -29,6 +30,10 @@ class ClosedLoopLog:
     solve_time: np.ndarray   # [s] (T,)
     status: np.ndarray       # (T,)
     weights: np.ndarray      # [m] (N,) node weights of the L2 norm over s
+    m_c_design: np.ndarray | None = None   # [N m] (T, N-1) before allocation
+    pressures: np.ndarray | None = None    # [Pa] (T, n_seg, alpha) when chambers are configured
+    alloc_residual: np.ndarray | None = None  # [-] (T,)
+    saturated: np.ndarray | None = None    # (T, n_seg, alpha)
     error: str | None = None
     wall_time: float = 0.0
 
@@ -62,30 +67,39 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     if scenario.initial == "static":
         sim.state = solve_static(params)
     target = build_target(scenario.sections.get("target"), params)
-    ctl = Controller.from_settings(params, dt, controller_settings(scenario.sections.get("controller")))
+    alloc_section = scenario.sections.get("allocation")
+    geometry = None if not alloc_section else geometry_from_section(alloc_section, params.length)
+    ctl = Controller.from_settings(params, dt, controller_settings(scenario.sections.get("controller")), geometry)
     n_steps = round((cfg.duration if duration is None else duration) / dt)
     n = params.n_nodes
     T = n_steps + 1
     log = ClosedLoopLog(np.zeros(T), np.zeros((T, n, 2)), np.zeros((T, n, 2)), np.zeros((T, n - 1)),
                         np.zeros((T, n, 2)), np.zeros((T, n, 2)), np.zeros((T, n - 1)), np.zeros((T, n, 2)),
                         np.zeros((T, n - 1)), np.zeros(T), np.zeros(T), np.zeros(T, dtype=np.uint8),
-                        sim.rod.grid.node_weights)
+                        sim.rod.grid.node_weights, np.zeros((T, n - 1)))
     wall0 = time.perf_counter()
     k_last = n_steps
     for k in range(n_steps + 1):
         t = k * dt
         tg = target(t)
-        cmd, m_c = ctl.step(sim.state, tg)
+        cmd, m_design, m_c, n_c = ctl.step(sim.state, tg)
         st = sim.state
         log.t[k], log.p[k], log.v[k], log.theta[k] = t, st.p, st.v, st.theta
         log.p_star[k], log.v_star[k], log.theta_star[k] = tg.p, tg.p_t, cmd.theta_star
-        log.k_v[k], log.m_c[k] = cmd.result.k_v, m_c
+        log.k_v[k], log.m_c[k], log.m_c_design[k] = cmd.result.k_v, m_c, m_design
+        if ctl.last_allocation is not None:
+            if log.pressures is None:
+                log.pressures = np.zeros((T, *ctl.last_allocation.pressures.shape))
+                log.alloc_residual = np.zeros(T)
+                log.saturated = np.zeros((T, *ctl.last_allocation.pressures.shape), dtype=np.uint8)
+            a = ctl.last_allocation
+            log.pressures[k], log.alloc_residual[k], log.saturated[k] = a.pressures, a.residual_rel, a.saturated
         log.residual_rel[k], log.solve_time[k], log.status[k] = (cmd.result.residual_rel, cmd.result.solve_time,
                                                                 cmd.result.status)
         if k == n_steps:
             break
         try:
-            sim.step(m_c)
+            sim.step(m_c, n_c)
         except BlowUpError as e:
             log.error, k_last = str(e), k
             break
@@ -95,6 +109,7 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     log.wall_time = time.perf_counter() - wall0
     if k_last < n_steps:
         for name in ("t", "p", "v", "theta", "p_star", "v_star", "theta_star", "k_v", "m_c", "residual_rel",
-                     "solve_time", "status"):
-            setattr(log, name, getattr(log, name)[: k_last + 1])
+                     "solve_time", "status", "m_c_design", "pressures", "alloc_residual", "saturated"):
+            if getattr(log, name) is not None:
+                setattr(log, name, getattr(log, name)[: k_last + 1])
     return log

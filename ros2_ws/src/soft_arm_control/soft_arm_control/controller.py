@@ -8,6 +8,7 @@ import numpy as np
 from soft_arm_sim.params import RodParams
 from soft_arm_sim.rod import RodState
 
+from .allocation import Allocator, allocate
 from .derivative_filter import DerivativeFilter
 from .gains import FilterParams, InnerLoopGains, OuterLoopGains
 from .inner_loop import InnerLoop
@@ -65,17 +66,23 @@ class Controller:
 
     def __init__(self, params: RodParams, dt: float, outer_gains=OuterLoopGains(), inner_gains=InnerLoopGains(),
                  filt=FilterParams(), solver: str = "sweep", baseline_max_nfev: int | None = 30,
-                 midpoint: bool = True):
+                 midpoint: bool = True, geometry=None):
         self.outer = OuterStage(params, dt, outer_gains, filt, solver, baseline_max_nfev)
         self.inner = InnerLoop(params, inner_gains, dt, midpoint)
+        self.allocator = None if geometry is None else Allocator(geometry, self.inner.grid)
+        self.last_allocation = None
 
     @classmethod
-    def from_settings(cls, params: RodParams, dt: float, settings) -> Controller:
+    def from_settings(cls, params: RodParams, dt: float, settings, geometry=None) -> Controller:
         return cls(params, dt, settings.outer, settings.inner, settings.filter, settings.solver,
-                   settings.baseline_max_nfev, settings.midpoint)
+                   settings.baseline_max_nfev, settings.midpoint, geometry)
 
     def step(self, state: RodState, target: TargetSample):
+        """(outer command, designed m_c, realised m_c, realised n_c or None)."""
         cmd = self.outer.step(state, target)
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
                              cmd.theta_star_tt, v=state.v)
-        return cmd, m_c
+        if self.allocator is None:
+            return cmd, m_c, m_c, None
+        self.last_allocation = alloc = allocate(self.allocator, m_c)
+        return cmd, m_c, alloc.m_c, alloc.n_c

@@ -1,0 +1,233 @@
+"""Fluidic chamber allocation: chamber pressures that best realise a designed m_c(s).
+
+Geometry (paper eq. (actuator model)): the rod is cut into n_seg segments; every segment has the
+same alpha chambers, chamber i at offset r_i [m] along the local b_2 axis with area A_i [m^2].
+With gauge pressures P_i [Pa] a segment produces, in the local frame,
+    n_c = sum_i P_i A_i             (axial, b_3)        [N]
+    m_c = sum_i P_i A_i r_i         (about x: r^ e_3)   [N m]
+constant over the segment. The antagonistic pairs of the paper (r_j = -r_i, P_j = -P_i, n_c = 0)
+and pressure-only chambers (P >= 0, n_c != 0) are two configurations of the same model.
+
+Allocation (per control step). In the L2 norm over s the best piecewise-constant moment is the
+segment mean of the designed m_c, so each segment solves the small bounded least-squares problem
+    min_P (M P - mbar)^2 + w_n (N P)^2 + eps |P - P_prev|^2,   P_min <= P <= P_max,
+with w_n = cancel_weight when n_c is to be cancelled (else 0: n_c is accounted for, the simulator
+applies it) and a tiny eps that picks, among equally good pressures, the ones nearest the last
+step's (the warm start). The QP is solved exactly by enumerating the active sets (3^alpha), all
+segments at once.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from soft_arm_sim.grid import Grid
+from soft_arm_sim.params import ParameterError
+
+ATM = 101_325.0  # [Pa]
+
+
+@dataclass(frozen=True)
+class ChamberGeometry:
+    """n_segments equal segments over [0, length] (or explicit `boundaries`), chambers per segment."""
+
+    length: float
+    n_segments: int
+    offsets: tuple             # r_i [m], alpha entries
+    areas: tuple               # A_i [m^2], alpha entries
+    p_min: float = -0.9 * ATM  # [Pa] gauge
+    p_max: float = 100e3       # [Pa] gauge
+    boundaries: tuple | None = None   # [m] n_segments + 1 increasing values from 0 to length
+    n_c_mode: str = "cancel"   # "cancel" or "account"
+    cancel_weight: float = 1e4  # weight of n_c^2 against m_c^2 in "cancel" mode [1/m^2]
+
+    def __post_init__(self):
+        def bad(name, value, rule):
+            raise ParameterError(f"allocation.{name} = {value!r}: {rule}")
+        if not (isinstance(self.length, (int, float)) and self.length > 0):
+            bad("length", self.length, "must be > 0")
+        if isinstance(self.n_segments, bool) or not isinstance(self.n_segments, int) or self.n_segments < 1:
+            bad("n_segments", self.n_segments, "must be an integer >= 1")
+        offsets, areas = tuple(float(x) for x in self.offsets), tuple(float(x) for x in self.areas)
+        object.__setattr__(self, "offsets", offsets)
+        object.__setattr__(self, "areas", areas)
+        if len(offsets) == 0 or len(offsets) != len(areas):
+            bad("areas", self.areas, f"needs one area per chamber offset ({len(offsets)} offsets)")
+        if len(offsets) > 6:
+            bad("offsets", self.offsets, "at most 6 chambers per segment")
+        for i, a in enumerate(areas):
+            if not (math.isfinite(a) and a > 0):
+                bad(f"areas[{i}]", a, "must be > 0")
+        for i, r in enumerate(offsets):
+            if not math.isfinite(r):
+                bad(f"offsets[{i}]", r, "must be finite")
+        if not all(abs(r) > 0 for r in offsets) and all(r == 0 for r in offsets):
+            bad("offsets", self.offsets, "at least one chamber must be off the centreline to make a moment")
+        if not (math.isfinite(self.p_min) and math.isfinite(self.p_max)):
+            bad("p_min", self.p_min, "pressure bounds must be finite")
+        if self.p_min >= self.p_max:
+            bad("p_min", self.p_min, f"must be < p_max = {self.p_max!r}")
+        if self.p_min < -ATM:
+            bad("p_min", self.p_min, f"vacuum is bounded by -1 atm = {-ATM} Pa (gauge)")
+        if self.n_c_mode not in ("cancel", "account"):
+            bad("n_c_mode", self.n_c_mode, "must be 'cancel' or 'account'")
+        if self.boundaries is None:
+            object.__setattr__(self, "boundaries", tuple(np.linspace(0.0, self.length, self.n_segments + 1)))
+        b = tuple(float(x) for x in self.boundaries)
+        object.__setattr__(self, "boundaries", b)
+        if len(b) != self.n_segments + 1:
+            bad("boundaries", b, f"needs n_segments + 1 = {self.n_segments + 1} values")
+        if abs(b[0]) > 1e-12 or abs(b[-1] - self.length) > 1e-9 * self.length:
+            bad("boundaries", b, f"must run from 0 to the rod length {self.length}")
+        if any(b1 <= b0 for b0, b1 in zip(b, b[1:], strict=False)):
+            bad("boundaries", b, "segments must not overlap: boundaries must increase strictly")
+
+    @property
+    def moment_arm(self) -> np.ndarray:
+        """M (alpha,): m_c per unit pressure [m^3]."""
+        return np.asarray(self.areas) * np.asarray(self.offsets)
+
+    @property
+    def force_area(self) -> np.ndarray:
+        """N (alpha,): n_c per unit pressure [m^2]."""
+        return np.asarray(self.areas)
+
+    def segment_values(self, pressures: np.ndarray):
+        """(m_seg, n_seg) [N m], [N] per segment for pressures (n_seg, alpha) [Pa]."""
+        return pressures @ self.moment_arm, pressures @ self.force_area
+
+    def overlap(self, edges: np.ndarray) -> np.ndarray:
+        """W (cells, n_seg): fraction of each cell [edges[k], edges[k+1]] that lies in each segment."""
+        b = np.asarray(self.boundaries)
+        lo = np.maximum(edges[:-1, None], b[None, :-1])
+        hi = np.minimum(edges[1:, None], b[None, 1:])
+        return np.clip(hi - lo, 0.0, None) / (edges[1:] - edges[:-1])[:, None]
+
+
+class Allocator:
+    """Per-step allocation on a rod grid. Realised fields are cell averages of the piecewise-constant
+    segment values: m_c on the hinges' cells, n_c on the elements, which is how the simulator applies
+    them (a jump between segments acts as a point moment on the element it falls in)."""
+
+    def __init__(self, geometry: ChamberGeometry, grid: Grid):
+        self.geometry, self.grid = geometry, grid
+        s_h = grid.s_hinges
+        # Hinge i owns the cell [s_i - ds/2, s_i + ds/2] (hinge 0: [0, ds/2]).
+        hinge_edges = np.concatenate([[0.0], s_h[1:] - 0.5 * grid.ds, [s_h[-1] + 0.5 * grid.ds]])
+        self.w_hinge = geometry.overlap(hinge_edges)                         # (N-1, n_seg)
+        self.w_elem = geometry.overlap(grid.s_nodes)                         # (N-1, n_seg)
+        # L2 projection of a hinge field onto the realisable fields W m_seg (cell-length weights):
+        # m_seg = (W^T D W)^-1 W^T D m. Exact whenever m is realisable; the segment mean otherwise.
+        cell = np.diff(hinge_edges)
+        wd = self.w_hinge.T * cell[None, :]
+        gram = wd @ self.w_hinge
+        if np.linalg.matrix_rank(gram) < geometry.n_segments:
+            raise ParameterError(f"allocation.n_segments = {geometry.n_segments}: more segments than the grid "
+                                 f"resolves (N = {grid.n_nodes}); some segment holds no hinge cell")
+        self.proj = np.linalg.solve(gram, wd)
+        self._prepare_active_sets()
+        self.p_prev = np.zeros((geometry.n_segments, len(geometry.offsets)))
+
+    def _prepare_active_sets(self):
+        g = self.geometry
+        alpha = len(g.offsets)
+        w_n = g.cancel_weight if g.n_c_mode == "cancel" else 0.0
+        a = np.stack([g.moment_arm, math.sqrt(w_n) * g.force_area])           # (2, alpha)
+        scale = float(np.abs(g.moment_arm).max()) ** 2
+        self.eps = 1e-10 * scale
+        self.hess = a.T @ a + self.eps * np.eye(alpha)                          # (alpha, alpha)
+        self.a_rows = a
+        self.combos = np.array(list(itertools.product((0, 1, 2), repeat=alpha)))  # 0 free, 1 at min, 2 at max
+
+    def allocate(self, m_design: np.ndarray):
+        """Pressures (n_seg, alpha) [Pa] and realised m_c (N-1 hinges), n_c (N-1 elements, axial)."""
+        g = self.geometry
+        m_bar = self.proj @ m_design                                            # (n_seg,)
+        pressures = self._solve(m_bar)
+        self.p_prev = pressures
+        m_seg, n_seg = g.segment_values(pressures)
+        return pressures, self.w_hinge @ m_seg, self.w_elem @ n_seg
+
+    def _solve(self, m_bar):
+        g = self.geometry
+        n_seg, alpha = m_bar.size, len(g.offsets)
+        combos = self.combos
+        k = combos.shape[0]
+        # Right-hand side of the normal equations: A^T [mbar, 0] + eps P_prev.
+        rhs = (self.a_rows[0][None, :] * m_bar[:, None]) + self.eps * self.p_prev   # (n_seg, alpha)
+        fixed_val = np.where(combos == 1, g.p_min, g.p_max)                         # (k, alpha)
+        free = combos == 0
+        # For each combo: rows of fixed variables become identity rows pinned to their bound.
+        h = np.broadcast_to(self.hess, (k, alpha, alpha)).copy()
+        h = np.where(free[:, :, None], h, np.eye(alpha)[None])
+        fixed_part = np.where(free, 0.0, fixed_val)                                 # (k, alpha)
+        coupling = np.einsum("ij,kj->ki", self.hess, fixed_part)                   # (k, alpha)
+        b = rhs[:, None, :] - coupling[None] * free[None]                          # (n_seg, k, alpha)
+        b = np.where(free[None], b, fixed_part[None])
+        p = np.linalg.solve(np.broadcast_to(h, (n_seg, k, alpha, alpha)), b[..., None])[..., 0]
+        tol = 1e-9 * max(abs(g.p_min), abs(g.p_max))
+        feasible = np.all((p >= g.p_min - tol) & (p <= g.p_max + tol), axis=2)     # (n_seg, k)
+        m = p @ g.moment_arm
+        n_c = p @ g.force_area
+        w_n = g.cancel_weight if g.n_c_mode == "cancel" else 0.0
+        cost = (m - m_bar[:, None]) ** 2 + w_n * n_c**2 + self.eps * np.sum((p - self.p_prev[:, None]) ** 2, axis=2)
+        cost = np.where(feasible, cost, np.inf)
+        best = np.argmin(cost, axis=1)
+        return np.clip(p[np.arange(n_seg), best], g.p_min, g.p_max)
+
+    def saturation(self, pressures: np.ndarray) -> np.ndarray:
+        """Per chamber: 0 free, 1 at P_min, 2 at P_max (uint8, n_seg x alpha)."""
+        g = self.geometry
+        tol = 1e-9 * max(abs(g.p_min), abs(g.p_max))
+        out = np.zeros(pressures.shape, dtype=np.uint8)
+        out[pressures <= g.p_min + tol] = 1
+        out[pressures >= g.p_max - tol] = 2
+        return out
+
+    def residual(self, m_design: np.ndarray, m_real: np.ndarray):
+        """(||m - m_design||_L2 [N m^1.5], relative to ||m_design||_L2) over the hinge cells."""
+        d = self.grid.hinge_lengths
+        err = float(np.sqrt(np.sum(d * (m_real - m_design) ** 2)))
+        ref = float(np.sqrt(np.sum(d * m_design**2)))
+        return err, err / ref if ref > 0 else 0.0
+
+
+ALLOCATION_FIELDS = {"n_segments": 8, "offsets": [0.01, -0.01], "areas": [1e-4, 1e-4], "p_min": -0.9 * ATM,
+                     "p_max": 100e3, "boundaries": [], "n_c_mode": "cancel", "cancel_weight": 1e4}
+
+
+def geometry_from_section(section: dict, length: float) -> ChamberGeometry:
+    """A scenario's `allocation:` section (see ALLOCATION_FIELDS) for a rod of this length."""
+    unknown = set(section) - set(ALLOCATION_FIELDS)
+    if unknown:
+        raise ParameterError(f"allocation: unknown field(s) {sorted(unknown)}; known: {sorted(ALLOCATION_FIELDS)}")
+    v = {**ALLOCATION_FIELDS, **section}
+    try:
+        return ChamberGeometry(length=length, n_segments=v["n_segments"], offsets=tuple(v["offsets"]),
+                               areas=tuple(v["areas"]), p_min=float(v["p_min"]), p_max=float(v["p_max"]),
+                               boundaries=tuple(v["boundaries"]) or None, n_c_mode=v["n_c_mode"],
+                               cancel_weight=float(v["cancel_weight"]))
+    except (TypeError, ValueError) as e:
+        if isinstance(e, ParameterError):
+            raise
+        raise ParameterError(f"allocation: {e}") from None
+
+
+@dataclass
+class AllocationResult:
+    pressures: np.ndarray     # [Pa] (n_seg, alpha)
+    m_c: np.ndarray           # [N m] realised, hinges (N-1,)
+    n_c: np.ndarray           # [N] realised local force, elements (N-1, 2): (b_2, b_3)
+    saturated: np.ndarray     # uint8 (n_seg, alpha)
+    residual: float           # [N m^1.5]
+    residual_rel: float       # [-]
+
+
+def allocate(allocator: Allocator, m_design: np.ndarray) -> AllocationResult:
+    p, m_real, n_axial = allocator.allocate(m_design)
+    n_c = np.zeros((m_real.size, 2))
+    n_c[:, 1] = n_axial
+    res, rel = allocator.residual(m_design, m_real)
+    return AllocationResult(p, m_real, n_c, allocator.saturation(p), res, rel)

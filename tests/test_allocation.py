@@ -1,0 +1,100 @@
+"""Chamber allocation (paper eq. (actuator model)): exactness, bounds, sign convention, bad geometry."""
+import numpy as np
+import pytest
+from soft_arm_control.allocation import ATM, Allocator, ChamberGeometry, allocate
+from soft_arm_sim.grid import Grid
+from soft_arm_sim.params import ParameterError, RodParams
+from soft_arm_sim.statics import solve_static
+
+GRID = Grid(0.5, 41)
+
+
+def pair(n_seg=8, p_min=-0.9 * ATM, p_max=100e3, mode="cancel"):
+    return ChamberGeometry(0.5, n_seg, offsets=(0.01, -0.01), areas=(1e-4, 1e-4), p_min=p_min, p_max=p_max,
+                           n_c_mode=mode)
+
+
+@pytest.mark.parametrize("geometry", [pair(), pair(mode="account"), pair(p_min=0.0, mode="account"),
+                                      ChamberGeometry(0.5, 4, offsets=(0.01, -0.005, 0.0), areas=(1e-4, 2e-4, 1e-4),
+                                                      p_min=0.0, n_c_mode="account")],
+                         ids=["antagonistic", "antagonistic-account", "pressure-only", "three-chambers"])
+def test_allocation_is_exact_when_m_c_is_realisable(geometry):
+    al = Allocator(geometry, GRID)
+    rng = np.random.default_rng(1)
+    p_true = rng.uniform(0.0 if geometry.p_min >= 0 else geometry.p_min, geometry.p_max,
+                         (geometry.n_segments, len(geometry.offsets)))
+    if geometry.n_c_mode == "cancel":
+        p_true[:, 1] = -p_true[:, 0].clip(-0.9 * ATM, 0.9 * ATM)  # antagonistic: n_c = 0
+        p_true[:, 0] = -p_true[:, 1]
+    m_seg, _ = geometry.segment_values(p_true)
+    m_design = al.w_hinge @ m_seg
+    res = allocate(al, m_design)
+    err = np.abs(res.m_c - m_design).max() / np.abs(m_design).max()
+    print(f"\n{geometry.n_c_mode}: max |m_c - m_design| / max |m_design| = {err:.1e}, {res.residual_rel=:.1e}")
+    assert err < 1e-7 and res.residual_rel < 1e-7
+    if geometry.n_c_mode == "cancel":
+        assert np.abs(res.n_c).max() < 1e-6 * np.abs(m_design).max() / 0.01
+
+
+def test_bounds_are_always_respected():
+    rng = np.random.default_rng(2)
+    for geometry in (pair(p_min=-20e3, p_max=30e3), pair(p_min=0.0, p_max=50e3, mode="account")):
+        al = Allocator(geometry, GRID)
+        for _ in range(200):
+            m = rng.normal(0.0, rng.uniform(0.01, 2.0), GRID.n_nodes - 1)
+            res = allocate(al, m)
+            assert res.pressures.min() >= geometry.p_min and res.pressures.max() <= geometry.p_max
+            sat = res.saturated
+            assert np.all((sat == 1) == np.isclose(res.pressures, geometry.p_min, rtol=0, atol=1e-6))
+            assert np.all((sat == 2) == np.isclose(res.pressures, geometry.p_max, rtol=0, atol=1e-6))
+        assert al.saturation(res.pressures).any()  # the large demands did saturate
+
+
+def test_saturated_allocation_is_the_bounded_optimum():
+    """Against a brute-force search over a pressure grid, the chosen pressures are never worse."""
+    geometry = pair(n_seg=1, p_min=-10e3, p_max=10e3, mode="account")
+    al = Allocator(geometry, GRID)
+    m = np.full(GRID.n_nodes - 1, 0.05)  # needs 25 kPa differential: beyond the bounds
+    res = allocate(al, m)
+    grid = np.linspace(-10e3, 10e3, 201)
+    best = min(abs(p1 * 1e-6 - p2 * 1e-6 - 0.05) for p1 in grid for p2 in grid)
+    assert abs(res.m_c[0] - 0.05) <= best + 1e-12
+    assert res.saturated.all()
+
+
+def test_pressurising_one_side_bends_the_arm_the_way_the_model_predicts():
+    """Chamber at r = +1 cm (local b_2, the +y side when straight) pressurised: that side lengthens,
+    m_c = P A r > 0, and the rod bends towards -y; the other chamber bends it towards +y."""
+    params = RodParams.silicone(41, gravity=(0.0, 0.0))
+    geometry = pair(n_seg=4, p_min=0.0, mode="account")
+    al = Allocator(geometry, GRID)
+    for side, expected in ((0, -1.0), (1, +1.0)):
+        p = np.zeros((4, 2))
+        p[:, side] = 20e3
+        m_seg, n_seg = geometry.segment_values(p)
+        m_c = al.w_hinge @ m_seg
+        n_c = np.zeros((40, 2))
+        n_c[:, 1] = al.w_elem @ n_seg
+        st = solve_static(params, m_c=m_c, n_c=n_c, load_steps=2)
+        assert np.sign(st.p[-1, 0]) == expected, (side, st.p[-1])
+        assert st.p[-1, 1] < params.length  # the tip moves in along z as the rod bends
+        stretch = np.sum(np.linalg.norm(np.diff(st.p, axis=0), axis=1)) - params.length
+        assert stretch > 0  # n_c = P A > 0 stretches the centreline
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    ({"boundaries": (0.0, 0.3, 0.2, 0.5)}, "boundaries"), ({"areas": (1e-4, 0.0)}, "areas[1]"),
+    ({"p_min": 2e5, "p_max": 1e5}, "p_min"), ({"p_min": -2e5}, "p_min"), ({"n_segments": 0}, "n_segments"),
+    ({"areas": (1e-4,)}, "areas"), ({"boundaries": (0.0, 0.2, 0.4)}, "boundaries"),
+])
+def test_bad_geometry_is_rejected_with_a_named_field(kwargs, field):
+    base = {"length": 0.5, "n_segments": 3, "offsets": (0.01, -0.01), "areas": (1e-4, 1e-4)}
+    base.update(kwargs)
+    with pytest.raises(ParameterError) as e:
+        ChamberGeometry(**base)
+    assert str(e.value).startswith(f"allocation.{field}")
+
+
+def test_more_segments_than_the_grid_resolves_is_refused():
+    with pytest.raises(ParameterError, match="n_segments"):
+        Allocator(pair(n_seg=16), Grid(0.5, 11))
