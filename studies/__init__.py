@@ -1,0 +1,1 @@
+"""Parameter studies whose tables and figures the README quotes (python -m studies.<name>)."""
