@@ -53,13 +53,13 @@ def main() -> int:
             print(f"{tname:13s} P_max={bound:4d} kPa  ||p~||(10 s) = {r['p_err_10s']:.3e}", flush=True)
     (ROOT / "docs").mkdir(exist_ok=True)
     (ROOT / "docs/allocation_study.json").write_text(json.dumps(results, indent=2) + "\n")
-    lines = ["| target | segments | ||p~||_L2(10 s) [m^1.5] | relative to t = 0 | allocation residual (median) "
+    lines = ["| target | segments | ‖p~‖_L2(10 s) [m^1.5] | relative to t = 0 | allocation residual (median) "
              "| saturated chambers |", "|---|---|---|---|---|---|"]
     for tname, rows in results["segments"].items():
         for k, r in rows.items():
             lines.append(f"| {tname} | {k} | {r['p_err_10s']:.3e} | {100 * r['ratio']:.3g} % | "
                          f"{r['alloc_residual_median']:.3f} | {100 * r['saturated_share']:.1f} % |")
-    lines += ["", "| target | P_max [kPa] (8 segments) | ||p~||_L2(10 s) [m^1.5] | relative to t = 0 | "
+    lines += ["", "| target | P_max [kPa] (8 segments) | ‖p~‖_L2(10 s) [m^1.5] | relative to t = 0 | "
               "allocation residual (median) | saturated chambers |", "|---|---|---|---|---|---|"]
     for tname, rows in results["bounds"].items():
         for k, r in rows.items():
