@@ -37,7 +37,15 @@ def _cast(section: str, defaults: dict, given: dict) -> dict:
     return out
 
 
-def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0) -> dict:
+def wait_for(record: bool, extra_state_subscribers: int) -> list[str]:
+    """The sim's start condition: every link of the loop, and the recorder on every topic."""
+    r = 1 if record else 0
+    return [f"/soft_arm/state:{3 + r + extra_state_subscribers}:1", f"/soft_arm/target:{1 + r}:1",
+            f"/soft_arm/outer_command:{1 + r}:1", f"/soft_arm/actuation:{1 + r}:1",
+            f"/clock:{r}:1", f"/soft_arm/markers:{r}:1", f"/soft_arm/events:{r}:1"]
+
+
+def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0, record: bool = False) -> dict:
     d = sc.sections
     rod = _cast("rod", ROD_FIELDS, d.get("rod", {}))
     sim = _cast("sim", SIM_FIELDS, d.get("sim", {}))
@@ -47,8 +55,7 @@ def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0) -> dict:
     common = {"rod": rod, "control_period": dt}
     return {
         "soft_arm_sim": {"ros__parameters": {
-            "rod": rod, "sim": sim, "wait_for_subscribers": 3 + extra_state_subscribers,
-            "wait_for_topics": ["/soft_arm/actuation", "/soft_arm/target", "/soft_arm/outer_command"]}},
+            "rod": rod, "sim": sim, "wait_for": wait_for(record, extra_state_subscribers)}},
         "soft_arm_target": {"ros__parameters": {**common, "target": _cast("target", TARGET_DEFAULTS, target)}},
         "soft_arm_outer_loop": {"ros__parameters": {**common, "controller": {
             "outer": _cast("controller.outer", OUTER_DEFAULTS, ctl.get("outer", {}) or {}),

@@ -54,15 +54,26 @@ class Proc:
 class Launcher:
     scenario: object
     out_dir: Path
-    nodes: tuple = ("soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop", "soft_arm_sim")
+    nodes: tuple = ("soft_arm_recorder", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop",
+                    "soft_arm_sim")
     extra_state_subscribers: int = 0
     extra_params: dict = field(default_factory=dict)
     env: dict | None = None
     echo: bool = True
     procs: list = field(default_factory=list)
 
+    @property
+    def bag_path(self) -> Path:
+        return self.out_dir / "bag"
+
+    @property
+    def recording(self) -> bool:
+        return "soft_arm_recorder" in self.nodes
+
     def params_file(self) -> Path:
-        params = graph_parameters(self.scenario, self.extra_state_subscribers)
+        params = graph_parameters(self.scenario, self.extra_state_subscribers, self.recording)
+        if self.recording:
+            params["soft_arm_recorder"] = {"ros__parameters": {"output": str(self.bag_path)}}
         for node, values in self.extra_params.items():
             params.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
         self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -117,9 +128,23 @@ class Launcher:
         return offset + len(chunk.encode())
 
     def stop(self, grace: float = 5.0) -> dict:
-        """SIGINT every node, then SIGTERM, then SIGKILL; returns exit codes. No orphan is left."""
+        """Stop the graph: the simulator and controllers first, the recorder last (so it closes a
+        bag that holds everything they sent). SIGINT, then SIGTERM, then SIGKILL; returns exit
+        codes. No orphan is left."""
+        order = [p for p in self.procs if p.name != "soft_arm_recorder"]
+        self._stop_group(order, grace)
+        time.sleep(0.3 if self.recording else 0.0)  # the last messages in flight reach the recorder
+        self._stop_group([p for p in self.procs if p.name == "soft_arm_recorder"], grace)
+        codes = {}
+        for p in self.procs:
+            codes[p.name] = p.popen.wait()
+            if p.log:
+                p.log.close()
+        return codes
+
+    def _stop_group(self, procs, grace: float) -> None:
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            running = [p for p in self.procs if p.popen.poll() is None]
+            running = [p for p in procs if p.popen.poll() is None]
             if not running:
                 break
             for p in running:
@@ -130,12 +155,6 @@ class Launcher:
             end = time.monotonic() + wait
             while time.monotonic() < end and any(p.popen.poll() is None for p in running):
                 time.sleep(0.05)
-        codes = {}
-        for p in self.procs:
-            codes[p.name] = p.popen.wait()
-            if p.log:
-                p.log.close()
-        return codes
 
 
 def install_signal_forwarding(launcher: Launcher) -> None:

@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
+from soft_arm_sim.counting import counted
 from soft_arm_sim.grid import Grid
 from soft_arm_sim.ros_convert import InputError, f64, msg_to_state, set_time, stamp_to_ns
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
@@ -42,7 +43,7 @@ class InnerLoopNode(ControllerNode):
         self.allocator = self._allocator({})
         self.add_on_set_parameters_callback(validating_callback(self._settings, self._apply))
         self.matcher = StampMatcher()
-        self.pub = self.create_publisher(Actuation, "/soft_arm/actuation", RELIABLE)
+        self.pub = counted(self, Actuation, "/soft_arm/actuation", RELIABLE)
         self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
         self.create_subscription(OuterLoopCommand, "/soft_arm/outer_command", self._on_command, RELIABLE)
 

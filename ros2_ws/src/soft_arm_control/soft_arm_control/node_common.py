@@ -9,6 +9,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from soft_arm_msgs.msg import SimEvent
 from soft_arm_sim.config import ROD_FIELDS, rod_from_dict
+from soft_arm_sim.counting import counted, report
 from soft_arm_sim.executors import make_executor
 from soft_arm_sim.params import ParameterError
 from soft_arm_sim.ros_convert import set_time
@@ -32,7 +33,7 @@ class ControllerNode(Node):
         self.control_period = float(self.get_parameter("control_period").value)
         if not self.control_period > 0:
             raise ParameterError(f"control_period = {self.control_period!r}: must be > 0")
-        self.pub_events = self.create_publisher(SimEvent, "/soft_arm/events", RELIABLE)
+        self.pub_events = counted(self, SimEvent, "/soft_arm/events", RELIABLE)
         self.rejected = 0
         self.last_stamp = -1
 
@@ -72,6 +73,7 @@ def spin(node_factory, argv=None) -> int:
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        report(node)
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()

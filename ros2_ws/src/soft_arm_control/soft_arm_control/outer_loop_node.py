@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 
 from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
+from soft_arm_sim.counting import counted
 from soft_arm_sim.grid import Grid
 from soft_arm_sim.ros_convert import InputError, msg_to_state, stamp_to_ns
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
@@ -37,7 +38,7 @@ class OuterLoopNode(ControllerNode):
                                 self.settings.solver, self.settings.baseline_max_nfev)
         self.add_on_set_parameters_callback(validating_callback(self._settings, self._apply))
         self.matcher = StampMatcher()
-        self.pub = self.create_publisher(OuterLoopCommand, "/soft_arm/outer_command", RELIABLE)
+        self.pub = counted(self, OuterLoopCommand, "/soft_arm/outer_command", RELIABLE)
         self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
         self.create_subscription(Target, "/soft_arm/target", self._on_target, RELIABLE)
         self._msg = OuterLoopCommand()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 
 from soft_arm_msgs.msg import RodState, Target
+from soft_arm_sim.counting import counted
 from soft_arm_sim.grid import Grid
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 
@@ -33,7 +34,7 @@ class TargetNode(ControllerNode):
         self.grid = Grid(self.rod.length, self.rod.n_nodes)
         self.target = self._build({})
         self.add_on_set_parameters_callback(validating_callback(self._build, self._apply))
-        self.pub = self.create_publisher(Target, "/soft_arm/target", RELIABLE)
+        self.pub = counted(self, Target, "/soft_arm/target", RELIABLE)
         self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
         self.next_step = 0
         self.dt_ns = round(self.control_period * 1e9)

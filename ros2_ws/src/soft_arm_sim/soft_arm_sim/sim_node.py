@@ -29,6 +29,7 @@ from soft_arm_msgs.msg import Actuation, RodState, SimEvent, Target
 from visualization_msgs.msg import MarkerArray
 
 from .config import ROD_FIELDS, SIM_FIELDS, SimConfig, sim_config_from_dicts
+from .counting import counted, report
 from .markers import rod_markers
 from .params import ParameterError
 from .ros_convert import InputError, array, set_time, stamp_to_ns, state_to_msg
@@ -49,9 +50,9 @@ class SimNode(Node):
         for k, v in SIM_FIELDS.items():
             self.declare_parameter(f"sim.{k}", str(v) if k == "substeps" else v)
         self.declare_parameter("marker_every", 10)  # markers at 20 Hz for a 5 ms period
-        self.declare_parameter("wait_for_subscribers", 1)   # state subscribers needed before step 0
-        # Topics that need a publisher and a subscriber before step 0 (the loop's other links).
-        self.declare_parameter("wait_for_topics", ["/soft_arm/actuation"])
+        # Graph needed before step 0, as "topic:min_subscribers:min_publishers" (the loop's links and,
+        # when recording, the recorder's subscriptions), so that no message of the run is lost.
+        self.declare_parameter("wait_for", ["/soft_arm/state:1:1", "/soft_arm/actuation:1:1"])
         self.declare_parameter("settle_time", 0.3)  # [s] wall time after the graph is complete
         self.declare_parameter("log_every", 2.0)  # [s] sim time between progress lines
         self.config = self._config_from(self._param_dicts({}))
@@ -72,10 +73,10 @@ class SimNode(Node):
         self._wall0 = None
         self._ready_since = None
 
-        self.pub_state = self.create_publisher(RodState, "/soft_arm/state", RELIABLE)
-        self.pub_clock = self.create_publisher(Clock, "/clock", RELIABLE)
-        self.pub_markers = self.create_publisher(MarkerArray, "/soft_arm/markers", 10)
-        self.pub_events = self.create_publisher(SimEvent, "/soft_arm/events", RELIABLE)
+        self.pub_state = counted(self, RodState, "/soft_arm/state", RELIABLE)
+        self.pub_clock = counted(self, Clock, "/clock", RELIABLE)
+        self.pub_markers = counted(self, MarkerArray, "/soft_arm/markers", RELIABLE)
+        self.pub_events = counted(self, SimEvent, "/soft_arm/events", RELIABLE)
         self.create_subscription(Actuation, "/soft_arm/actuation", self._on_actuation, RELIABLE)
         self.create_subscription(Target, "/soft_arm/target", self._on_target, 10)
         self._start_timer = self.create_timer(0.05, self._try_start)
@@ -113,11 +114,9 @@ class SimNode(Node):
 
     # --- run --------------------------------------------------------------------------------
     def _try_start(self):
-        need = self.get_parameter("wait_for_subscribers").value
-        if self.pub_state.get_subscription_count() < need:
-            return
-        for topic in self.get_parameter("wait_for_topics").value:
-            if self.count_publishers(topic) < 1 or self.count_subscribers(topic) < 1:
+        for item in self.get_parameter("wait_for").value:
+            topic, subs, pubs = item.rsplit(":", 2)
+            if self.count_subscribers(topic) < int(subs) or self.count_publishers(topic) < int(pubs):
                 return
         if self._ready_since is None:
             self._ready_since = time.monotonic()
@@ -243,6 +242,7 @@ def main(argv=None):
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        report(node)
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()

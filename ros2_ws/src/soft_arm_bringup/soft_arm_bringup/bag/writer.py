@@ -1,0 +1,111 @@
+"""rosbag2 bag writer (metadata version 9, MCAP storage) on top of rosbags.
+
+- Complete ros2msg schemas (dependencies appended) come from the typestore.
+- offered_qos_profiles are recorded per topic from the publishers' endpoint info.
+- Messages are buffered briefly and written sorted by (timestamp, topic, arrival), so that the
+  same run gives the same bag even when DDS delivers topics in another order.
+- flush() closes the open MCAP chunk and flushes the file: after a hard kill everything up to
+  the last flush can be recovered (see recover.py).
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from .typestore import typestore
+
+_INF = QosTime(2147483647, 4294967295)
+
+
+def qos_from_rclpy(profile) -> Qos:
+    """rclpy QoSProfile -> rosbags Qos (what rosbag2 stores as offered_qos_profiles)."""
+    def t(d):
+        ns = int(d.nanoseconds) if hasattr(d, "nanoseconds") else 0
+        return _INF if ns <= 0 or ns >= 2**62 else QosTime(ns // 10**9, ns % 10**9)
+    return Qos(history=QosHistory(int(profile.history)), depth=int(profile.depth),
+               reliability=QosReliability(int(profile.reliability)), durability=QosDurability(int(profile.durability)),
+               deadline=t(profile.deadline), lifespan=t(profile.lifespan),
+               liveliness=QosLiveliness(int(profile.liveliness)),
+               liveliness_lease_duration=t(profile.liveliness_lease_duration),
+               avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions))
+
+
+def header_stamp_ns(data: bytes, offset: int = 4) -> int:
+    """Stamp of a CDR message with a builtin_interfaces/Time at `offset` (4: a Header or Clock first)."""
+    order = "little" if data[1] == 1 else "big"
+    sec = int.from_bytes(data[offset:offset + 4], order, signed=True)
+    nsec = int.from_bytes(data[offset + 4:offset + 8], order)
+    return sec * 1_000_000_000 + nsec
+
+
+# Where the time stamp sits in each recorded type's CDR (after the 4-byte encapsulation header).
+STAMP_OFFSETS = {"visualization_msgs/msg/MarkerArray": 8}   # uint32 length, then markers[0].header
+
+
+def stamp_of(msgtype: str):
+    """fn(data) -> stamp [ns] or None when the message carries none we can read."""
+    offset = STAMP_OFFSETS.get(msgtype, 4)
+    has_time_first = msgtype.startswith("soft_arm_msgs/") or msgtype in (
+        "rosgraph_msgs/msg/Clock", "visualization_msgs/msg/MarkerArray")
+
+    def fn(data: bytes):
+        if not has_time_first or len(data) < offset + 8:
+            return None
+        return header_stamp_ns(data, offset)
+    return fn
+
+
+class BagWriter:
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        if self.path.exists():
+            raise FileExistsError(f"bag path {self.path} exists: rosbag2 bags are written to a new directory")
+        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.connections = {}
+        self.counts: dict[str, int] = {}
+        self.pending: list[tuple[int, str, int, bytes]] = []
+        self._arrival = 0
+        self.closed = False
+
+    def add_topic(self, topic: str, msgtype: str, qos_profiles=()) -> None:
+        """msgtype as 'pkg/msg/Type'."""
+        self.connections[topic] = self.writer.add_connection(topic, msgtype, typestore=typestore(),
+                                                             offered_qos_profiles=list(qos_profiles))
+        self.counts[topic] = 0
+
+    def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
+        self.pending.append((timestamp_ns, topic, self._arrival, bytes(data)))
+        self._arrival += 1
+        self.counts[topic] += 1
+
+    def _drain(self, keep_newest: bool) -> None:
+        if not self.pending:
+            return
+        self.pending.sort()
+        newest = self.pending[-1][0]
+        keep = [m for m in self.pending if keep_newest and m[0] >= newest]
+        for ts, topic, _, data in self.pending[: len(self.pending) - len(keep)]:
+            self.writer.write(self.connections[topic], ts, data)
+        self.pending = keep
+
+    def flush(self) -> None:
+        """Write buffered messages (all but those of the newest stamp), close the chunk, flush the file."""
+        self._drain(keep_newest=True)
+        storage = self.writer.storage
+        if storage is not None and getattr(storage, "chunk", None) is not None and storage.chunk.msgs:
+            storage.close_chunk()
+        if storage is not None:
+            storage.bio.flush()
+            os.fsync(storage.bio.fileno())
+
+    def close(self) -> dict:
+        """Write everything, the MCAP summary and metadata.yaml. Returns message counts per topic."""
+        if not self.closed:
+            self._drain(keep_newest=False)
+            self.writer.close()
+            self.closed = True
+        return dict(self.counts)
