@@ -1,0 +1,57 @@
+"""Recover a bag whose recorder was killed hard (SIGKILL, power loss).
+
+The MCAP file then lacks its summary and footer, and metadata.yaml was never written. Every chunk
+the recorder flushed is complete on disk, so a streaming read keeps every record up to the last
+whole chunk; the recovered messages are written into a new, complete bag.
+
+    soft_arm_bag recover runs/paper/bag            -> runs/paper/bag_recovered
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from rosbags.rosbag2.metadata import parse_qos
+
+from .writer import BagWriter
+
+
+def read_records(mcap_path: Path):
+    """(schemas, channels, messages) readable from a possibly truncated MCAP file."""
+    schemas, channels, messages = {}, {}, []
+    with open(mcap_path, "rb") as f:
+        reader = StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True)
+        try:
+            for rec in reader.records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, Message):
+                    messages.append(rec)
+        except Exception:  # noqa: BLE001 (the truncated tail: stop at the last complete record)
+            pass
+    return schemas, channels, messages
+
+
+def recover(bag: Path, out: Path | None = None):
+    bag = Path(bag)
+    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
+    if not files:
+        raise FileNotFoundError(f"no .mcap file in {bag}")
+    out = Path(out) if out else bag.with_name(bag.name + "_recovered")
+    writer = BagWriter(out)
+    topics = {}
+    for f in files:
+        schemas, channels, messages = read_records(f)
+        for cid, ch in channels.items():
+            if ch.topic not in topics:
+                qos_text = ch.metadata.get("offered_qos_profiles", "")
+                qos = parse_qos(yaml.safe_load(qos_text) or []) if qos_text else []
+                writer.add_topic(ch.topic, schemas[ch.schema_id].name, qos)
+                topics[ch.topic] = cid
+        for m in messages:
+            writer.write(channels[m.channel_id].topic, m.log_time, m.data)
+    return out, writer.close()

@@ -1,0 +1,117 @@
+"""Bags: a real rosbag2 (v9, MCAP) layout, complete schemas and QoS, readable by rosbags and by the
+mcap library's ROS 2 decoder without our workspace, and recoverable after SIGKILL of the recorder."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _publisher_script(tmp_path, n, rate):
+    script = tmp_path / "pub.py"
+    script.write_text(f"""
+import time, numpy as np, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from soft_arm_msgs.msg import RodState
+from rosgraph_msgs.msg import Clock
+rclpy.init()
+node = rclpy.create_node("bag_test_pub")
+q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+pub = node.create_publisher(RodState, "/soft_arm/state", q)
+clk = node.create_publisher(Clock, "/clock", q)
+while pub.get_subscription_count() < 1 or clk.get_subscription_count() < 1:
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(0.5)
+for k in range({n}):
+    m = RodState(step=k, s=np.linspace(0, 0.5, 11), p_y=np.full(11, float(k)), p_z=np.zeros(11))
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 5_000_000, 10**9)
+    c = Clock(); c.clock = m.header.stamp
+    pub.publish(m); clk.publish(c)
+    print(k, flush=True)
+    time.sleep({1.0 / rate})
+time.sleep(1.0)
+""")
+    return script
+
+
+def _recorder(bag, flush=0.2):
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/recorder_node"
+    return subprocess.Popen([str(exe), "--ros-args", "-p", f"output:={bag}", "-p", f"flush_period:={flush}"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def test_bag_is_complete_and_readable_without_the_workspace(tmp_path):
+    bag = tmp_path / "bag"
+    rec = _recorder(bag)
+    pub = subprocess.run([sys.executable, str(_publisher_script(tmp_path, 200, 200))], capture_output=True,
+                         timeout=120)
+    assert pub.returncode == 0, pub.stderr[-2000:]
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=30) == 0
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert counts == {"/soft_arm/state": 200, "/clock": 200}
+    for t in meta["topics_with_message_count"]:
+        md = t["topic_metadata"]
+        assert md["serialization_format"] == "cdr" and isinstance(md["offered_qos_profiles"], list)
+        assert md["offered_qos_profiles"][0]["reliability"] == "reliable"  # as offered (v9 spells it out)
+    # The mcap library and its ROS 2 decoder, in a process without the workspace on its paths.
+    code = f"""
+import sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+with open(r"{bag / 'bag.mcap'}", "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    n = 0
+    for schema, channel, message, decoded in reader.iter_decoded_messages(topics=["/soft_arm/state"]):
+        if n == 3:
+            print(schema.encoding, schema.name, decoded.step, list(decoded.p_y)[:2], decoded.header.stamp.nanosec)
+        n += 1
+    print("count", n)
+"""
+    env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "COLCON_PREFIX_PATH")}
+    env["PYTHONPATH"] = ""  # no workspace: only the venv's site-packages (mcap, mcap_ros2)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    print("\n" + out.stdout)
+    assert out.returncode == 0, out.stderr
+    assert "ros2msg soft_arm_msgs/msg/RodState 3 [3.0, 3.0] 15000000" in out.stdout
+    assert "count 200" in out.stdout
+    from soft_arm_bringup.bag.read import read_bag
+    d = read_bag(bag)
+    assert d.p.shape == (200, 11, 2) and d.p[7, 0, 0] == 7.0
+
+
+def test_recorder_sigkill_is_recoverable_up_to_the_last_flush(tmp_path):
+    from soft_arm_bringup.bag.read import read_bag
+    from soft_arm_bringup.bag.recover import recover
+
+    bag = tmp_path / "bag"
+    rec = _recorder(bag, flush=0.2)
+    pub = subprocess.Popen([sys.executable, str(_publisher_script(tmp_path, 2000, 100))], stdout=subprocess.PIPE,
+                           text=True)
+    sent = -1
+    t0 = time.monotonic()
+    while sent < 300 and time.monotonic() - t0 < 60:
+        sent = int(pub.stdout.readline())
+    time.sleep(0.1)
+    rec.send_signal(signal.SIGKILL)
+    rec.wait(timeout=10)
+    killed_at = sent
+    pub.kill()
+    pub.wait()
+    assert not (bag / "metadata.yaml").exists()  # a hard kill leaves no metadata
+    out, counts = recover(bag)
+    d = read_bag(out)
+    n = counts["/soft_arm/state"]
+    print(f"\nSIGKILL after ~{killed_at} states sent; recovered {n} states and {counts['/clock']} clock messages")
+    # Everything up to the last flush (0.2 s = ~20 messages at 100 Hz before the kill) is back, in order.
+    assert n >= killed_at - 60
+    assert list(d.p[:, 0, 0]) == [float(k) for k in range(n)]
