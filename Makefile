@@ -8,7 +8,7 @@ setup:            ## venv + pinned wheels + colcon build (idempotent, quick when
 	@bash scripts/setup.sh
 
 run: setup        ## the main job (see README)
-	@$(ENV) python -m soft_arm_bringup.main_job $(ARGS)
+	@$(ENV) ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph $(ARGS)
 
 test: setup       ## the test suite (what .ci/run runs); "no tests collected" (pytest exit 5) fails
 	@$(ENV) python -m pytest tests $(PYTEST_ARGS); rc=$$?; \

@@ -9,7 +9,7 @@ import statistics
 import time
 from pathlib import Path
 
-CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_control/config"
+CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_bringup/config"
 RESULTS_JSON = Path(__file__).with_name("results.json")
 RESULTS_MD = Path(__file__).with_name("results.md")
 

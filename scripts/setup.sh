@@ -62,6 +62,8 @@ else
     log "workspace was built for another environment; cleaning build/ install/"
     rm -rf "$WS/build" "$WS/install" "$WS/log"
   fi
+  # Files moved or deleted in src/ leave dangling symlinks behind a --symlink-install build.
+  find "$WS/build" "$WS/install" -xtype l -delete 2>/dev/null || true
   log "colcon build ($WS)"
   (
     # shellcheck disable=SC1091

@@ -16,7 +16,7 @@ from soft_arm_control.closed_loop import run_closed_loop  # noqa: E402
 from soft_arm_sim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "ros2_ws/src/soft_arm_control/config"
+CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
 SEGMENTS = (1, 2, 4, 8, 16, None)        # None: continuous (ideal) m_c
 BOUNDS_KPA = (10, 25, 50, 100, 200)      # P_max; P_min = -min(P_max, 90 kPa)
 TARGETS = {"paper target": {"type": "static_shape", "curvature": 2.0},

@@ -9,7 +9,7 @@ from soft_arm_control.closed_loop import run_closed_loop
 from soft_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.ros
-CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_control/config"
+CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_bringup/config"
 
 
 def test_graph_matches_in_process_run(tmp_path, ros_context):

@@ -26,6 +26,8 @@ setup(
             "smoke_graph = soft_arm_bringup.smoke:main",
             "recorder_node = soft_arm_bringup.recorder_node:main",
             "launch_graph = soft_arm_bringup.main_job:main",
+            "soft_arm_bag = soft_arm_bringup.bag.analyze:main",
+            "inprocess = soft_arm_bringup.inprocess:main",
         ],
     },
 )

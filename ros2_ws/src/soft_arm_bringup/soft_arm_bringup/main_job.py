@@ -1,11 +1,125 @@
-"""The main job (README Quick start, command 1).
+"""The main job (README Quick start, command 1): the paper's scenario through the node graph.
 
-Until the simulator and controller nodes land this is a smoke run of the graph's transport
-(see soft_arm_bringup.smoke); the README says so.
+    launch_graph [SCENARIO.yaml] [--duration S] [--out DIR] [--set section.key=value ...]
+
+Starts the simulator, target, outer-loop, inner-loop and recorder nodes as separate processes
+over DDS (lockstep, sim time on /clock), on a ROS_DOMAIN_ID of its own with localhost discovery,
+records every topic to a rosbag2 MCAP bag, then analyses the bag: metrics JSON, the paper's
+figures as PNG, and a summary. Default scenario: paper_damped.yaml (the paper's setup with the
+one documented change, Kelvin-Voigt damping; paper.yaml is the undamped model).
 """
-import sys
+from __future__ import annotations
 
-from soft_arm_bringup import smoke
+import argparse
+import json
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+from soft_arm_sim.params import ParameterError
+from soft_arm_sim.runner import parse_overrides
+from soft_arm_sim.scenario import load_scenario
+
+from .bag.analyze import analyze, summary_table
+from .launcher import Launcher, install_signal_forwarding
+
+
+def scenario_dir() -> Path:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        d = Path(get_package_share_directory("soft_arm_bringup")) / "config"
+        if d.is_dir():
+            return d
+    except Exception:  # noqa: BLE001 (no ament index: fall back to the source tree)
+        pass
+    return Path(__file__).resolve().parents[1] / "config"
+
+
+def resolve(name: str) -> Path:
+    p = Path(name)
+    if p.exists():
+        return p
+    cand = scenario_dir() / (name if name.endswith(".yaml") else f"{name}.yaml")
+    if cand.exists():
+        return cand
+    known = sorted(x.stem for x in scenario_dir().glob("*.yaml"))
+    raise ParameterError(f"scenario {name!r}: no such file, and not one of {known}")
+
+
+def log_counts(log: Path, key: str) -> dict:
+    text = log.read_text() if log.exists() else ""
+    found = re.findall(rf"{key}: (\{{.*\}})", text)
+    return json.loads(found[-1]) if found else {}
+
+
+def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None = None) -> dict:
+    sc = load_scenario(scenario_path, overrides)
+    if out.exists():
+        raise ParameterError(f"--out {out}: exists; bags are written to new directories")
+    import domain_coordinator
+
+    with domain_coordinator.domain_id() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        launcher = Launcher(sc, out, env=env)
+        install_signal_forwarding(launcher)
+        print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
+              f"output {out}", flush=True)
+        t0 = time.monotonic()
+        launcher.start()
+        reason = launcher.wait(timeout or 120.0 + 10.0 * sc.sim.duration)
+        codes = launcher.stop()
+        wall = time.monotonic() - t0
+    if reason != "finished":
+        raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'})")
+    m = analyze(launcher.bag_path, out)
+    published = {}
+    for name in ("soft_arm_sim", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop"):
+        for topic, n in log_counts(out / "logs" / f"{name}.log", "published counts").items():
+            published[topic] = published.get(topic, 0) + n
+    rtf = re.findall(r"real-time factor ([0-9.]+)", (out / "logs" / "soft_arm_sim.log").read_text())
+    m.update(published=published, exit_codes=codes, wall_time=wall,
+             real_time_factor=float(rtf[-1]) if rtf else None, scenario=str(scenario_path))
+    (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
+    return m
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="launch_graph", description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenario", nargs="?", default="paper_damped", help="a YAML file or a bundled scenario name")
+    ap.add_argument("--duration", type=float, help="override sim.duration [s]")
+    ap.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>)")
+    ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    args = ap.parse_args(argv)
+    try:
+        path = resolve(args.scenario)
+        overrides = parse_overrides(args.set)
+        if args.duration is not None:
+            overrides["sim.duration"] = args.duration
+        out = args.out or Path("runs") / f"{path.stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+        m = run(path, out, overrides)
+    except ParameterError as e:
+        print(f"launch_graph: {e}", file=sys.stderr)
+        return 2
+    except RuntimeError as e:
+        print(f"launch_graph: {e}", file=sys.stderr)
+        return 3
+    recorded = m["counts"]
+    lost = {t: n - recorded.get(t, 0) for t, n in m["published"].items() if n != recorded.get(t, 0)}
+    print("[main] summary")
+    print(summary_table(m))
+    print(f"  real-time factor (graph)            {m['real_time_factor']}")
+    print(f"  wall time [s]                       {m['wall_time']:.1f}")
+    print(f"  messages published / recorded       {sum(m['published'].values())} / {sum(recorded.values())}"
+          + ("" if not lost else f"  MISSING {lost}"))
+    print(f"  bag                                 {out / 'bag'}")
+    for k, v in m["figures"].items():
+        print(f"  figure {k:<28} {v}")
+    print(f"  metrics                             {out / 'metrics.json'}")
+    return 0 if not lost else 4
+
 
 if __name__ == "__main__":
-    sys.exit(smoke.main([]))
+    sys.exit(main())
