@@ -2,12 +2,25 @@
 every value cast to the type its node declares (rclpy refuses an int for a double parameter)."""
 from __future__ import annotations
 
+import yaml
 from soft_arm_control.inner_loop_node import ALLOC_DEFAULTS, INNER_DEFAULTS
 from soft_arm_control.outer_loop_node import FILTER_DEFAULTS, OUTER_DEFAULTS
 from soft_arm_control.target_node import TARGET_DEFAULTS
 from soft_arm_sim.config import ROD_FIELDS, SIM_FIELDS
 from soft_arm_sim.params import ParameterError
 from soft_arm_sim.scenario import Scenario
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """rcl's YAML parser refuses anchors and aliases: write every section out in full."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
+def dump(params: dict) -> str:
+    return yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False)
+
 
 NODES = ("soft_arm_sim", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop")
 
@@ -65,3 +78,22 @@ def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0, record: boo
             "allocation": _cast("allocation", ALLOC_DEFAULTS,
                                 {**(d.get("allocation") or {}), "enabled": bool(d.get("allocation"))})}},
     }
+
+
+def main(argv=None) -> int:
+    """python -m soft_arm_bringup.graph_params SCENARIO.yaml [--record] > graph_params.yaml"""
+    import sys
+
+    from soft_arm_sim.scenario import load_scenario
+
+    args = sys.argv[1:] if argv is None else argv
+    if not args:
+        print(main.__doc__, file=sys.stderr)
+        return 2
+    params = graph_parameters(load_scenario(args[0]), record="--record" in args)
+    print(dump(params), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

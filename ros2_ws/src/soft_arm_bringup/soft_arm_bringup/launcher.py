@@ -15,10 +15,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
 from ament_index_python.packages import get_package_prefix
 
-from .graph_params import graph_parameters
+from .graph_params import dump, graph_parameters
 
 EXECUTABLES = {
     "soft_arm_sim": ("soft_arm_sim", "sim_node"),
@@ -27,13 +26,6 @@ EXECUTABLES = {
     "soft_arm_inner_loop": ("soft_arm_control", "inner_loop_node"),
     "soft_arm_recorder": ("soft_arm_bringup", "recorder_node"),
 }
-
-
-class _NoAliasDumper(yaml.SafeDumper):
-    """rcl's YAML parser refuses anchors and aliases: write every section out in full."""
-
-    def ignore_aliases(self, data):
-        return True
 
 
 def executable(package: str, name: str) -> Path:
@@ -78,7 +70,7 @@ class Launcher:
             params.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         path = self.out_dir / "graph_params.yaml"
-        path.write_text(yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False))
+        path.write_text(dump(params))
         return path
 
     def start(self) -> None:
