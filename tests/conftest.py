@@ -43,3 +43,16 @@ def ros_context():
     rclpy.init(context=ctx)
     yield ctx
     ctx.try_shutdown()
+
+
+@pytest.fixture(scope="session")
+def graph_run(tmp_path_factory):
+    """One short run of the main job (paper_damped, 1 s, recorder on), shared by the tests that
+    inspect its bag: (run directory, CompletedProcess)."""
+    import subprocess
+
+    out = tmp_path_factory.mktemp("graph") / "run"
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+    res = subprocess.run([str(exe), "paper_damped", "--duration", "1.0", "--out", str(out)], capture_output=True,
+                         text=True, timeout=300)
+    return out, res

@@ -18,11 +18,8 @@ def _node_processes(out: Path):
     return [line for line in ps.splitlines() if str(out) in line and "--params-file" in line]
 
 
-def test_main_job_short_run(tmp_path):
-    out = tmp_path / "run"
-    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
-    res = subprocess.run([str(exe), "paper_damped", "--duration", "1.0", "--out", str(out)], capture_output=True,
-                         text=True, timeout=300)
+def test_main_job_short_run(graph_run):
+    out, res = graph_run
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert "messages published / recorded" in res.stdout
     m = json.loads((out / "metrics.json").read_text())

@@ -28,6 +28,7 @@ setup(
             "launch_graph = soft_arm_bringup.main_job:main",
             "soft_arm_bag = soft_arm_bringup.bag.analyze:main",
             "inprocess = soft_arm_bringup.inprocess:main",
+            "replay = soft_arm_bringup.replay:main",
         ],
     },
 )

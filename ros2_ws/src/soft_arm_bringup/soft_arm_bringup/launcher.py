@@ -65,7 +65,8 @@ class Launcher:
     def params_file(self) -> Path:
         params = graph_parameters(self.scenario, self.extra_state_subscribers, self.recording)
         if self.recording:
-            params["soft_arm_recorder"] = {"ros__parameters": {"output": str(self.bag_path)}}
+            params["soft_arm_recorder"] = {"ros__parameters": {
+                "output": str(self.bag_path), "params_file": str(self.out_dir / "graph_params.yaml")}}
         for node, values in self.extra_params.items():
             params.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
         self.out_dir.mkdir(parents=True, exist_ok=True)

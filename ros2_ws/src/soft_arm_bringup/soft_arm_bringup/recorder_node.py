@@ -34,8 +34,16 @@ class RecorderNode(Node):
         self.declare_parameter("topics", ["all"])
         self.declare_parameter("flush_period", 1.0)
         self.declare_parameter("discovery_period", 0.2)
+        # A parameter file to store in the bag's metadata (custom_data "soft_arm.graph_params"), so
+        # that the bag alone says how the graph was configured (replay --regression uses it).
+        self.declare_parameter("params_file", "")
         self.wanted = list(self.get_parameter("topics").value)
         self.bag = BagWriter(self.get_parameter("output").value)
+        pfile = self.get_parameter("params_file").value
+        if pfile:
+            from pathlib import Path
+
+            self.bag.writer.set_custom_data("soft_arm.graph_params", Path(pfile).read_text())
         self.subs = {}
         self.last_stamp = 0
         self._discover()
