@@ -78,7 +78,8 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         for f, mine in (("theta_star", cmd.theta_star), ("theta_star_t", cmd.theta_star_t),
                         ("theta_star_tt", cmd.theta_star_tt)):
             worst[f] = max(worst[f], float(np.abs(mine - a(getattr(rec, f))).max()))
-        worst["k_v"] = max(worst["k_v"], float(np.abs(cmd.result.k_v - np.stack([a(rec.k_v_y), a(rec.k_v_z)], 1)).max()))
+        k_v_rec = np.stack([a(rec.k_v_y), a(rec.k_v_z)], 1)
+        worst["k_v"] = max(worst["k_v"], float(np.abs(cmd.result.k_v - k_v_rec).max()))
         if k in msgs.get("/soft_arm/actuation", {}):
             act = msgs["/soft_arm/actuation"][k]
             m_c = inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t, cmd.theta_star_tt,
@@ -88,7 +89,8 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
             if allocator is not None:
                 al = allocate(allocator, m_c)
                 real = al.m_c
-                worst["pressures"] = max(worst["pressures"], float(np.abs(al.pressures.ravel() - a(act.pressures)).max()))
+                dp = float(np.abs(al.pressures.ravel() - a(act.pressures)).max())
+                worst["pressures"] = max(worst["pressures"], dp)
             worst["m_c"] = max(worst["m_c"], float(np.abs(real - a(act.m_c)).max()))
     return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values())}
 
