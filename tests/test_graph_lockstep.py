@@ -28,7 +28,12 @@ def test_graph_matches_in_process_run(tmp_path, ros_context):
     probe.create_subscription(Actuation, "/soft_arm/actuation", lambda m: actuations.setdefault(m.step, m), 100)
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(probe)
-    launcher = Launcher(sc, tmp_path, extra_state_subscribers=1, echo=False)
+    # The probe is a subscriber of state and actuation: the simulator waits for it on both.
+    from soft_arm_bringup.graph_params import wait_for
+    links = [w.replace("/soft_arm/actuation:1:", "/soft_arm/actuation:2:") for w in wait_for(False, 1)]
+    launcher = Launcher(sc, tmp_path, nodes=("soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop",
+                                             "soft_arm_sim"), extra_state_subscribers=1, echo=False,
+                        extra_params={"soft_arm_sim": {"wait_for": links}})
     launcher.start()
     try:
         t0 = time.monotonic()

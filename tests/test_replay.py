@@ -52,7 +52,7 @@ def test_republish_with_rate_factor(graph_run, ros_context):
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(node)
     proc = subprocess.Popen([sys.executable, "-m", "soft_arm_bringup.replay", str(out / "bag"), "--rate", "2.0",
-                             "--topics", "/soft_arm/state"])
+                             "--topics", "/soft_arm/state", "--wait-for-subscribers", "1"])
     t_end = time.monotonic() + 60
     while proc.poll() is None and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.02)

@@ -72,9 +72,10 @@ def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None =
         reason = launcher.wait(timeout or 120.0 + 10.0 * sc.sim.duration)
         codes = launcher.stop()
         wall = time.monotonic() - t0
-    if reason != "finished":
+    if reason != "finished" and not (reason.startswith("soft_arm_sim exited") and launcher.bag_path.exists()):
         raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'})")
-    m = analyze(launcher.bag_path, out)
+    m = analyze(launcher.bag_path, out)  # also after a blow-up: the bag up to that point is complete
+    m["run_status"] = reason
     published = {}
     for name in ("soft_arm_sim", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop"):
         for topic, n in log_counts(out / "logs" / f"{name}.log", "published counts").items():
@@ -106,6 +107,9 @@ def main(argv=None) -> int:
     except RuntimeError as e:
         print(f"launch_graph: {e}", file=sys.stderr)
         return 3
+    if m["run_status"] != "finished":
+        errors = [e["text"] for e in m["events"] if e["level"] >= 2]
+        print(f"launch_graph: the simulator stopped: {m['run_status']}; {'; '.join(errors)}", file=sys.stderr)
     recorded = m["counts"]
     lost = {t: n - recorded.get(t, 0) for t, n in m["published"].items() if n != recorded.get(t, 0)}
     print("[main] summary")
@@ -118,6 +122,8 @@ def main(argv=None) -> int:
     for k, v in m["figures"].items():
         print(f"  figure {k:<28} {v}")
     print(f"  metrics                             {out / 'metrics.json'}")
+    if m["run_status"] != "finished":
+        return 3
     return 0 if not lost else 4
 
 

@@ -95,7 +95,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
     return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values())}
 
 
-def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool) -> dict:
+def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wait_subscribers: int = 0) -> dict:
     import rclpy
     from rosgraph_msgs.msg import Clock
 
@@ -115,7 +115,13 @@ def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool) -> 
         clock_pub = None
         if clock and not has_clock:
             clock_pub = node.create_publisher(Clock, "/clock", 100)
-        time.sleep(0.5)  # discovery
+        # Discovery: give subscribers the chance to match before the first message goes out.
+        end = time.monotonic() + 10.0
+        every = list(pubs.values()) + ([clock_pub] if clock_pub else [])
+        while wait_subscribers and time.monotonic() < end and any(
+                p.get_subscription_count() < wait_subscribers for p in every):
+            time.sleep(0.02)
+        time.sleep(0.2)
         wall0, t0 = time.monotonic(), None
         for conn, stamp, raw in reader.messages(connections=conns):
             if conn.topic not in pubs:
@@ -142,6 +148,8 @@ def main(argv=None) -> int:
     ap.add_argument("--topics", nargs="*", help="only these topics (default: all)")
     ap.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     ap.add_argument("--regression", action="store_true")
+    ap.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                    help="wait (up to 10 s) until every topic has N subscribers before starting")
     args = ap.parse_args(argv)
     if args.rate <= 0:
         ap.error(f"--rate {args.rate}: must be > 0")
@@ -151,7 +159,7 @@ def main(argv=None) -> int:
             print(f"  {k:<14} max |recomputed - recorded| = {v:.3e}")
         print(f"regression over {r['steps']} steps: {'PASSED (bitwise equal)' if r['passed'] else 'FAILED'}")
         return 0 if r["passed"] else 1
-    sent = republish(args.bag, args.rate, args.topics, not args.no_clock)
+    sent = republish(args.bag, args.rate, args.topics, not args.no_clock, args.wait_for_subscribers)
     print(f"replayed {sum(sent.values())} messages: {sent}")
     return 0
 

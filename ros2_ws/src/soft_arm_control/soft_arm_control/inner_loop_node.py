@@ -110,6 +110,7 @@ class InnerLoopNode(ControllerNode):
         set_time(out.header.stamp, stamp)
         out.header.frame_id = "base"
         out.compute_time = time.perf_counter() - t0
+        self.last_output = out
         self.pub.publish(out)
 
 

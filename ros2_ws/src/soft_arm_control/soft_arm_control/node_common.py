@@ -36,6 +36,7 @@ class ControllerNode(Node):
         self.pub_events = counted(self, SimEvent, "/soft_arm/events", RELIABLE)
         self.rejected = 0
         self.last_stamp = -1
+        self.last_output = None   # the message published for last_stamp
 
     def rod_unchanged(self, overrides: dict) -> str | None:
         if any(k.startswith("rod.") or k == "control_period" for k in overrides):
@@ -50,10 +51,15 @@ class ControllerNode(Node):
         self.pub_events.publish(ev)
 
     def fresh(self, stamp: int, what: str) -> bool:
-        """True for a stamp newer than the last one acted on; stale or duplicate ones are rejected."""
+        """True for a stamp newer than the last one acted on. The same stamp again (the simulator
+        re-offers a state when a command went missing) gets the cached answer republished; older
+        stamps are rejected as stale or out of order."""
+        if stamp == self.last_stamp and self.last_output is not None:
+            self.pub.publish(self.last_output)
+            return False
         if stamp <= self.last_stamp:
-            self.reject(f"{what} stamp {stamp} ns is not newer than the last processed {self.last_stamp} ns "
-                        f"(stale, duplicated or out of order)", stamp)
+            self.reject(f"{what} stamp {stamp} ns is older than the last processed {self.last_stamp} ns "
+                        f"(stale or out of order)", stamp)
             return False
         return True
 

@@ -41,7 +41,6 @@ class OuterLoopNode(ControllerNode):
         self.pub = counted(self, OuterLoopCommand, "/soft_arm/outer_command", RELIABLE)
         self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
         self.create_subscription(Target, "/soft_arm/target", self._on_target, RELIABLE)
-        self._msg = OuterLoopCommand()
         self.get_logger().info(f"outer loop '{self.settings.solver}' for N={self.rod.n_nodes}")
 
     def _settings(self, overrides):
@@ -89,7 +88,8 @@ class OuterLoopNode(ControllerNode):
         (step, state), target = pair
         self.last_stamp = stamp
         cmd = self.stage.step(state, target)
-        self.pub.publish(command_to_msg(self._msg, cmd, self.grid, step, stamp))
+        self.last_output = command_to_msg(OuterLoopCommand(), cmd, self.grid, step, stamp)
+        self.pub.publish(self.last_output)
 
 
 def main(argv=None):

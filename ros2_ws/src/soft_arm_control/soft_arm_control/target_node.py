@@ -51,6 +51,12 @@ class TargetNode(ControllerNode):
 
     def _on_state(self, msg: RodState):
         k = int(msg.step)
+        if k < self.next_step - 1:
+            # A state offered again (the simulator re-offers it when a controller was missing, e.g.
+            # restarted): send its target again for whoever joined since.
+            self.publish_step(k)
+            self.publish_step(k + 1)
+            return
         while self.next_step <= k + 1:  # this step (if not sent yet) and the next one
             self.publish_step(self.next_step)
             self.next_step += 1

@@ -27,6 +27,8 @@ SIM_FIELDS = {
     "mode": "lockstep",        # "lockstep" or "realtime"
     "rate_factor": 1.0,        # realtime mode: sim seconds per wall second
     "duration": 10.0,          # [s] sim time; <= 0 runs until stopped
+    "command_timeout": 2.0,    # [s] wall time without the actuation for the current state
+    "timeout_policy": "pause",  # "pause" (lockstep: wait, re-offering the state), "hold" or "zero"
 }
 
 
@@ -39,6 +41,8 @@ class SimConfig:
     mode: str = "lockstep"
     rate_factor: float = 1.0
     duration: float = 10.0
+    command_timeout: float = 2.0
+    timeout_policy: str = "pause"
     raw: dict = field(default_factory=dict, compare=False)
 
     def __post_init__(self):
@@ -49,6 +53,10 @@ class SimConfig:
             raise ParameterError(f"mode = {self.mode!r}: must be 'lockstep' or 'realtime'")
         if not (isinstance(self.rate_factor, (int, float)) and self.rate_factor > 0):
             raise ParameterError(f"rate_factor = {self.rate_factor!r}: must be > 0")
+        if not (isinstance(self.command_timeout, (int, float)) and self.command_timeout > 0):
+            raise ParameterError(f"command_timeout = {self.command_timeout!r}: must be > 0")
+        if self.timeout_policy not in ("pause", "hold", "zero"):
+            raise ParameterError(f"timeout_policy = {self.timeout_policy!r}: must be 'pause', 'hold' or 'zero'")
         if not (isinstance(self.cfl, (int, float)) and 0 < self.cfl <= 1):
             raise ParameterError(f"cfl = {self.cfl!r}: must be in (0, 1]")
         if self.substeps != "auto":
@@ -101,6 +109,7 @@ def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:
             raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1") from None
     return SimConfig(rod=rod_from_dict(rod), control_period=v["control_period"], substeps=substeps,
                      cfl=v["cfl"], mode=v["mode"], rate_factor=v["rate_factor"], duration=v["duration"],
+                     command_timeout=v["command_timeout"], timeout_policy=v["timeout_policy"],
                      raw={"rod": dict(rod), "sim": dict(sim)})
 
 

@@ -80,6 +80,12 @@ class SimNode(Node):
         self.create_subscription(Actuation, "/soft_arm/actuation", self._on_actuation, RELIABLE)
         self.create_subscription(Target, "/soft_arm/target", self._on_target, 10)
         self._start_timer = self.create_timer(0.05, self._try_start)
+        self.create_timer(0.05, self._watchdog)
+        self.timeouts = 0
+        self._awaiting_since = None   # wall time the current state was offered (lockstep)
+        self._timed_out = False
+        self._held = (None, None)     # last applied (m_c, n_c)
+        self.exit_code = 0
         self._rt_timer = None
         self.get_logger().info(
             f"rod '{self.config.rod.name}' N={self.n}, control_period={self.config.control_period} s, "
@@ -128,7 +134,26 @@ class SimNode(Node):
         if self.config.mode == "realtime":
             self._rt_timer = self.create_timer(self.config.control_period / self.config.rate_factor, self._rt_tick)
 
-    def _publish_state(self):
+    def _watchdog(self):
+        """Missing commands: after command_timeout apply the policy, log it and record an event."""
+        if self._awaiting_since is None or self.finished or self.config.mode != "lockstep":
+            return
+        timeout, policy = self.config.command_timeout, self.config.timeout_policy
+        if time.monotonic() - self._awaiting_since < timeout:
+            return
+        if not self._timed_out:
+            self._timed_out = True
+            self.timeouts += 1
+            text = f"no actuation for step {self.step} within {timeout} s: policy '{policy}'"
+            self.get_logger().warning(text)
+            self._event(SimEvent.WARN, "command_timeout", text)
+        if policy == "pause":
+            # Offer the state again so that a restarted controller can pick the loop up.
+            self._publish_state(republish=True)
+        else:
+            self._advance(*(self._held if policy == "hold" else (None, None)))
+
+    def _publish_state(self, republish: bool = False):
         t_ns = self.step * self.dt_ns
         clock = Clock()
         set_time(clock.clock, t_ns)
@@ -136,6 +161,9 @@ class SimNode(Node):
         msg = state_to_msg(self._state_msg, self.sim.state, self.grid, self.step, t_ns,
                            energy=self.sim.energy()["total"])
         self.pub_state.publish(msg)
+        self._awaiting_since = time.monotonic()
+        if republish:
+            return
         if self.step % max(1, self.get_parameter("marker_every").value) == 0:
             target = None if self._target is None else self._target
             self.pub_markers.publish(rod_markers(msg.header, self.sim.state.p, target))
@@ -155,8 +183,10 @@ class SimNode(Node):
         except BlowUpError as e:
             self._event(SimEvent.ERROR, "blow_up", str(e))
             self.get_logger().error(f"stopping: {e}")
+            self.exit_code = 3
             self._finish()
             return
+        self._held = (m_c, n_c)
         self.step += 1
         self._publish_state()
         if self.config.duration > 0 and self.step * self.dt_ns >= round(self.config.duration * 1e9):
@@ -189,6 +219,10 @@ class SimNode(Node):
                 self._reject(f"Actuation for step {msg.step} (stamp {stamp} ns) does not match the current state "
                              f"step {self.step} (stamp {self.step * self.dt_ns} ns)")
                 return
+            if self._timed_out:
+                self._timed_out = False
+                self._event(SimEvent.INFO, "command_resumed", f"actuation resumed at step {self.step}")
+                self.get_logger().info(f"actuation resumed at step {self.step}")
             self._advance(m_c, n_c)
         else:
             if self._latest is not None and msg.step < self._latest[0]:
@@ -246,7 +280,7 @@ def main(argv=None):
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return node.exit_code
 
 
 if __name__ == "__main__":
