@@ -37,33 +37,31 @@ class InnerLoopNode(ControllerNode):
         super().__init__("soft_arm_inner_loop", **kwargs)
         declare_group(self, "controller.inner", INNER_DEFAULTS)
         declare_group(self, "allocation", ALLOC_DEFAULTS)
-        settings = self._settings({})
         self.grid = Grid(self.rod.length, self.rod.n_nodes)
-        self.inner = InnerLoop(self.rod, settings.inner, self.control_period, settings.midpoint)
-        self.allocator = self._allocator({})
+        self._apply(self._settings({}))
         self.add_on_set_parameters_callback(validating_callback(self._settings, self._apply))
         self.matcher = StampMatcher()
         self.pub = counted(self, Actuation, "/soft_arm/actuation", RELIABLE)
         self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
         self.create_subscription(OuterLoopCommand, "/soft_arm/outer_command", self._on_command, RELIABLE)
 
-    def _allocator(self, overrides):
+    def _settings(self, overrides):
+        """(controller settings, allocator or None); the chamber geometry is validated even when off."""
+        settings = controller_settings({"inner": read_group(self, "controller.inner", INNER_DEFAULTS, overrides)})
         d = read_group(self, "allocation", ALLOC_DEFAULTS, overrides)
-        if not d.pop("enabled"):
-            return None
+        enabled = d.pop("enabled")
         if list(d["boundaries"]) == [-1.0]:
             d.pop("boundaries")
-        return Allocator(geometry_from_section(d, self.rod.length), self.grid)
+        allocator = Allocator(geometry_from_section(d, self.rod.length), self.grid)
+        return settings, allocator if enabled else None
 
-    def _settings(self, overrides):
-        return controller_settings({"inner": read_group(self, "controller.inner", INNER_DEFAULTS, overrides)})
-
-    def _apply(self, settings):
+    def _apply(self, settings_and_allocator):
+        settings, self.allocator = settings_and_allocator
         self.inner = InnerLoop(self.rod, settings.inner, self.control_period, settings.midpoint)
 
     def _on_state(self, msg: RodState):
         stamp = stamp_to_ns(msg.header.stamp)
-        if not self.fresh(stamp, "RodState"):
+        if not self.step_matches(msg, stamp) or not self.fresh(stamp, "RodState"):
             return
         try:
             check_grid(msg, self.grid.s_nodes)

@@ -34,14 +34,19 @@ class ControllerNode(Node):
         if not self.control_period > 0:
             raise ParameterError(f"control_period = {self.control_period!r}: must be > 0")
         self.pub_events = counted(self, SimEvent, "/soft_arm/events", RELIABLE)
+        self.add_on_set_parameters_callback(self._refuse_fixed)
         self.rejected = 0
         self.last_stamp = -1
         self.last_output = None   # the message published for last_stamp
 
-    def rod_unchanged(self, overrides: dict) -> str | None:
-        if any(k.startswith("rod.") or k == "control_period" for k in overrides):
-            return "rod.* and control_period are fixed once the node runs (restart it to change them)"
-        return None
+    def _refuse_fixed(self, params):
+        from rcl_interfaces.msg import SetParametersResult
+
+        fixed = [p.name for p in params if p.name.startswith("rod.") or p.name == "control_period"]
+        if fixed:
+            return SetParametersResult(successful=False, reason=f"{', '.join(fixed)}: fixed once the node runs "
+                                       "(restart the node with the new value)")
+        return SetParametersResult(successful=True)
 
     def reject(self, text: str, stamp_ns: int = 0) -> None:
         self.rejected += 1
@@ -49,6 +54,15 @@ class ControllerNode(Node):
         ev = SimEvent(level=SimEvent.WARN, source=self.get_name(), code="invalid_input", text=text)
         set_time(ev.header.stamp, stamp_ns)
         self.pub_events.publish(ev)
+
+    def step_matches(self, msg, stamp: int) -> bool:
+        """A message's step must be its stamp divided by the control period (the graph's clock)."""
+        dt_ns = round(self.control_period * 1e9)
+        if int(msg.step) * dt_ns != stamp:
+            self.reject(f"{type(msg).__name__}.step = {int(msg.step)} does not match its stamp {stamp} ns "
+                        f"(control_period {self.control_period} s)", stamp)
+            return False
+        return True
 
     def fresh(self, stamp: int, what: str) -> bool:
         """True for a stamp newer than the last one acted on. The same stamp again (the simulator

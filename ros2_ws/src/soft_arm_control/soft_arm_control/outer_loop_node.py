@@ -59,7 +59,7 @@ class OuterLoopNode(ControllerNode):
 
     def _on_state(self, msg: RodState):
         stamp = stamp_to_ns(msg.header.stamp)
-        if not self.fresh(stamp, "RodState"):
+        if not self.step_matches(msg, stamp) or not self.fresh(stamp, "RodState"):
             return
         try:
             check_grid(msg, self.grid.s_nodes)

@@ -13,6 +13,7 @@ import sys
 from soft_arm_msgs.msg import RodState, Target
 from soft_arm_sim.counting import counted
 from soft_arm_sim.grid import Grid
+from soft_arm_sim.ros_convert import stamp_to_ns
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 
 from .node_common import RELIABLE, ControllerNode, spin
@@ -51,6 +52,11 @@ class TargetNode(ControllerNode):
 
     def _on_state(self, msg: RodState):
         k = int(msg.step)
+        if not self.step_matches(msg, stamp_to_ns(msg.header.stamp)):
+            return
+        if k > self.next_step + 1:
+            # The run jumped ahead (e.g. this node restarted mid-run): serve the present, not the past.
+            self.next_step = k
         if k < self.next_step - 1:
             # A state offered again (the simulator re-offers it when a controller was missing, e.g.
             # restarted): send its target again for whoever joined since.

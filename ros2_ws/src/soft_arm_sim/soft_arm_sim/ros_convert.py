@@ -45,7 +45,7 @@ def array(msg, field: str, length: int, allow_empty: bool = False) -> np.ndarray
     bad = ~np.isfinite(a)
     if bad.any():
         i = int(np.argmax(bad))
-        raise InputError(f"{type(msg).__name__}.{field}[{i}] = {a[i]!r}: must be finite")
+        raise InputError(f"{type(msg).__name__}.{field}[{i}] = {float(a[i])!r}: must be finite")
     return a
 
 
