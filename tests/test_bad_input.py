@@ -93,7 +93,7 @@ def test_bad_inputs_are_named_and_survived(ros_context):
         for topic, msg, expected in cases:
             n_events = len(g.events)
             g.pubs[topic].publish(msg)
-            g.spin(5, until=lambda n_events=n_events: any(expected in e.text for e in g.events[n_events:]))
+            g.spin(5, until=lambda n=n_events, x=expected: any(x in e.text for e in g.events[n:]))
             texts = [e.text for e in g.events[n_events:]]
             print(f"\n{topic}: {texts[:1]}")
             assert any(expected in t for t in texts), (expected, texts)
