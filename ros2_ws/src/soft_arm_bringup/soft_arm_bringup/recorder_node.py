@@ -91,13 +91,19 @@ def _type_class(msgtype: str):
 
 
 def main(argv=None):
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    from soft_arm_sim.executors import init, make_executor, spin_until_stopped
+
+    init(argv if argv is not None else sys.argv)
     node = RecorderNode()
+    executor = make_executor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
+        spin_until_stopped(executor)
+        # Stopped by a signal between callbacks: take what is already queued, then close the bag.
+        for _ in range(200):
+            executor.spin_once(timeout_sec=0.0)
     finally:
+        executor.shutdown()
         node.close()
         node.destroy_node()
         rclpy.try_shutdown()

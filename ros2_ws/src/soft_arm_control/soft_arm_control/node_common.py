@@ -10,7 +10,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from soft_arm_msgs.msg import SimEvent
 from soft_arm_sim.config import ROD_FIELDS, rod_from_dict
 from soft_arm_sim.counting import counted, report
-from soft_arm_sim.executors import make_executor
+from soft_arm_sim.executors import init, make_executor, spin_until_stopped
 from soft_arm_sim.params import ParameterError
 from soft_arm_sim.ros_convert import set_time
 from soft_arm_sim.ros_params import declare_group, read_group
@@ -79,7 +79,7 @@ class ControllerNode(Node):
 
 
 def spin(node_factory, argv=None) -> int:
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    init(argv if argv is not None else sys.argv)
     try:
         node = node_factory()
     except ParameterError as e:
@@ -89,9 +89,7 @@ def spin(node_factory, argv=None) -> int:
     executor = make_executor()
     executor.add_node(node)
     try:
-        executor.spin()
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
+        spin_until_stopped(executor)
     finally:
         report(node)
         executor.shutdown()

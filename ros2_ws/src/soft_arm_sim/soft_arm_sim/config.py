@@ -27,7 +27,7 @@ SIM_FIELDS = {
     "mode": "lockstep",        # "lockstep" or "realtime"
     "rate_factor": 1.0,        # realtime mode: sim seconds per wall second
     "duration": 10.0,          # [s] sim time; <= 0 runs until stopped
-    "command_timeout": 2.0,    # [s] wall time without the actuation for the current state
+    "command_timeout": 5.0,    # [s] wall time without the actuation for the current state
     "timeout_policy": "pause",  # "pause" (lockstep: wait, re-offering the state), "hold" or "zero"
 }
 
@@ -41,7 +41,7 @@ class SimConfig:
     mode: str = "lockstep"
     rate_factor: float = 1.0
     duration: float = 10.0
-    command_timeout: float = 2.0
+    command_timeout: float = 5.0
     timeout_policy: str = "pause"
     raw: dict = field(default_factory=dict, compare=False)
 

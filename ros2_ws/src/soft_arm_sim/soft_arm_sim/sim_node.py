@@ -259,22 +259,20 @@ class SimNode(Node):
 
 
 def main(argv=None):
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    from .executors import init, make_executor, spin_until_stopped
+
+    init(argv if argv is not None else sys.argv)
     try:
         node = SimNode()
     except ParameterError as e:
         print(f"soft_arm_sim: invalid parameters: {e}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    from .executors import make_executor
-
     executor = make_executor()
     executor.add_node(node)
     try:
-        executor.spin_until_future_complete(node.done)
-        time.sleep(0.5)  # let DDS deliver the last messages before the participant goes
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
+        if spin_until_stopped(executor, node.done) == "done":
+            time.sleep(0.5)  # let DDS deliver the last messages before the participant goes
     finally:
         report(node)
         executor.shutdown()

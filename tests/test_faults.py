@@ -1,0 +1,182 @@
+"""Faults with real processes: a controller killed mid-run (and restarted), a numerical blow-up,
+SIGINT on the launcher, and two concurrent runs on one machine."""
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
+LAUNCH = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+
+
+def _events(bag):
+    from soft_arm_bringup.bag.read import read_bag
+    return [(code, text) for _, _, _, code, text in read_bag(bag).events]
+
+
+def _wait_running(launcher, timeout=60.0):
+    """Until the simulator has logged progress (the run is under way)."""
+    log = launcher.out_dir / "logs" / "soft_arm_sim.log"
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if log.exists() and "real-time factor" in log.read_text():
+            return
+        time.sleep(0.05)
+    raise AssertionError("the run did not start")
+
+
+def test_killed_outer_loop_pauses_the_run_and_a_restart_resumes_it(tmp_path):
+    from soft_arm_bringup.launcher import EXECUTABLES, Launcher, executable
+    from soft_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 8.0, "sim.command_timeout": 0.5,
+                                                      "sim.timeout_policy": "pause"})
+    launcher = Launcher(sc, tmp_path / "run", echo=False)
+    launcher.start()
+    try:
+        _wait_running(launcher)
+        outer = next(p for p in launcher.procs if p.name == "soft_arm_outer_loop")
+        outer.popen.send_signal(signal.SIGKILL)
+        outer.popen.wait()
+        time.sleep(2.0)  # the simulator waits; its watchdog fires and re-offers the state
+        exe = executable(*EXECUTABLES["soft_arm_outer_loop"])
+        restarted = subprocess.Popen([str(exe), "--ros-args", "--params-file",
+                                      str(launcher.out_dir / "graph_params.yaml")],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        launcher.procs.remove(outer)
+        from soft_arm_bringup.launcher import Proc
+        launcher.procs.append(Proc("soft_arm_outer_loop", restarted))
+        reason = launcher.wait(timeout=60)
+    finally:
+        launcher.stop()
+    assert reason == "finished"
+    codes = [c for c, _ in _events(launcher.bag_path)]
+    print(f"\nevents in the bag: {codes}")
+    assert "command_timeout" in codes and "command_resumed" in codes and codes[-1] == "end_of_run"
+    from soft_arm_bringup.bag.read import read_bag
+    d = read_bag(launcher.bag_path)
+    assert len(d.t) == 1601  # every step of the 8 s run is there once (re-offers share their step)
+
+
+def test_zero_policy_keeps_the_simulation_running_without_the_inner_loop(tmp_path):
+    from soft_arm_bringup.launcher import Launcher
+    from soft_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 6.0, "sim.command_timeout": 0.02,
+                                                      "sim.timeout_policy": "zero"})
+    launcher = Launcher(sc, tmp_path / "run", echo=False)
+    launcher.start()
+    try:
+        _wait_running(launcher)
+        inner = next(p for p in launcher.procs if p.name == "soft_arm_inner_loop")
+        inner.popen.send_signal(signal.SIGKILL)
+        inner.popen.wait()
+        launcher.procs.remove(inner)
+        reason = launcher.wait(timeout=600)
+    finally:
+        launcher.stop()
+    assert reason == "finished"
+    codes = [c for c, _ in _events(launcher.bag_path)]
+    assert codes.count("command_timeout") >= 1 and codes[-1] == "end_of_run"
+
+
+def test_blow_up_stops_the_simulator_with_a_clear_message_and_a_closed_bag(tmp_path, ros_context):
+    """A controller that commands absurd (finite) moments: the rod blows up; the simulator stops with
+    exit code 3 and says why; the bag up to that point is complete and closed."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from soft_arm_bringup.launcher import Launcher
+    from soft_arm_msgs.msg import Actuation, RodState
+    from soft_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 100.0})
+    launcher = Launcher(sc, tmp_path / "run", nodes=("soft_arm_recorder", "soft_arm_sim"), echo=False,
+                        extra_params={"soft_arm_sim": {"wait_for": ["/soft_arm/state:2:1", "/soft_arm/actuation:2:1",
+                                                                    "/clock:1:1", "/soft_arm/events:1:1",
+                                                                    "/soft_arm/markers:1:1"]}})
+    node = rclpy.create_node("wild_controller", context=ros_context)
+    pub = node.create_publisher(Actuation, "/soft_arm/actuation", 100)
+
+    def answer(msg):
+        out = Actuation(step=msg.step, m_c=[1e4 * (-1) ** i for i in range(10)])
+        out.header.stamp = msg.header.stamp
+        pub.publish(out)
+    node.create_subscription(RodState, "/soft_arm/state", answer, 100)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    launcher.start()
+    try:
+        end = time.monotonic() + 120
+        reason = "timeout"
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.02)
+            sim = next(p for p in launcher.procs if p.name == "soft_arm_sim")
+            if sim.popen.poll() is not None:
+                reason = sim.popen.returncode
+                break
+    finally:
+        codes = launcher.stop()
+        ex.shutdown()
+        node.destroy_node()
+    assert reason == 3 and codes["soft_arm_recorder"] == 0
+    log = (launcher.out_dir / "logs" / "soft_arm_sim.log").read_text()
+    assert "stopping:" in log and ("non-finite state" in log or "element stretch" in log)
+    assert (launcher.bag_path / "metadata.yaml").exists()
+    ev = _events(launcher.bag_path)
+    assert ev[-1][0] == "blow_up"
+    print(f"\nblow-up event in the bag: {ev[-1][1]}")
+
+
+def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "60", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    t0 = time.monotonic()
+    log = out / "logs" / "soft_arm_sim.log"
+    while time.monotonic() - t0 < 60 and not (log.exists() and "real-time factor" in log.read_text()):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    assert not [line for line in ps.splitlines() if str(out) in line]  # no orphaned node
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    n_states = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert n_states["/soft_arm/state"] > 50
+    from soft_arm_bringup.bag.read import read_bag
+    from soft_arm_bringup.main_job import log_counts
+    d = read_bag(out / "bag")
+    assert len(d.t) == n_states["/soft_arm/state"]  # the summary agrees with what is in the file
+    published = log_counts(out / "logs" / "soft_arm_sim.log", "published counts")
+    print(f"\nSIGINT: sim published {published}, bag holds {n_states}")
+    for topic in ("/soft_arm/state", "/clock"):
+        assert n_states[topic] == published[topic], topic  # complete: nothing published was lost
+
+
+def test_two_concurrent_runs_do_not_cross_talk(tmp_path):
+    runs = [tmp_path / "a", tmp_path / "b"]
+    env = dict(os.environ)
+    procs = [subprocess.Popen([str(LAUNCH), name, "--duration", "1.0", "--out", str(out)], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True, env=env)
+             for name, out in zip(("paper_damped", "sweep"), runs, strict=True)]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    for p, text in zip(procs, outs, strict=True):
+        assert p.returncode == 0, text[-3000:]
+    domains = [json.loads((r / "metrics.json").read_text()) for r in runs]
+    for m in domains:
+        # Complete bags: every published message recorded (a loaded machine may add a re-offered state).
+        assert m["steps"] == 201 and m["counts"] == {t: m["published"][t] for t in m["counts"]}
+    # Different targets went into different bags: no cross-talk.
+    from soft_arm_bringup.bag.read import read_bag
+    a, b = read_bag(runs[0] / "bag"), read_bag(runs[1] / "bag")
+    assert abs(a.p_star[0] - b.p_star[0]).max() > 1e-3
+    ids = {line.split("ROS_DOMAIN_ID=")[1].split(",")[0] for line in outs for line in line.splitlines()
+           if "ROS_DOMAIN_ID=" in line}
+    assert len(ids) == 2
+
