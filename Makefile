@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 ENV := scripts/with_env.sh
 
-.PHONY: setup run test lint bench clean
+.PHONY: setup run test lint bench bench-env clean
 
 setup:            ## venv + pinned wheels + colcon build (idempotent, quick when nothing changed)
 	@bash scripts/setup.sh
@@ -17,8 +17,13 @@ test: setup       ## the test suite (what .ci/run runs); "no tests collected" (p
 lint: setup
 	@$(ENV) ruff check .
 
-bench: setup      ## benchmarks -> bench/results.json and bench/results.md
+bench: setup bench-env  ## benchmarks -> bench/results.json and bench/results.md
 	@$(ENV) python -m bench.run $(ARGS)
+
+bench-env:        ## PyElastica in a venv of its own (.venv-bench), for the side-by-side benchmark only
+	@test -x .venv-bench/bin/python || python3 -m venv .venv-bench
+	@.venv-bench/bin/python -c "import elastica" 2>/dev/null || \
+	  .venv-bench/bin/pip install --quiet --disable-pip-version-check -r requirements/bench.txt
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

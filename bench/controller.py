@@ -76,3 +76,33 @@ def run(repeats: int = 5) -> None:
     save("Closed loop in process (paper setup, N = 11, 10 s)", [{"case": "paper_damped.yaml", "rtf": r}],
          [("case", "scenario"), ("rtf", "real-time factor, median (min-max)")],
          notes=f"Simulator + outer loop + filter + inner loop in one process, {repeats} runs.")
+
+
+def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:
+    """Closed-loop error at 10 s with each solver in the loop (paper_damped at N nodes)."""
+    rows = []
+    for n in nodes:
+        errs = {}
+        for solver in ("sweep", "least_squares_baseline"):
+            sc = load_scenario(CONFIG / "paper_damped.yaml", {"rod.n_nodes": n, "sim.duration": duration})
+            sc.sections["controller"]["outer"]["solver"] = solver
+            log = run_closed_loop(sc)
+            s = log.summary()
+            errs[solver] = s["p_err_final"]
+            rows.append({"N": n, "solver": solver, "p_err_0": s["p_err_0"], "p_err_10s": s["p_err_final"],
+                         "ratio": s["p_err_ratio"], "residual_median": s["residual_median"],
+                         "solve_median_ms": 1e3 * s["solve_time_median"], "wall_s": log.wall_time})
+            print(f"  closed loop N={n:3d} {solver:24s} ||p~||(10 s) = {s['p_err_final']:.3e}, "
+                  f"wall {log.wall_time:.1f} s", flush=True)
+        for row in rows[-2:]:
+            row["error_ratio_vs_ours"] = row["p_err_10s"] / errs["sweep"]
+    return rows
+
+
+def run_closed_loop_comparison(repeats: int = 1) -> None:
+    rows = closed_loop_rows()
+    save("Outer loop in the closed loop: error at 10 s, ours vs baseline", rows, [
+        ("N", "N"), ("solver", "solver"), ("p_err_0", "‖p~‖(0)"), ("p_err_10s", "‖p~‖(10 s)"),
+        ("error_ratio_vs_ours", "‖p~‖(10 s) / ours"), ("residual_median", "residual median"),
+        ("solve_median_ms", "solve median [ms]"), ("wall_s", "wall for 10 s [s]")],
+        notes="paper_damped.yaml at N nodes, 10 s; baseline = least_squares with max_nfev = 30 (the paper's method).")

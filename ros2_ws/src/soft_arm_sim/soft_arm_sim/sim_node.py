@@ -191,7 +191,9 @@ class SimNode(Node):
         self._publish_state()
         if self.config.duration > 0 and self.step * self.dt_ns >= round(self.config.duration * 1e9):
             self._event(SimEvent.INFO, "end_of_run", f"reached duration {self.config.duration} s at step {self.step}")
-            self.get_logger().info(f"run complete: {self.step} steps, t = {self.step * self.config.control_period} s")
+            t = self.step * self.config.control_period
+            rtf = t / max(time.monotonic() - self._wall0, 1e-9)
+            self.get_logger().info(f"run complete: {self.step} steps, t = {t:g} s, real-time factor {rtf:.2f}")
             self._finish()
 
     def _finish(self):

@@ -1,0 +1,122 @@
+"""The closed loop through the node graph (separate processes over DDS, lockstep): real-time
+factor, DDS latency per hop, and the recorder's throughput and CPU share.
+
+A probe process-local subscriber stamps the wall-clock arrival of every state, outer command and
+actuation; per step k the hops are state(k) -> command(k) -> actuation(k) -> state(k+1). The probe
+itself is one more subscriber on each topic.
+"""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import domain_coordinator
+import numpy as np
+from soft_arm_sim.scenario import load_scenario
+
+from .common import CONFIG, save
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from soft_arm_bringup.graph_params import wait_for
+    from soft_arm_bringup.launcher import Launcher
+    from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
+
+    sc = load_scenario(scenario, overrides)
+    n_steps = round(sc.sim.duration / sc.sim.control_period)
+    arrivals = {"state": {}, "cmd": {}, "act": {}}
+    with domain_coordinator.domain_id() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        links = wait_for(True, 1 if probe else 0)
+        if probe:
+            links = [w.replace("/soft_arm/outer_command:2:", "/soft_arm/outer_command:3:")
+                      .replace("/soft_arm/actuation:2:", "/soft_arm/actuation:3:") for w in links]
+        launcher = Launcher(sc, out, env=env, echo=False, extra_params={"soft_arm_sim": {"wait_for": links}})
+        ctx = rclpy.context.Context()
+        rclpy.init(context=ctx, domain_id=domain)
+        node = rclpy.create_node("latency_probe", context=ctx)
+        if probe:
+            for key, typ, topic in (("state", RodState, "/soft_arm/state"), ("cmd", OuterLoopCommand,
+                                    "/soft_arm/outer_command"), ("act", Actuation, "/soft_arm/actuation")):
+                node.create_subscription(typ, topic, lambda m, k=key: arrivals[k].setdefault(m.step,
+                                                                                          time.perf_counter()), 1000)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        launcher.start()
+        t0 = time.monotonic()
+        rec = next(p for p in launcher.procs if p.name == "soft_arm_recorder")
+        rec_cpu = 0.0
+        while time.monotonic() - t0 < 1200:
+            ex.spin_once(timeout_sec=0.01)
+            if any(p.popen.poll() is not None for p in launcher.procs):
+                break
+            try:
+                rec_cpu = cpu_seconds(rec.popen.pid)
+            except (OSError, IndexError):
+                pass
+        launcher.stop()
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+    import re
+    log = (out / "logs" / "soft_arm_sim.log").read_text()
+    rtf = float(re.findall(r"real-time factor ([0-9.]+)", log)[-1])
+    wall = n_steps * sc.sim.control_period / rtf
+    hops = {}
+    if probe:
+        ks = [k for k in range(n_steps) if all(k in arrivals[x] for x in ("state", "cmd", "act"))
+              and (k + 1) in arrivals["state"]]
+        hops = {"state -> outer command": np.array([arrivals["cmd"][k] - arrivals["state"][k] for k in ks]),
+                "outer command -> actuation": np.array([arrivals["act"][k] - arrivals["cmd"][k] for k in ks]),
+                "actuation -> next state": np.array([arrivals["state"][k + 1] - arrivals["act"][k] for k in ks])}
+    bag = out / "bag"
+    size = sum(f.stat().st_size for f in bag.iterdir())
+    from soft_arm_bringup.bag.read import read_bag
+    msgs = sum(read_bag(bag).counts.values())
+    return {"rtf": rtf, "hops": hops, "bag_bytes": size, "messages": msgs, "wall": wall, "recorder_cpu": rec_cpu,
+            "sim_seconds": sc.sim.duration}
+
+
+def run(repeats: int = 3) -> None:
+    import tempfile
+    rows, hop_rows, bag_rows = [], [], []
+    for label, scen, ov in (("paper setup (N = 11)", "paper_damped.yaml", {"sim.duration": 10.0}),
+                            ("silicone, N = 51", "silicone.yaml", {"sim.duration": 2.0})):
+        rtfs, results = [], []
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory() as d:
+                r = graph_run(CONFIG / scen, ov, Path(d) / "run", probe=False)
+            rtfs.append(r["rtf"])
+            results.append(r)
+        rtfs.sort()
+        rows.append({"case": label, "rtf": {"median": rtfs[len(rtfs) // 2], "min": rtfs[0], "max": rtfs[-1],
+                                            "n": repeats}})
+        print(f"  graph {label}: real-time factor {rtfs}", flush=True)
+        r = results[len(results) // 2]
+        bag_rows.append({"case": label, "bag_mb_per_sim_s": r["bag_bytes"] / 1e6 / r["sim_seconds"],
+                         "msgs_per_s": r["messages"] / r["wall"], "mb_per_s": r["bag_bytes"] / 1e6 / r["wall"],
+                         "recorder_cpu_share": r["recorder_cpu"] / r["wall"]})
+    with tempfile.TemporaryDirectory() as d:
+        r = graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run", probe=True)
+    for hop, x in r["hops"].items():
+        hop_rows.append({"hop": hop, "median_ms": 1e3 * float(np.median(x)),
+                         "p99_ms": 1e3 * float(np.percentile(x, 99)), "samples": int(x.size)})
+        print(f"  hop {hop}: median {1e3 * np.median(x):.3f} ms, p99 {1e3 * np.percentile(x, 99):.3f} ms")
+    save("Closed loop through the node graph (lockstep, 5 processes incl. recorder)", rows,
+         [("case", "case"), ("rtf", "real-time factor, median (min-max)")],
+         notes=f"{repeats} runs each; paper setup 10 s, silicone 2 s of sim time.")
+    save("DDS latency per hop (paper setup, 2000 steps)", hop_rows,
+         [("hop", "hop"), ("median_ms", "median [ms]"), ("p99_ms", "p99 [ms]"), ("samples", "steps")],
+         notes="Wall-clock arrival at a probe subscriber; each hop includes the receiving node's compute.")
+    save("Bags: size and recorder throughput", bag_rows,
+         [("case", "case"), ("bag_mb_per_sim_s", "bag MB per sim second"), ("msgs_per_s", "messages/s"),
+          ("mb_per_s", "MB/s"), ("recorder_cpu_share", "recorder CPU share (of one core)")],
+         notes="Throughput is what the recorder sustained in the lockstep run (the graph sets the pace).")
