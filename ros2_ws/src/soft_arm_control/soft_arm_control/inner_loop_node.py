@@ -14,7 +14,7 @@ import numpy as np
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 from soft_arm_sim.counting import counted
 from soft_arm_sim.grid import Grid
-from soft_arm_sim.ros_convert import InputError, f64, msg_to_state, set_time, stamp_to_ns
+from soft_arm_sim.ros_convert import f64, msg_to_state, set_time
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 
 from .allocation import ALLOCATION_FIELDS, Allocator, allocate, geometry_from_section
@@ -22,7 +22,7 @@ from .gains import InnerLoopGains
 from .inner_loop import InnerLoop
 from .matching import StampMatcher
 from .node_common import RELIABLE, ControllerNode, dataclass_defaults, spin
-from .ros_convert import check_grid, msg_to_command_arrays
+from .ros_convert import msg_to_command_arrays
 from .setup_from_scenario import controller_settings
 
 INNER_DEFAULTS = {**dataclass_defaults(InnerLoopGains), "midpoint": True}
@@ -60,36 +60,14 @@ class InnerLoopNode(ControllerNode):
         self.inner = InnerLoop(self.rod, settings.inner, self.control_period, settings.midpoint)
 
     def _on_state(self, msg: RodState):
-        stamp = stamp_to_ns(msg.header.stamp)
-        if not self.step_matches(msg, stamp) or not self.fresh(stamp, "RodState"):
-            return
-        try:
-            check_grid(msg, self.grid.s_nodes)
-            state = msg_to_state(msg, self.rod.n_nodes)
-        except InputError as e:
-            self.reject(str(e), stamp)
-            return
-        self.matcher.put_left(stamp, (msg.step, state))
-        self._try(stamp)
+        self.on_pair_input(msg, "left", lambda m: (m.step, msg_to_state(m, self.rod.n_nodes)))
 
     def _on_command(self, msg: OuterLoopCommand):
-        stamp = stamp_to_ns(msg.header.stamp)
-        try:
-            check_grid(msg, self.grid.s_nodes)
-            arrays = msg_to_command_arrays(msg, self.rod.n_nodes)
-        except InputError as e:
-            self.reject(str(e), stamp)
-            return
-        self.matcher.put_right(stamp, arrays)
-        self._try(stamp)
+        self.on_pair_input(msg, "right", lambda m: msg_to_command_arrays(m, self.rod.n_nodes))
 
-    def _try(self, stamp):
-        pair = self.matcher.pop_pair(stamp)
-        if pair is None:
-            return
+    def on_pair(self, stamp: int, step_state, command):
+        (step, st), (th, th_t, th_tt) = step_state, command
         t0 = time.perf_counter()
-        (step, st), (th, th_t, th_tt) = pair
-        self.last_stamp = stamp
         m_c = self.inner.m_c(st.p, st.theta, st.omega, th, th_t, th_tt, v=st.v)
         out = Actuation(step=step, s_m=f64(self.grid.s_hinges), m_c_design=f64(m_c), m_c=f64(m_c),
                         n_segments=0, n_chambers=0, status=Actuation.STATUS_OK)

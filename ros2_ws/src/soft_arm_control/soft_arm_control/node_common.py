@@ -12,8 +12,10 @@ from soft_arm_sim.config import ROD_FIELDS, rod_from_dict
 from soft_arm_sim.counting import counted, report
 from soft_arm_sim.executors import init, make_executor, spin_until_stopped
 from soft_arm_sim.params import ParameterError
-from soft_arm_sim.ros_convert import set_time
+from soft_arm_sim.ros_convert import InputError, set_time, stamp_to_ns
 from soft_arm_sim.ros_params import declare_group, read_group
+
+from .ros_convert import check_grid
 
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -63,6 +65,27 @@ class ControllerNode(Node):
                         f"(control_period {self.control_period} s)", stamp)
             return False
         return True
+
+    def on_pair_input(self, msg, side: str, convert) -> None:
+        """Validate one input of a stamp-paired node and hand it to self.matcher; `convert(msg)` turns
+        the message into core arrays (raising InputError). States must also be fresh (see fresh())."""
+        stamp = stamp_to_ns(msg.header.stamp)
+        if side == "left" and (not self.step_matches(msg, stamp) or not self.fresh(stamp, type(msg).__name__)):
+            return
+        try:
+            check_grid(msg, self.grid.s_nodes)
+            item = convert(msg)
+        except InputError as e:
+            self.reject(str(e), stamp)
+            return
+        (self.matcher.put_left if side == "left" else self.matcher.put_right)(stamp, item)
+        pair = self.matcher.pop_pair(stamp)
+        if pair is not None:
+            self.last_stamp = stamp
+            self.on_pair(stamp, *pair)
+
+    def on_pair(self, stamp: int, left, right) -> None:
+        raise NotImplementedError
 
     def fresh(self, stamp: int, what: str) -> bool:
         """True for a stamp newer than the last one acted on. The same stamp again (the simulator

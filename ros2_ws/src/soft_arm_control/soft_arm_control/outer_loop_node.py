@@ -13,14 +13,14 @@ import sys
 from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
 from soft_arm_sim.counting import counted
 from soft_arm_sim.grid import Grid
-from soft_arm_sim.ros_convert import InputError, msg_to_state, stamp_to_ns
+from soft_arm_sim.ros_convert import msg_to_state
 from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 
 from .controller import OuterStage
 from .gains import FilterParams, OuterLoopGains
 from .matching import StampMatcher
 from .node_common import RELIABLE, ControllerNode, dataclass_defaults, spin
-from .ros_convert import check_grid, command_to_msg, msg_to_target
+from .ros_convert import command_to_msg, msg_to_target
 from .setup_from_scenario import controller_settings
 
 OUTER_DEFAULTS = {**dataclass_defaults(OuterLoopGains), "solver": "sweep", "baseline_max_nfev": 30}
@@ -58,35 +58,13 @@ class OuterLoopNode(ControllerNode):
         return reason
 
     def _on_state(self, msg: RodState):
-        stamp = stamp_to_ns(msg.header.stamp)
-        if not self.step_matches(msg, stamp) or not self.fresh(stamp, "RodState"):
-            return
-        try:
-            check_grid(msg, self.grid.s_nodes)
-            state = msg_to_state(msg, self.rod.n_nodes)
-        except InputError as e:
-            self.reject(str(e), stamp)
-            return
-        self.matcher.put_left(stamp, (msg.step, state))
-        self._try(stamp)
+        self.on_pair_input(msg, "left", lambda m: (m.step, msg_to_state(m, self.rod.n_nodes)))
 
     def _on_target(self, msg: Target):
-        stamp = stamp_to_ns(msg.header.stamp)
-        try:
-            check_grid(msg, self.grid.s_nodes)
-            target = msg_to_target(msg, self.rod.n_nodes)
-        except InputError as e:
-            self.reject(str(e), stamp)
-            return
-        self.matcher.put_right(stamp, target)
-        self._try(stamp)
+        self.on_pair_input(msg, "right", lambda m: msg_to_target(m, self.rod.n_nodes))
 
-    def _try(self, stamp: int):
-        pair = self.matcher.pop_pair(stamp)
-        if pair is None:
-            return
-        (step, state), target = pair
-        self.last_stamp = stamp
+    def on_pair(self, stamp: int, step_state, target):
+        step, state = step_state
         cmd = self.stage.step(state, target)
         self.last_output = command_to_msg(OuterLoopCommand(), cmd, self.grid, step, stamp)
         self.pub.publish(self.last_output)
