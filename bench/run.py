@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import argparse
 
-from . import controller, graph, sim_core, vs_pyelastica
+from . import allocation, controller, graph, sim_core, vs_pyelastica
 
 SECTIONS = {"sim": sim_core.run, "controller": controller.run, "closed_loop": controller.run_closed_loop_comparison,
-            "graph": graph.run, "pyelastica": vs_pyelastica.run}
+            "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run}
 
 
 def main(argv=None) -> int:

@@ -87,3 +87,47 @@ def test_invalid_parameters_are_rejected_when_set(ros_context):
     res = node.set_parameters([Parameter("sim.rate_factor", value=2.0)])[0]
     assert res.successful
     node.destroy_node()
+
+
+def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_context):
+    """Wall-timer mode at 10x real time with a controller that answers only every other state:
+    the node advances on its own clock, holds the last command (zero-order hold) and counts
+    every period whose command is older than the state as stale."""
+    import time
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from soft_arm_msgs.msg import Actuation, RodState
+    from soft_arm_sim.sim_node import SimNode
+
+    sim = SimNode(context=ros_context, parameter_overrides=[
+        Parameter("sim.mode", value="realtime"), Parameter("sim.rate_factor", value=10.0),
+        Parameter("sim.duration", value=1.0)])
+    ctl = rclpy.create_node("half_controller", context=ros_context)
+    pub = ctl.create_publisher(Actuation, "/soft_arm/actuation", 100)
+    seen = []
+
+    def on_state(msg):
+        seen.append(msg.step)
+        if msg.step % 2 == 0:
+            out = Actuation(step=msg.step, m_c=np.full(10, 0.1))
+            out.header.stamp = msg.header.stamp
+            pub.publish(out)
+    ctl.create_subscription(RodState, "/soft_arm/state", on_state, 100)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(sim)
+    ex.add_node(ctl)
+    t0 = time.monotonic()
+    while not sim.finished and time.monotonic() - t0 < 30:
+        ex.spin_once(timeout_sec=0.005)
+    wall = time.monotonic() - t0
+    stale, steps = sim.stale_commands, sim.step
+    tip_y = sim.sim.state.p[-1, 0]
+    ex.shutdown()
+    sim.destroy_node()
+    ctl.destroy_node()
+    assert steps == 200
+    print(f"\nrealtime x10: 1 s sim in {wall:.2f} s wall, {stale} stale periods of 200")
+    assert 0.08 < wall < 3.0  # paced by the wall timer, not by the controller
+    assert 80 <= stale <= 120  # every other command missing: held, and counted
+    assert tip_y < -1e-4  # the held m_c > 0 bent the rod towards -y

@@ -11,7 +11,8 @@ Modes
   lockstep (default): state k is published; the node advances only when the actuation stamped
     with state k's stamp arrives. Deterministic, as fast as the graph allows.
   realtime: a wall timer at control_period / rate_factor with a zero-order hold on the latest
-    actuation; commands for an older state are counted as stale.
+    actuation; a period whose newest command answers a state older than the previous one is
+    counted as stale.
 """
 from __future__ import annotations
 
@@ -239,7 +240,9 @@ class SimNode(Node):
             m_c = n_c = None
         else:
             k, m_c, n_c = self._latest
-            if k != self.step:
+            # A command answers the state one period back at best (it is computed after that state
+            # went out); anything older means the controller missed a period.
+            if k < self.step - 1:
                 self.stale_commands += 1
         self._advance(m_c, n_c)
 
