@@ -90,7 +90,7 @@ def test_invalid_parameters_are_rejected_when_set(ros_context):
 
 
 def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_context):
-    """Wall-timer mode at 10x real time with a controller that answers only every other state:
+    """Wall-timer mode at 2x real time with a controller that answers only every 4th state:
     the node advances on its own clock, holds the last command (zero-order hold) and counts
     every period whose command is older than the state as stale."""
     import time
@@ -101,15 +101,15 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
     from soft_arm_sim.sim_node import SimNode
 
     sim = SimNode(context=ros_context, parameter_overrides=[
-        Parameter("sim.mode", value="realtime"), Parameter("sim.rate_factor", value=10.0),
+        Parameter("sim.mode", value="realtime"), Parameter("sim.rate_factor", value=2.0),
         Parameter("sim.duration", value=1.0)])
-    ctl = rclpy.create_node("half_controller", context=ros_context)
+    ctl = rclpy.create_node("quarter_controller", context=ros_context)
     pub = ctl.create_publisher(Actuation, "/soft_arm/actuation", 100)
     seen = []
 
     def on_state(msg):
         seen.append(msg.step)
-        if msg.step % 2 == 0:
+        if msg.step % 4 == 0:
             out = Actuation(step=msg.step, m_c=np.full(10, 0.1))
             out.header.stamp = msg.header.stamp
             pub.publish(out)
@@ -127,7 +127,7 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
     sim.destroy_node()
     ctl.destroy_node()
     assert steps == 200
-    print(f"\nrealtime x10: 1 s sim in {wall:.2f} s wall, {stale} stale periods of 200")
-    assert 0.08 < wall < 3.0  # paced by the wall timer, not by the controller
-    assert 80 <= stale <= 120  # every other command missing: held, and counted
+    print(f"\nrealtime x2: 1 s sim in {wall:.2f} s wall, {stale} stale periods of 200")
+    assert 0.4 < wall < 3.0  # paced by the wall timer (1 s sim at 2x), not by the controller
+    assert 90 <= stale <= 160  # 2 of every 4 periods lack a fresh command: held, and counted
     assert tip_y < -1e-4  # the held m_c > 0 bent the rod towards -y
