@@ -78,6 +78,14 @@ def run(repeats: int = 5) -> None:
          notes=f"Simulator + outer loop + filter + inner loop in one process, {repeats} runs.")
 
 
+CLOSED_LOOP_COLUMNS = [
+    ("N", "N"), ("solver", "solver"), ("p_err_0", "‖p~‖(0)"), ("p_err_10s", "‖p~‖(10 s)"),
+    ("error_ratio_vs_ours", "‖p~‖(10 s) / ours"), ("residual_median", "residual median"),
+    ("solve_median_ms", "solve median [ms]"), ("wall_s", "wall for 10 s [s]")]
+CLOSED_LOOP_NOTES = ("paper_damped.yaml at N nodes, 10 s; baseline = least_squares with max_nfev = 30 (the paper's "
+                     "method). Saved after every N: a row missing here had not finished.")
+
+
 def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:
     """Closed-loop error at 10 s with each solver in the loop (paper_damped at N nodes)."""
     rows = []
@@ -96,13 +104,10 @@ def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:
                   f"wall {log.wall_time:.1f} s", flush=True)
         for row in rows[-2:]:
             row["error_ratio_vs_ours"] = row["p_err_10s"] / errs["sweep"]
+        save("Outer loop in the closed loop: error at 10 s, ours vs baseline", rows, CLOSED_LOOP_COLUMNS,
+             notes=CLOSED_LOOP_NOTES)
     return rows
 
 
 def run_closed_loop_comparison(repeats: int = 1) -> None:
-    rows = closed_loop_rows()
-    save("Outer loop in the closed loop: error at 10 s, ours vs baseline", rows, [
-        ("N", "N"), ("solver", "solver"), ("p_err_0", "‖p~‖(0)"), ("p_err_10s", "‖p~‖(10 s)"),
-        ("error_ratio_vs_ours", "‖p~‖(10 s) / ours"), ("residual_median", "residual median"),
-        ("solve_median_ms", "solve median [ms]"), ("wall_s", "wall for 10 s [s]")],
-        notes="paper_damped.yaml at N nodes, 10 s; baseline = least_squares with max_nfev = 30 (the paper's method).")
+    closed_loop_rows()

@@ -98,3 +98,14 @@ def test_bad_geometry_is_rejected_with_a_named_field(kwargs, field):
 def test_more_segments_than_the_grid_resolves_is_refused():
     with pytest.raises(ParameterError, match="n_segments"):
         Allocator(pair(n_seg=16), Grid(0.5, 11))
+
+
+def test_four_chambers_with_one_on_the_centreline_allocate_within_bounds():
+    """Found by the benchmark: the cancel weight makes some reduced systems numerically singular."""
+    geometry = ChamberGeometry(0.5, 8, (0.01, 0.0, -0.01, 0.005), (1e-4,) * 4, n_c_mode="cancel")
+    al = Allocator(geometry, Grid(0.5, 101))
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        res = allocate(al, rng.normal(0.0, 0.05, 100))
+        assert np.all(np.isfinite(res.pressures))
+        assert res.pressures.min() >= geometry.p_min and res.pressures.max() <= geometry.p_max

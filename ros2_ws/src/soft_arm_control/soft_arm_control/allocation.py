@@ -166,7 +166,13 @@ class Allocator:
         coupling = np.einsum("ij,kj->ki", self.hess, fixed_part)                   # (k, alpha)
         b = rhs[:, None, :] - coupling[None] * free[None]                          # (n_seg, k, alpha)
         b = np.where(free[None], b, fixed_part[None])
-        p = np.linalg.solve(np.broadcast_to(h, (n_seg, k, alpha, alpha)), b[..., None])[..., 0]
+        hb = np.broadcast_to(h, (n_seg, k, alpha, alpha))
+        try:
+            p = np.linalg.solve(hb, b[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            # Numerically singular reduced systems (n_c cancellation weighs far more than the moment,
+            # e.g. a chamber on the centreline): the minimum-norm solution of each.
+            p = (np.linalg.pinv(hb) @ b[..., None])[..., 0]
         tol = 1e-9 * max(abs(g.p_min), abs(g.p_max))
         feasible = np.all((p >= g.p_min - tol) & (p <= g.p_max + tol), axis=2)     # (n_seg, k)
         m = p @ g.moment_arm
