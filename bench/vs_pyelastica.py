@@ -1,8 +1,8 @@
 """Our simulator against PyElastica on one physical case: a horizontal silicone cantilever
 released from straight under gravity, undamped, simulated for 1 s.
 
-Accuracy is the tip error at t = 1 s against a converged reference (our simulator at N = 321
-nodes). For each simulator we refine N (same element counts for both) until the tip is within
+Accuracy is the tip error at t = 1 s against a converged reference (our simulator at 640
+elements). For each simulator we refine N (same element counts for both) until the tip is within
 1 % of L, and report the wall time of that run; also raw steps per second at 50 and 100
 elements. PyElastica runs in its own venv (.venv-bench, `make bench-env`) as a subprocess.
 """
@@ -26,7 +26,8 @@ BENCH_PY = ROOT / ".venv-bench" / "bin" / "python"
 CASE = {"length": 0.25, "radius": 0.01, "density": 1070.0, "youngs_modulus": 1.0e6, "g": 9.81}
 CASE["shear_modulus"] = CASE["youngs_modulus"] / 3.0  # nu = 0.5
 T_FINAL, CONTROL_DT = 1.0, 0.005
-ELEMENTS = (10, 20, 40, 80, 160)
+ELEMENTS = (10, 20, 40, 80, 160, 320)
+REFERENCE_ELEMENTS = 640
 
 
 def ours_params(n_elements: int) -> RodParams:
@@ -64,7 +65,7 @@ def elastica_dt(n_elements: int) -> float:
 def run(repeats: int = 3) -> None:
     if not BENCH_PY.exists():
         raise SystemExit("bench: PyElastica's venv is missing: run `make bench-env` first")
-    ref = run_ours(320)
+    ref = run_ours(REFERENCE_ELEMENTS)
     L = CASE["length"]
     rows, chosen = [], {}
     for n in ELEMENTS:
@@ -82,6 +83,11 @@ def run(repeats: int = 3) -> None:
                   f"wall {walls[len(walls) // 2]:.3f} s", flush=True)
             if err <= 0.01 and name not in chosen:
                 chosen[name] = row
+    # How PyElastica converges towards the reference (a ratio of 2 per halving is first order).
+    pe = [r for r in rows if r["simulator"] == "PyElastica"]
+    if len(pe) >= 2:
+        e1, e2 = pe[-2]["tip_error_pct_L"], pe[-1]["tip_error_pct_L"]
+        print(f"  PyElastica error ratio between its two finest runs: {e1 / e2:.2f} (2 = first order)", flush=True)
     summary = []
     for name in ("soft_arm", "PyElastica"):
         c = chosen.get(name)
@@ -94,7 +100,8 @@ def run(repeats: int = 3) -> None:
             s["ratio_pyelastica_over_ours"] = ratio
     notes = (f"Case: horizontal cantilever, L = {L} m, r = {CASE['radius']} m, rho = {CASE['density']} kg/m^3, "
              f"E = {CASE['youngs_modulus']:.0e} Pa, G = E/3, shear coefficient 27/28 in both, g = 9.81 m/s^2, released "
-             f"straight, undamped, 1 s. Reference: soft_arm at 320 elements, tip {np.round(ref['tip'], 5).tolist()} m. "
+             f"straight, undamped, 1 s. Reference: soft_arm at {REFERENCE_ELEMENTS} elements, "
+             f"tip {np.round(ref['tip'], 5).tolist()} m. "
              "Both use position/velocity Verlet at 0.8 x the same stability limit. Wall: median (min-max) of "
              f"{repeats} runs; PyElastica after a numba warm-up.")
     save("Simulator vs PyElastica: refinement to 1 % of L", rows, [
