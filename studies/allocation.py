@@ -35,9 +35,15 @@ def run_case(target: dict, n_seg, p_max_kpa: float) -> dict:
                                          p_min=-min(p_max_kpa, 90.0) * 1e3)
     log = run_closed_loop(sc)
     s = log.summary()
-    return {"p_err_10s": s["p_err_final"], "ratio": s["p_err_ratio"], "error": s["error"],
+    return {"p_err_10s": s["p_err_final"], "ratio": s["p_err_ratio"], "error": s["error"], "t_end": s["t_final"],
             "alloc_residual_median": float(np.median(log.alloc_residual)) if log.alloc_residual is not None else 0.0,
             "saturated_share": float(log.saturated.astype(bool).mean()) if log.saturated is not None else 0.0}
+
+
+def _err(r: dict) -> str:
+    if r["error"]:
+        return f"blew up at t = {r['t_end']:.2f} s ({r['p_err_10s']:.2e} then)"
+    return f"{r['p_err_10s']:.3e}"
 
 
 def main() -> int:
@@ -57,13 +63,13 @@ def main() -> int:
              "| saturated chambers |", "|---|---|---|---|---|---|"]
     for tname, rows in results["segments"].items():
         for k, r in rows.items():
-            lines.append(f"| {tname} | {k} | {r['p_err_10s']:.3e} | {100 * r['ratio']:.3g} % | "
+            lines.append(f"| {tname} | {k} | {_err(r)} | {100 * r['ratio']:.3g} % | "
                          f"{r['alloc_residual_median']:.3f} | {100 * r['saturated_share']:.1f} % |")
     lines += ["", "| target | P_max [kPa] (8 segments) | ‖p~‖_L2(10 s) [m^1.5] | relative to t = 0 | "
               "allocation residual (median) | saturated chambers |", "|---|---|---|---|---|---|"]
     for tname, rows in results["bounds"].items():
         for k, r in rows.items():
-            lines.append(f"| {tname} | {k} | {r['p_err_10s']:.3e} | {100 * r['ratio']:.3g} % | "
+            lines.append(f"| {tname} | {k} | {_err(r)} | {100 * r['ratio']:.3g} % | "
                          f"{r['alloc_residual_median']:.3f} | {100 * r['saturated_share']:.1f} % |")
     (ROOT / "docs/allocation_study.md").write_text("\n".join(lines) + "\n")
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))

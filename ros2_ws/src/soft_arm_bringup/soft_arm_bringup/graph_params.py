@@ -68,7 +68,7 @@ def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0, record: boo
     common = {"rod": rod, "control_period": dt}
     return {
         "soft_arm_sim": {"ros__parameters": {
-            "rod": rod, "sim": sim, "wait_for": wait_for(record, extra_state_subscribers)}},
+            "rod": rod, "sim": sim, "initial": sc.initial, "wait_for": wait_for(record, extra_state_subscribers)}},
         "soft_arm_target": {"ros__parameters": {**common, "target": _cast("target", TARGET_DEFAULTS, target)}},
         "soft_arm_outer_loop": {"ros__parameters": {**common, "controller": {
             "outer": _cast("controller.outer", OUTER_DEFAULTS, ctl.get("outer", {}) or {}),

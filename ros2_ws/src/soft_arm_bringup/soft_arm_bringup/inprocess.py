@@ -47,7 +47,10 @@ def main(argv=None) -> int:
         return 2
     out = args.out or sc.output_dir
     s = write_outputs(log, out, sc.name)
-    print(f"[inprocess] {sc.name}: ||p~||(0) = {s['p_err_0']:.4e}, ||p~||(end) = {s['p_err_final']:.4e} "
+    if log.error:
+        print(f"[inprocess] {sc.name}: STOPPED at t = {log.t[-1]:.3f} s: {log.error}", file=sys.stderr)
+    print(f"[inprocess] {sc.name}: ||p~||(0) = {s['p_err_0']:.4e}, ||p~||(t = {s['t_final']:g} s) = "
+          f"{s['p_err_final']:.4e} "
           f"({100 * s['p_err_ratio']:.3g} %), peak ||p~_t|| = {s['v_err_peak']:.4e}, median residual "
           f"{s['residual_median']:.2e}, real-time factor {s['real_time_factor']:.1f}; wrote {out}")
     return 0 if log.error is None else 3

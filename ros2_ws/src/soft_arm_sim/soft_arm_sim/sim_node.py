@@ -56,10 +56,18 @@ class SimNode(Node):
         self.declare_parameter("wait_for", ["/soft_arm/state:1:1", "/soft_arm/actuation:1:1"])
         self.declare_parameter("settle_time", 0.3)  # [s] wall time after the graph is complete
         self.declare_parameter("log_every", 2.0)  # [s] sim time between progress lines
+        self.declare_parameter("initial", "straight")  # "straight" (paper eq. (IC)) or "static" (equilibrium)
         self.config = self._config_from(self._param_dicts({}))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.sim = Simulator(self.config.rod, self.config.control_period, self.config.substeps, self.config.cfl)
+        initial = self.get_parameter("initial").value
+        if initial == "static":
+            from .statics import solve_static
+
+            self.sim.state = solve_static(self.config.rod)
+        elif initial != "straight":
+            raise ParameterError(f"initial = {initial!r}: must be 'straight' or 'static'")
         self.grid = self.sim.rod.grid
         self.n = self.config.rod.n_nodes
         self.dt_ns = round(self.config.control_period * 1e9)
