@@ -88,8 +88,9 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True):
 def run(repeats: int = 3) -> None:
     import tempfile
     rows, hop_rows, bag_rows = [], [], []
-    for label, scen, ov in (("paper setup (N = 11)", "paper_damped.yaml", {"sim.duration": 10.0}),
-                            ("silicone, N = 51", "silicone.yaml", {"sim.duration": 2.0})):
+    # The silicone set is not here: its closed loop blows up within 0.07 s at 200 Hz (README), so a
+    # graph real-time factor would measure nothing; its simulator core figures are in the sim section.
+    for label, scen, ov in (("paper setup (N = 11)", "paper_damped.yaml", {"sim.duration": 10.0}),):
         rtfs, results = [], []
         for _ in range(repeats):
             with tempfile.TemporaryDirectory() as d:
@@ -112,7 +113,7 @@ def run(repeats: int = 3) -> None:
         print(f"  hop {hop}: median {1e3 * np.median(x):.3f} ms, p99 {1e3 * np.percentile(x, 99):.3f} ms")
     save("Closed loop through the node graph (lockstep, 5 processes incl. recorder)", rows,
          [("case", "case"), ("rtf", "real-time factor, median (min-max)")],
-         notes=f"{repeats} runs each; paper setup 10 s, silicone 2 s of sim time.")
+         notes=f"{repeats} runs of 10 s of sim time.")
     save("DDS latency per hop (paper setup, 2000 steps)", hop_rows,
          [("hop", "hop"), ("median_ms", "median [ms]"), ("p99_ms", "p99 [ms]"), ("samples", "steps")],
          notes="Wall-clock arrival at a probe subscriber; each hop includes the receiving node's compute.")
