@@ -56,7 +56,8 @@ def test_republish_with_rate_factor(graph_run, ros_context):
     t_end = time.monotonic() + 60
     while proc.poll() is None and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.02)
-    for _ in range(20):
+    t_end = time.monotonic() + 5.0
+    while len(got) < 201 and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.02)
     ex.shutdown()
     node.destroy_node()

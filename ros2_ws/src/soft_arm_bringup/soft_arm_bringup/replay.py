@@ -97,7 +97,10 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
 
 def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wait_subscribers: int = 0) -> dict:
     import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
+
+    reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
     from .recorder_node import _type_class
 
@@ -110,11 +113,11 @@ def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wai
         for c in conns:
             if c.topic == "/clock" and not clock:
                 continue
-            pubs[c.topic] = node.create_publisher(_type_class(c.msgtype), c.topic, 100)
+            pubs[c.topic] = node.create_publisher(_type_class(c.msgtype), c.topic, reliable)
             sent[c.topic] = 0
         clock_pub = None
         if clock and not has_clock:
-            clock_pub = node.create_publisher(Clock, "/clock", 100)
+            clock_pub = node.create_publisher(Clock, "/clock", reliable)
         # Discovery: give subscribers the chance to match before the first message goes out.
         end = time.monotonic() + 10.0
         every = list(pubs.values()) + ([clock_pub] if clock_pub else [])
@@ -136,6 +139,10 @@ def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wai
                 clock_pub.publish(c)
             pubs[conn.topic].publish(bytes(raw))
             sent[conn.topic] += 1
+    # Reliable subscribers get the last messages before the publishers go away.
+    from rclpy.duration import Duration
+    for p in list(pubs.values()) + ([clock_pub] if clock_pub else []):
+        p.wait_for_all_acked(Duration(seconds=2.0))
     node.destroy_node()
     rclpy.shutdown()
     return sent
