@@ -2,7 +2,7 @@
 # Desired shape: the equilibrium of this rod under a uniform m_c = K_2 * 2 N m (curvature 2 1/m,
 # tip turned by 1 rad, slightly stretched by gravity): the paper gives no formula for its
 # "initially bent" target. Gravity: the paper gives no value; g = 0.1 m/s^2 along +z (the arm
-# hangs), which stretches the rod by 0.8 % (g = 9.81 would stretch it by 82 %).
+# hangs), which stretches the rod by 1.7 % in all, 3.3 % at the base (g = 9.81: 164 % and 327 %).
 name: paper
 rod:
   model: paper
