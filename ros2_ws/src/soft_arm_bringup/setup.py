@@ -23,7 +23,6 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "smoke_graph = soft_arm_bringup.smoke:main",
             "recorder_node = soft_arm_bringup.recorder_node:main",
             "launch_graph = soft_arm_bringup.main_job:main",
             "soft_arm_bag = soft_arm_bringup.bag.analyze:main",

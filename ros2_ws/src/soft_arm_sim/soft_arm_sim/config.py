@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from .params import Damping, ParameterError, RodParams
 from .stability import max_stable_dt
@@ -111,7 +111,3 @@ def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:
                      cfl=v["cfl"], mode=v["mode"], rate_factor=v["rate_factor"], duration=v["duration"],
                      command_timeout=v["command_timeout"], timeout_policy=v["timeout_policy"],
                      raw={"rod": dict(rod), "sim": dict(sim)})
-
-
-def config_field_names() -> list[str]:
-    return [f.name for f in fields(SimConfig)]

@@ -1,7 +1,7 @@
-"""External loads and actuation inputs, as the arrays rod.Rod.accelerations takes.
+"""External loads, as the arrays rod.Rod.accelerations takes.
 
 Gravity is part of RodParams (a body force rho_sigma g). This module adds point loads at the
-tip (for verification and user studies) and helpers that sample actuation fields on the grid.
+tip (for verification and user studies).
 """
 from __future__ import annotations
 
@@ -27,8 +27,3 @@ class ExternalLoads:
         tau = np.zeros(grid.n_nodes - 1)
         tau[-1] = moment
         return cls(f, tau)
-
-
-def sample_moment(grid: Grid, fn, t: float = 0.0) -> np.ndarray:
-    """m_c(s, t) [N m] sampled at the hinges (N-1,), where the simulator applies it."""
-    return np.asarray(np.broadcast_to(fn(grid.s_hinges, t), (grid.n_nodes - 1,)), dtype=float).copy()
