@@ -51,6 +51,14 @@ def laplacian(p_tilde: np.ndarray, k_q, grid: Grid, weights: np.ndarray) -> np.n
     return out / weights[:, None]
 
 
+def element_forces(theta: np.ndarray, a: np.ndarray, ks: float, ka: float) -> np.ndarray:
+    """N_e(theta_e) (N-1, 2) for all elements at once; a (N-1, 2) = p_s (global)."""
+    c, s = np.cos(theta), np.sin(theta)
+    al1, al2 = c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1]
+    n1, n2 = ks * al1, ka * (al2 - 1.0)
+    return np.stack([c * n1 - s * n2, s * n1 + c * n2], axis=1)
+
+
 def element_force(theta: float, a0: float, a1: float, ks: float, ka: float):
     """N(theta) (2,) and its first derivative for strain vector a = p_s (global)."""
     c, s = math.cos(theta), math.sin(theta)
@@ -79,6 +87,18 @@ class OuterLoop:
         kp = np.asarray(g.k_p) * p_tilde
         b = target.p_tt - self.gravity + lap - kp
         return b, v - target.p_t, lap, kp
+
+    def residual_norms(self, res, forces, target: TargetSample, lap, damping, kp) -> tuple[float, float]:
+        """(||residual||_L2 [m/s^2], relative to the sum of the L2 norms of the equation's terms).
+
+        forces (N, 2): element forces N_e(theta*_e), with forces[N-1] = 0 beyond the tip; damping = K_v p~_t.
+        """
+        rod_term = np.zeros_like(forces)
+        rod_term[1:] = (forces[1:] - forces[:-1]) / self.mass[1:, None]
+        terms = np.stack([res, rod_term, target.p_tt - self.gravity, lap, damping, kp])
+        norms = np.sqrt(np.einsum("n,knc->k", self.weights[1:], terms[:, 1:] ** 2))
+        r_abs = float(norms[0])
+        return r_abs, r_abs / (float(norms[1:].sum()) + 1e-300)
 
     def solve(self, p: np.ndarray, v: np.ndarray, target: TargetSample, theta: np.ndarray | None = None
               ) -> OuterLoopResult:
@@ -117,13 +137,7 @@ class OuterLoop:
             res[j] = (f0 - c0 - d0 * k0) / m, (f1 - c1 - d1 * k1) / m
             theta_star[j - 1] = th
             forces[j - 1] = f0, f1
-        rod_term = np.zeros((n, 2))
-        rod_term[1:] = (forces[1:] - forces[:-1]) / self.mass[1:, None]
-        # L2 norms over s of the residual and of each term of the equation, in one pass.
-        terms = np.stack([res, rod_term, target.p_tt - self.gravity, lap, k_v * pt, kp])
-        norms = np.sqrt(np.einsum("n,knc->k", self.weights[1:], terms[:, 1:] ** 2))
-        r_abs = float(norms[0])
-        r_rel = r_abs / (float(norms[1:].sum()) + 1e-300)
+        r_abs, r_rel = self.residual_norms(res, forces, target, lap, k_v * pt, kp)
         self.theta_prev = theta_star.copy()
         self.k_v_prev = k_v.copy()
         status = STATUS_OK if ok and r_rel <= g.tolerance else STATUS_NOT_CONVERGED

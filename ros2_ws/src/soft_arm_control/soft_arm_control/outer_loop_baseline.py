@@ -15,7 +15,7 @@ from scipy.sparse import lil_matrix
 from soft_arm_sim.params import RodParams
 
 from .gains import OuterLoopGains
-from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult
+from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult, element_forces
 from .targets import TargetSample
 
 
@@ -34,11 +34,8 @@ class BaselineOuterLoop(OuterLoop):
         self.pattern = pat.tocsr()
 
     def _forces(self, theta, a):
-        ks, ka = self.params.k1
-        c, s = np.cos(theta), np.sin(theta)
-        al1, al2 = c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1]
-        n1, n2 = ks * al1, ka * (al2 - 1.0)
-        return np.stack([c * n1 - s * n2, s * n1 + c * n2], axis=1)
+        """Element forces with a zero row beyond the tip, (N, 2)."""
+        return np.vstack([element_forces(theta, a, *self.params.k1), np.zeros((1, 2))])
 
     def solve(self, p, v, target: TargetSample, theta=None) -> OuterLoopResult:
         t0 = time.perf_counter()
@@ -50,7 +47,7 @@ class BaselineOuterLoop(OuterLoop):
 
         def residual(x):
             th, kv = x[: n - 1], x[n - 1:].reshape(n - 1, 2)
-            f = np.vstack([self._forces(th, a), np.zeros((1, 2))])
+            f = self._forces(th, a)
             rod = (f[1:] - f[:-1]) / m
             return (rod - b[1:] + kv * pt[1:]).ravel()
 
@@ -67,16 +64,8 @@ class BaselineOuterLoop(OuterLoop):
         res = np.zeros((n, 2))
         res[1:] = sol.fun.reshape(n - 1, 2)
         k_v = np.vstack([np.asarray(g.k_v_ref, dtype=float)[None, :], kv])
-        w = self.weights
-
-        def l2(x):
-            return float(np.sqrt(np.sum(w[1:] * np.sum(x[1:] ** 2, axis=1))))
-        forces = np.vstack([self._forces(th, a), np.zeros((1, 2))])
-        rod_term = np.zeros((n, 2))
-        rod_term[1:] = (forces[1:] - forces[:-1]) / m
-        r_abs = l2(res)
-        scale = l2(rod_term) + l2(target.p_tt - self.gravity) + l2(lap) + l2(k_v * pt) + l2(kp) + 1e-300
+        r_abs, r_rel = self.residual_norms(res, self._forces(th, a), target, lap, k_v * pt, kp)
         self.theta_prev, self.k_v_prev = th.copy(), k_v.copy()
-        status = STATUS_OK if r_abs / scale <= g.tolerance else STATUS_NOT_CONVERGED
-        return OuterLoopResult(th, k_v, res, r_abs, r_abs / scale, int(sol.nfev), time.perf_counter() - t0, status,
+        status = STATUS_OK if r_rel <= g.tolerance else STATUS_NOT_CONVERGED
+        return OuterLoopResult(th, k_v, res, r_abs, r_rel, int(sol.nfev), time.perf_counter() - t0, status,
                                solver="least_squares_baseline", message=sol.message if status else "")
