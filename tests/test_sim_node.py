@@ -131,3 +131,22 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
     assert 0.4 < wall < 3.0  # paced by the wall timer (1 s sim at 2x), not by the controller
     assert 90 <= stale <= 160  # 2 of every 4 periods lack a fresh command: held, and counted
     assert tip_y < -1e-4  # the held m_c > 0 bent the rod towards -y
+
+
+def test_executor_choice_events_by_default_single_on_request_bad_value_named(monkeypatch, ros_context):
+    import os
+    import subprocess
+
+    from rclpy.executors import SingleThreadedExecutor as Single
+    from soft_arm_bringup.launcher import executable
+    from soft_arm_sim.executors import make_executor
+
+    monkeypatch.delenv("SOFT_ARM_EXECUTOR", raising=False)
+    assert type(make_executor(context=ros_context)).__name__ == "EventsExecutor"
+    monkeypatch.setenv("SOFT_ARM_EXECUTOR", "single")
+    assert isinstance(make_executor(context=ros_context), Single)
+    env = dict(os.environ, SOFT_ARM_EXECUTOR="bogus")
+    res = subprocess.run([str(executable("soft_arm_sim", "sim_node"))], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode != 0
+    assert "SOFT_ARM_EXECUTOR = 'bogus': must be one of events, single" in res.stderr, res.stderr[-2000:]

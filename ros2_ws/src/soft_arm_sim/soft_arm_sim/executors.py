@@ -12,18 +12,36 @@ import signal
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 
+EXECUTORS = ("events", "single")
+
+
+def executor_kind(kind: str | None = None) -> str:
+    kind = os.environ.get("SOFT_ARM_EXECUTOR", "events") if kind is None else kind
+    if kind not in EXECUTORS:
+        raise ValueError(f"SOFT_ARM_EXECUTOR = {kind!r}: must be one of {', '.join(EXECUTORS)}")
+    return kind
+
 
 def init(argv) -> None:
+    try:
+        executor_kind()  # a bad SOFT_ARM_EXECUTOR stops the process before it joins the graph
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
 
 
-def make_executor():
-    """rclpy's SingleThreadedExecutor by default. SOFT_ARM_EXECUTOR=events selects the experimental
-    EventsExecutor, which on this rclpy (7.1.6) did not start the graph and ignored SIGINT."""
-    if os.environ.get("SOFT_ARM_EXECUTOR", "single") != "events":
-        return rclpy.executors.SingleThreadedExecutor()
+def make_executor(kind: str | None = None, context=None):
+    """The executor every node process spins. `kind` defaults to $SOFT_ARM_EXECUTOR, else "events".
+
+    "events": rclpy's EventsExecutor (rclpy.experimental, in Jazzy since rclpy 7.1.4). Its wait
+    loop is C++, which roughly halves the CPU each message costs in rclpy: the lockstep graph's
+    real-time factor went from 1.2 to 2.0-2.2 on 2 cores (README, Benchmarks).
+    "single": rclpy's SingleThreadedExecutor, the conservative fallback.
+    """
+    if executor_kind(kind) == "single":
+        return rclpy.executors.SingleThreadedExecutor(context=context)
     from rclpy.experimental import EventsExecutor
-    return EventsExecutor()
+    return EventsExecutor(context=context)
 
 
 def spin_until_stopped(executor, done=None, period: float = 0.05) -> str:
