@@ -14,17 +14,21 @@ def _m_c(step, n):
     return 0.05 * np.sin(0.02 * step) * (1.0 - s)
 
 
-def _run_graph(ctx, steps, bad_every=None):
+def _run_graph(ctx, steps, bad_every=None, ignore_first=0, start_retry=0.5):
     import rclpy
     from soft_arm_msgs.msg import Actuation, RodState
     from soft_arm_sim.sim_node import SimNode
 
-    sim = SimNode(context=ctx, parameter_overrides=[Parameter("sim.duration", value=steps * 0.005)])
+    sim = SimNode(context=ctx, parameter_overrides=[Parameter("sim.duration", value=steps * 0.005),
+                                                    Parameter("start_retry", value=start_retry)])
     ctl = rclpy.create_node("fake_controller", context=ctx)
     pub = ctl.create_publisher(Actuation, "/soft_arm/actuation", 100)
     states = []
 
     def on_state(msg):
+        if len(states) < ignore_first:  # a start-up message lost on the way
+            states.append(None)
+            return
         states.append(msg)
         n = len(msg.s)
         if bad_every and msg.step % bad_every == 1:
@@ -41,9 +45,12 @@ def _run_graph(ctx, steps, bad_every=None):
     ex.add_node(ctl)
     import time
     end = time.monotonic() + 60
-    while (not sim.finished or len(states) < steps + 1) and time.monotonic() < end:
+    while (not sim.finished or len(states) - ignore_first < steps + 1) and time.monotonic() < end:
         ex.spin_once(timeout_sec=0.1)
     rejected = sim.rejected
+    if ignore_first:
+        states[:] = [m for m in states if m is not None]
+        rejected = (rejected, sim.start_retries)
     ex.shutdown()
     sim.destroy_node()
     ctl.destroy_node()
@@ -71,13 +78,28 @@ def test_lockstep_node_reproduces_the_core(ros_context):
     assert np.abs(core.state.p[:, 0]).max() > 1e-4  # the actuation really moved the rod
 
 
+def test_a_lost_first_message_is_recovered_by_offering_state_0_again(ros_context):
+    """The sim re-offers state 0 every start_retry seconds until an actuation comes back; the run
+    is then the normal one (the 5 s command timeout would otherwise stall the start)."""
+    import time
+    t0 = time.monotonic()
+    states, (rejected, retries) = _run_graph(ros_context, 20, ignore_first=2, start_retry=0.2)
+    wall = time.monotonic() - t0
+    print(f"\ntwo lost start-up states: {retries} re-offers, {wall:.2f} s wall")
+    assert retries == 2 and rejected == 0
+    assert [m.step for m in states] == list(range(21))
+    assert wall < 3.0  # well below the 5 s command timeout
+
+
 def test_invalid_parameters_are_rejected_when_set(ros_context):
     from soft_arm_sim.sim_node import SimNode
 
     node = SimNode(context=ros_context)
     cases = [("rod.n_nodes", 2, "n_nodes"), ("rod.k4", -1.0, "k4"), ("sim.mode", "fast", "mode"),
              ("rod.model", "physical", None), ("rod.youngs_modulus", 0.0, "youngs_modulus"),
-             ("sim.substeps", "1", "stability limit")]
+             ("sim.substeps", "1", "stability limit"), ("marker_every", 0, "marker_every = 0"),
+             ("settle_time", -1.0, "settle_time = -1.0"), ("start_retry", 0.0, "start_retry = 0.0"),
+             ("log_every", 0.0, "log_every = 0.0")]
     for name, value, word in cases:
         if word is None:
             assert node.set_parameters([Parameter(name, value=value)])[0].successful

@@ -56,6 +56,9 @@ class SimNode(Node):
         self.declare_parameter("wait_for", ["/soft_arm/state:1:1", "/soft_arm/actuation:1:1"])
         self.declare_parameter("settle_time", 0.3)  # [s] wall time after the graph is complete
         self.declare_parameter("log_every", 2.0)  # [s] sim time between progress lines
+        # [s] wall time after which state 0 is offered again if no actuation came back: a message
+        # sent right after discovery can miss a reader that the sender has not matched yet.
+        self.declare_parameter("start_retry", 0.5)
         self.declare_parameter("initial", "straight")  # "straight" (paper eq. (IC)) or "static" (equilibrium)
         self.config = self._config_from(self._param_dicts({}))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -91,7 +94,9 @@ class SimNode(Node):
         self._start_timer = self.create_timer(0.05, self._try_start)
         self.create_timer(0.05, self._watchdog)
         self.timeouts = 0
-        self._awaiting_since = None   # wall time the current state was offered (lockstep)
+        self._awaiting_since = None   # wall time the current state was first offered (lockstep)
+        self._last_offer = None       # wall time it was last offered
+        self.start_retries = 0
         self._timed_out = False
         self._held = (None, None)     # last applied (m_c, n_c)
         self.exit_code = 0
@@ -115,8 +120,15 @@ class SimNode(Node):
     def _config_from(dicts) -> SimConfig:
         return sim_config_from_dicts(*dicts)
 
+    NODE_LIMITS = {"marker_every": (1, "an integer >= 1"), "log_every": (1e-9, "> 0"),
+                   "settle_time": (0.0, ">= 0"), "start_retry": (1e-3, ">= 0.001")}
+
     def _on_set_parameters(self, params):
         overrides = {p.name: p.value for p in params}
+        for name, (low, text) in self.NODE_LIMITS.items():
+            v = overrides.get(name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= low):
+                return SetParametersResult(successful=False, reason=f"{name} = {v!r}: must be {text}")
         try:
             cfg = self._config_from(self._param_dicts(overrides))
         except (ParameterError, TypeError, ValueError) as e:
@@ -148,31 +160,44 @@ class SimNode(Node):
         if self._awaiting_since is None or self.finished or self.config.mode != "lockstep":
             return
         timeout, policy = self.config.command_timeout, self.config.timeout_policy
-        if time.monotonic() - self._awaiting_since < timeout:
+        now = time.monotonic()
+        since_offer = now - self._last_offer
+        if now - self._awaiting_since < timeout:
+            if self.step == 0 and since_offer >= self.get_parameter("start_retry").value:
+                # Re-offering state 0 costs no sim time; every node answers a repeated stamp from
+                # its cache, so whichever start-up message was lost gets sent again.
+                self.start_retries += 1
+                text = f"no actuation for step 0 after {since_offer:.2f} s: state 0 offered again"
+                self.get_logger().info(text)
+                self._event(SimEvent.INFO, "start_retry", text)
+                self._publish_state(republish=True)
             return
-        if not self._timed_out:
+        just_timed_out = not self._timed_out
+        if just_timed_out:
             self._timed_out = True
             self.timeouts += 1
             text = f"no actuation for step {self.step} within {timeout} s: policy '{policy}'"
             self.get_logger().warning(text)
             self._event(SimEvent.WARN, "command_timeout", text)
         if policy == "pause":
-            # Offer the state again so that a restarted controller can pick the loop up.
-            self._publish_state(republish=True)
+            if just_timed_out or since_offer >= timeout:
+                # Offer the state again so that a restarted controller can pick the loop up.
+                self._publish_state(republish=True)
         else:
             self._advance(*(self._held if policy == "hold" else (None, None)))
 
     def _publish_state(self, republish: bool = False):
         t_ns = self.step * self.dt_ns
+        msg = state_to_msg(self._state_msg, self.sim.state, self.grid, self.step, t_ns,
+                           energy=self.sim.energy()["total"])
+        self.pub_state.publish(msg)  # first: the loop waits for it, nothing waits for the clock
         clock = Clock()
         set_time(clock.clock, t_ns)
         self.pub_clock.publish(clock)
-        msg = state_to_msg(self._state_msg, self.sim.state, self.grid, self.step, t_ns,
-                           energy=self.sim.energy()["total"])
-        self.pub_state.publish(msg)
-        self._awaiting_since = time.monotonic()
+        self._last_offer = time.monotonic()
         if republish:
             return
+        self._awaiting_since = self._last_offer
         if self.step % max(1, self.get_parameter("marker_every").value) == 0:
             target = None if self._target is None else self._target
             self.pub_markers.publish(rod_markers(msg.header, self.sim.state.p, target))
