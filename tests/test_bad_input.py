@@ -16,6 +16,7 @@ class Graph:
     def __init__(self, ctx, steps=100):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
         from soft_arm_control.inner_loop_node import InnerLoopNode
         from soft_arm_control.outer_loop_node import OuterLoopNode
         from soft_arm_control.target_node import TargetNode
@@ -25,7 +26,7 @@ class Graph:
         rod = [Parameter("rod.kelvin_voigt", value=0.1), Parameter("rod.gravity", value=[0.0, 0.1])]
         self.sim = SimNode(context=ctx, parameter_overrides=rod + [
             Parameter("sim.duration", value=steps * 0.005),
-            Parameter("wait_for", value=["/soft_arm/state:4:1", "/soft_arm/actuation:1:1",
+            Parameter("wait_for", value=["/soft_arm/state:3:1", "/soft_arm/actuation:1:1", "/clock:1:1",
                                          "/soft_arm/target:1:1", "/soft_arm/outer_command:1:1"])])
         self.target = TargetNode(context=ctx, parameter_overrides=rod)
         self.outer = OuterLoopNode(context=ctx, parameter_overrides=rod)
@@ -36,6 +37,7 @@ class Graph:
         self.probe.create_subscription(RodState, "/soft_arm/state", self.states.append, 100)
         self.pubs = {t: self.probe.create_publisher(m, f"/soft_arm/{t}", 100) for t, m in (
             ("state", RodState), ("target", Target), ("outer_command", OuterLoopCommand), ("actuation", Actuation))}
+        self.pubs["clock"] = self.probe.create_publisher(Clock, "/clock", 100)
         self.ex = SingleThreadedExecutor(context=ctx)
         for n in (self.sim, self.target, self.outer, self.inner, self.probe):
             self.ex.add_node(n)
@@ -81,6 +83,10 @@ def test_bad_inputs_are_named_and_survived(ros_context):
         tg = Target(step=3, s=np.linspace(0, 0.5, 11), p_y=np.zeros(11), p_z=np.zeros(11), v_y=np.zeros(11),
                     v_z=np.zeros(11), a_y=np.full(11, np.inf), a_z=np.zeros(11))
         cases.append(("target", tg, "Target.a_y[0] = inf: must be finite"))
+        from rosgraph_msgs.msg import Clock
+        tick = Clock()
+        tick.clock.sec, tick.clock.nanosec = 3, 1234
+        cases.append(("clock", tick, "Clock.clock = 3000001234 ns is not a whole number of control periods"))
         cmd = OuterLoopCommand(s=np.linspace(0, 0.5, 11), theta_star=np.zeros(3))
         cases.append(("outer_command", cmd, "OuterLoopCommand.theta_star: length 3, expected 10"))
         ghost = Actuation(step=999_999, m_c=np.zeros(10))
@@ -131,11 +137,13 @@ def test_invalid_controller_parameters_are_refused_when_set(ros_context):
 
 
 def test_fuzz_every_node_with_random_and_malformed_messages(ros_context):
+    from rosgraph_msgs.msg import Clock
     from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState, Target
 
     g = Graph(ros_context, steps=100_000)
     rng = np.random.default_rng(0)
-    types = {"state": RodState, "target": Target, "outer_command": OuterLoopCommand, "actuation": Actuation}
+    types = {"state": RodState, "target": Target, "outer_command": OuterLoopCommand, "actuation": Actuation,
+             "clock": Clock}
     specials = [np.nan, np.inf, -np.inf, 1e308, -1e308, 0.0]
 
     def random_msg(cls):
@@ -157,8 +165,10 @@ def test_fuzz_every_node_with_random_and_malformed_messages(ros_context):
                 setattr(m, field, bytes(rng.integers(0, 256, int(rng.integers(0, 50))).astype(np.uint8)))
             elif ftype == "double":
                 setattr(m, field, float(rng.choice(specials + [1.0])))
-        m.header.stamp.sec = int(rng.integers(0, 100))
-        m.header.stamp.nanosec = int(rng.choice([0, 5_000_000 * int(rng.integers(0, 200))]))
+        stamp = m.clock if cls is Clock else m.header.stamp
+        stamp.sec = int(rng.integers(0, 100))
+        # mostly whole control periods (as the graph's), sometimes any nanosecond
+        stamp.nanosec = int(rng.choice([0, 5_000_000 * int(rng.integers(0, 200)), int(rng.integers(0, 10**9))]))
         return m
     try:
         g.spin(20, until=lambda: len(g.states) > 5)

@@ -65,3 +65,18 @@ def test_theta_error_decays_at_the_predicted_modal_rate(mode):
     assert abs(sig / sigma_pred - 1) < 0.05
     assert abs(wd / wd_pred - 1) < 0.05
     assert fit_err < 0.05
+
+
+def test_stamp_matcher_keeps_the_next_stamps_through_a_burst_of_future_ones():
+    from soft_arm_control.matching import StampMatcher
+
+    m = StampMatcher(depth=8)
+    m.put_right(10, "target 10")
+    for k in range(1000, 1100):  # e.g. a stray publisher with far-future stamps
+        m.put_right(k, "stray")
+    assert len(m.right) == 8 and 10 in m.right
+    m.put_right(11, "target 11")
+    m.put_left(10, "state 10")
+    assert m.pop_pair(10) == ("state 10", "target 10")
+    m.put_left(11, "state 11")
+    assert m.pop_pair(11) == ("state 11", "target 11")

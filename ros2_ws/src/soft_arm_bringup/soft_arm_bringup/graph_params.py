@@ -51,11 +51,13 @@ def _cast(section: str, defaults: dict, given: dict) -> dict:
 
 
 def wait_for(record: bool, extra_state_subscribers: int) -> list[str]:
-    """The sim's start condition: every link of the loop, and the recorder on every topic."""
+    """The sim's start condition, as "topic:min_subscribers:min_publishers": every link of the loop
+    (state -> outer, inner; clock -> target; target -> outer; command -> inner; actuation -> sim;
+    markers from the sim and the target) and, when recording, the recorder on every topic."""
     r = 1 if record else 0
-    return [f"/soft_arm/state:{3 + r + extra_state_subscribers}:1", f"/soft_arm/target:{1 + r}:1",
+    return [f"/soft_arm/state:{2 + r + extra_state_subscribers}:1", f"/soft_arm/target:{1 + r}:1",
             f"/soft_arm/outer_command:{1 + r}:1", f"/soft_arm/actuation:{1 + r}:1",
-            f"/clock:{r}:1", f"/soft_arm/markers:{r}:1", f"/soft_arm/events:{r}:1"]
+            f"/clock:{1 + r}:1", f"/soft_arm/markers:{r}:2", f"/soft_arm/events:{r}:1"]
 
 
 def graph_parameters(sc: Scenario, extra_state_subscribers: int = 0, record: bool = False) -> dict:

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 
 class StampMatcher:
-    """Buffers up to `depth` items per side keyed by stamp [ns]; pop_pair(stamp) when both exist."""
+    """Buffers up to `depth` items per side keyed by stamp [ns]; pop_pair(stamp) when both exist.
+
+    When a side is full the newest stamp goes: the loop pairs stamps in increasing order, so the
+    items it needs next are the oldest ones, and a burst of far-future stamps (a stray publisher,
+    a clock jump) must not push them out.
+    """
 
     def __init__(self, depth: int = 64):
         self.depth = depth
@@ -15,7 +20,7 @@ class StampMatcher:
         duplicate = stamp in side
         side[stamp] = item
         while len(side) > self.depth:
-            side.pop(min(side))
+            side.pop(max(side))
         return duplicate
 
     def put_left(self, stamp: int, item) -> bool:

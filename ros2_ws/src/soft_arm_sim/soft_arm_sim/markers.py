@@ -19,11 +19,13 @@ def line_strip(header, ns: str, marker_id: int, y, z, rgba, width: float) -> Mar
     return m
 
 
-def rod_markers(header, p, p_target=None, width: float = 0.01) -> MarkerArray:
-    """Rod in blue, target in black (the paper's Fig. tracking colours); p, p_target (N, 2)."""
-    out = MarkerArray()
-    out.markers.append(line_strip(header, "rod", ROD_ID, p[:, 0], p[:, 1], (0.1, 0.3, 0.9, 1.0), width))
-    if p_target is not None:
-        out.markers.append(line_strip(header, "target", TARGET_ID, p_target[:, 0], p_target[:, 1],
-                                      (0.0, 0.0, 0.0, 0.8), 0.5 * width))
-    return out
+def rod_markers(header, p, width: float = 0.01) -> MarkerArray:
+    """The rod in blue (the paper's Fig. tracking colour); p (N, 2) [m]. Published by the sim."""
+    return MarkerArray(markers=[line_strip(header, "rod", ROD_ID, p[:, 0], p[:, 1], (0.1, 0.3, 0.9, 1.0), width)])
+
+
+def target_markers(header, p_target, width: float = 0.005) -> MarkerArray:
+    """The desired shape in black; p_target (N, 2) [m]. Published by the target's source, on the
+    same topic (RViz and Foxglove key markers by namespace and id)."""
+    return MarkerArray(markers=[line_strip(header, "target", TARGET_ID, p_target[:, 0], p_target[:, 1],
+                                           (0.0, 0.0, 0.0, 0.8), width)])

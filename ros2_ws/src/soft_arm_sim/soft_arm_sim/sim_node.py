@@ -3,10 +3,9 @@
 Topics
   pub  /clock                 rosgraph_msgs/Clock            sim time, one tick per control period
   pub  /soft_arm/state        soft_arm_msgs/RodState         every control period
-  pub  /soft_arm/markers      visualization_msgs/MarkerArray rod (and target) every `marker_every` steps
+  pub  /soft_arm/markers      visualization_msgs/MarkerArray the rod every `marker_every` steps
   pub  /soft_arm/events       soft_arm_msgs/SimEvent         rejected inputs, stale commands, end of run
   sub  /soft_arm/actuation    soft_arm_msgs/Actuation        m_c (and n_c) for the stamped state
-  sub  /soft_arm/target       soft_arm_msgs/Target           only for the markers
 Modes
   lockstep (default): state k is published; the node advances only when the actuation stamped
     with state k's stamp arrives. Deterministic, as fast as the graph allows.
@@ -26,7 +25,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
-from soft_arm_msgs.msg import Actuation, RodState, SimEvent, Target
+from soft_arm_msgs.msg import Actuation, RodState, SimEvent
 from visualization_msgs.msg import MarkerArray
 
 from .config import ROD_FIELDS, SIM_FIELDS, SimConfig, sim_config_from_dicts
@@ -80,7 +79,6 @@ class SimNode(Node):
         self.stale_commands = 0
         self.rejected = 0
         self._latest = None  # (step, m_c, n_c) of the newest valid actuation
-        self._target = None
         self._state_msg = RodState()
         self._wall0 = None
         self._ready_since = None
@@ -90,7 +88,6 @@ class SimNode(Node):
         self.pub_markers = counted(self, MarkerArray, "/soft_arm/markers", RELIABLE)
         self.pub_events = counted(self, SimEvent, "/soft_arm/events", RELIABLE)
         self.create_subscription(Actuation, "/soft_arm/actuation", self._on_actuation, RELIABLE)
-        self.create_subscription(Target, "/soft_arm/target", self._on_target, 10)
         self._start_timer = self.create_timer(0.05, self._try_start)
         self.create_timer(0.05, self._watchdog)
         self.timeouts = 0
@@ -199,8 +196,7 @@ class SimNode(Node):
             return
         self._awaiting_since = self._last_offer
         if self.step % max(1, self.get_parameter("marker_every").value) == 0:
-            target = None if self._target is None else self._target
-            self.pub_markers.publish(rod_markers(msg.header, self.sim.state.p, target))
+            self.pub_markers.publish(rod_markers(msg.header, self.sim.state.p))
         self._log_progress()
 
     def _log_progress(self):
@@ -278,12 +274,6 @@ class SimNode(Node):
             if k < self.step - 1:
                 self.stale_commands += 1
         self._advance(m_c, n_c)
-
-    def _on_target(self, msg: Target):
-        try:
-            self._target = np.stack([array(msg, "p_y", self.n), array(msg, "p_z", self.n)], axis=1)
-        except InputError as e:
-            self._reject(str(e))
 
     def _reject(self, text: str):
         self.rejected += 1
