@@ -39,9 +39,13 @@ def timed(fn, *args) -> float:
     return time.perf_counter() - t0
 
 
-def save(section: str, rows: list[dict], columns: list[tuple[str, str]], notes: str = "") -> None:
-    """Merge one section into results.json and rewrite results.md from all sections."""
+def save(section: str, rows: list[dict], columns: list[tuple[str, str]], notes: str = "",
+         replaces: tuple[str, ...] = ()) -> None:
+    """Merge one section into results.json (dropping the sections it `replaces`, e.g. an old
+    title) and rewrite results.md from all sections."""
     data = json.loads(RESULTS_JSON.read_text()) if RESULTS_JSON.exists() else {"sections": {}}
+    for old in replaces:
+        data["sections"].pop(old, None)
     data["machine"] = machine()
     data["sections"][section] = {"rows": rows, "columns": columns, "notes": notes}
     RESULTS_JSON.write_text(json.dumps(data, indent=2) + "\n")

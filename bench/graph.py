@@ -23,7 +23,8 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True):
+def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, record: bool = True,
+              executor: str = "events"):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from soft_arm_bringup.graph_params import wait_for
@@ -34,12 +35,14 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True):
     n_steps = round(sc.sim.duration / sc.sim.control_period)
     arrivals = {"state": {}, "cmd": {}, "act": {}}
     with domain_coordinator.domain_id() as domain:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        links = wait_for(True, 1 if probe else 0)
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), SOFT_ARM_EXECUTOR=executor)
+        links = wait_for(record, 1 if probe else 0)
         if probe:
             links = [w.replace("/soft_arm/outer_command:2:", "/soft_arm/outer_command:3:")
                       .replace("/soft_arm/actuation:2:", "/soft_arm/actuation:3:") for w in links]
-        launcher = Launcher(sc, out, env=env, echo=False, extra_params={"soft_arm_sim": {"wait_for": links}})
+        nodes = Launcher.nodes if record else tuple(n for n in Launcher.nodes if n != "soft_arm_recorder")
+        launcher = Launcher(sc, out, nodes=nodes, env=env, echo=False,
+                            extra_params={"soft_arm_sim": {"wait_for": links}})
         ctx = rclpy.context.Context()
         rclpy.init(context=ctx, domain_id=domain)
         node = rclpy.create_node("latency_probe", context=ctx)
@@ -52,14 +55,14 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True):
         ex.add_node(node)
         launcher.start()
         t0 = time.monotonic()
-        rec = next(p for p in launcher.procs if p.name == "soft_arm_recorder")
+        rec = next((p for p in launcher.procs if p.name == "soft_arm_recorder"), None)
         rec_cpu = 0.0
         while time.monotonic() - t0 < 1200:
             ex.spin_once(timeout_sec=0.01)
             if any(p.popen.poll() is not None for p in launcher.procs):
                 break
             try:
-                rec_cpu = cpu_seconds(rec.popen.pid)
+                rec_cpu = cpu_seconds(rec.popen.pid) if rec else 0.0
             except (OSError, IndexError):
                 pass
         launcher.stop()
@@ -78,9 +81,9 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True):
                 "outer command -> actuation": np.array([arrivals["act"][k] - arrivals["cmd"][k] for k in ks]),
                 "actuation -> next state": np.array([arrivals["state"][k + 1] - arrivals["act"][k] for k in ks])}
     bag = out / "bag"
-    size = sum(f.stat().st_size for f in bag.iterdir())
+    size = sum(f.stat().st_size for f in bag.iterdir()) if record else 0
     from soft_arm_bringup.bag.read import read_bag
-    msgs = sum(read_bag(bag).counts.values())
+    msgs = sum(read_bag(bag).counts.values()) if record else 0
     return {"rtf": rtf, "hops": hops, "bag_bytes": size, "messages": msgs, "wall": wall, "recorder_cpu": rec_cpu,
             "sim_seconds": sc.sim.duration}
 
@@ -90,17 +93,23 @@ def run(repeats: int = 3) -> None:
     rows, hop_rows, bag_rows = [], [], []
     # The silicone set is not here: its closed loop blows up within 0.07 s at 200 Hz (README), so a
     # graph real-time factor would measure nothing; its simulator core figures are in the sim section.
-    for label, scen, ov in (("paper setup (N = 11)", "paper_damped.yaml", {"sim.duration": 10.0}),):
+    cases = (("paper setup (N = 11), recorder, EventsExecutor (default)", True, "events"),
+             ("paper setup (N = 11), recorder, SingleThreadedExecutor", True, "single"),
+             ("paper setup (N = 11), no recorder, EventsExecutor", False, "events"))
+    for label, record, executor in cases:
         rtfs, results = [], []
         for _ in range(repeats):
             with tempfile.TemporaryDirectory() as d:
-                r = graph_run(CONFIG / scen, ov, Path(d) / "run", probe=False)
+                r = graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run", probe=False,
+                              record=record, executor=executor)
             rtfs.append(r["rtf"])
             results.append(r)
         rtfs.sort()
         rows.append({"case": label, "rtf": {"median": rtfs[len(rtfs) // 2], "min": rtfs[0], "max": rtfs[-1],
                                             "n": repeats}})
         print(f"  graph {label}: real-time factor {rtfs}", flush=True)
+        if not (record and executor == "events"):
+            continue
         r = results[len(results) // 2]
         bag_rows.append({"case": label, "bag_mb_per_sim_s": r["bag_bytes"] / 1e6 / r["sim_seconds"],
                          "msgs_per_s": r["messages"] / r["wall"], "mb_per_s": r["bag_bytes"] / 1e6 / r["wall"],
@@ -111,9 +120,11 @@ def run(repeats: int = 3) -> None:
         hop_rows.append({"hop": hop, "median_ms": 1e3 * float(np.median(x)),
                          "p99_ms": 1e3 * float(np.percentile(x, 99)), "samples": int(x.size)})
         print(f"  hop {hop}: median {1e3 * np.median(x):.3f} ms, p99 {1e3 * np.percentile(x, 99):.3f} ms")
-    save("Closed loop through the node graph (lockstep, 5 processes incl. recorder)", rows,
+    save("Closed loop through the node graph (lockstep, separate processes)", rows,
          [("case", "case"), ("rtf", "real-time factor, median (min-max)")],
-         notes=f"{repeats} runs of 10 s of sim time.")
+         notes=f"{repeats} runs of 10 s of sim time each; 5 processes with the recorder, 4 without. The "
+               "factor counts from the first state, so discovery at start-up is not in it.",
+         replaces=("Closed loop through the node graph (lockstep, 5 processes incl. recorder)",))
     save("DDS latency per hop (paper setup, 2000 steps)", hop_rows,
          [("hop", "hop"), ("median_ms", "median [ms]"), ("p99_ms", "p99 [ms]"), ("samples", "steps")],
          notes="Wall-clock arrival at a probe subscriber; each hop includes the receiving node's compute.")

@@ -94,6 +94,8 @@ class SimNode(Node):
         self._awaiting_since = None   # wall time the current state was first offered (lockstep)
         self._last_offer = None       # wall time it was last offered
         self.start_retries = 0
+        self.slow_steps = 0           # lockstep steps whose loop took longer than 50 ms of wall time
+        self.slowest_step = 0.0       # [s] the longest one
         self._timed_out = False
         self._held = (None, None)     # last applied (m_c, n_c)
         self.exit_code = 0
@@ -217,13 +219,19 @@ class SimNode(Node):
             self._finish()
             return
         self._held = (m_c, n_c)
+        if self.config.mode == "lockstep":  # state out -> actuation back, the graph's round trip
+            loop_time = time.monotonic() - self._awaiting_since
+            self.slowest_step = max(self.slowest_step, loop_time)
+            self.slow_steps += loop_time > 0.05
         self.step += 1
         self._publish_state()
         if self.config.duration > 0 and self.step * self.dt_ns >= round(self.config.duration * 1e9):
             self._event(SimEvent.INFO, "end_of_run", f"reached duration {self.config.duration} s at step {self.step}")
             t = self.step * self.config.control_period
             rtf = t / max(time.monotonic() - self._wall0, 1e-9)
-            self.get_logger().info(f"run complete: {self.step} steps, t = {t:g} s, real-time factor {rtf:.2f}")
+            self.get_logger().info(f"run complete: {self.step} steps, t = {t:g} s, real-time factor {rtf:.2f}; "
+                                   f"slowest step {1e3 * self.slowest_step:.1f} ms wall, {self.slow_steps} over 50 ms, "
+                                   f"{self.start_retries} start retries")
             self._finish()
 
     def _finish(self):
