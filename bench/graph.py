@@ -96,15 +96,15 @@ def run(repeats: int = 3) -> None:
     cases = (("paper setup (N = 11), recorder, EventsExecutor (default)", True, "events"),
              ("paper setup (N = 11), recorder, SingleThreadedExecutor", True, "single"),
              ("paper setup (N = 11), no recorder, EventsExecutor", False, "events"))
-    for label, record, executor in cases:
-        rtfs, results = [], []
-        for _ in range(repeats):
+    runs = {label: [] for label, _, _ in cases}
+    for _ in range(repeats):  # interleaved, so that a drift in the machine's speed hits every case alike
+        for label, record, executor in cases:
             with tempfile.TemporaryDirectory() as d:
-                r = graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run", probe=False,
-                              record=record, executor=executor)
-            rtfs.append(r["rtf"])
-            results.append(r)
-        rtfs.sort()
+                runs[label].append(graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run",
+                                             probe=False, record=record, executor=executor))
+    for label, record, executor in cases:
+        results = sorted(runs[label], key=lambda r: r["rtf"])
+        rtfs = [r["rtf"] for r in results]
         rows.append({"case": label, "rtf": {"median": rtfs[len(rtfs) // 2], "min": rtfs[0], "max": rtfs[-1],
                                             "n": repeats}})
         print(f"  graph {label}: real-time factor {rtfs}", flush=True)
