@@ -8,6 +8,7 @@ itself is one more subscriber on each topic.
 from __future__ import annotations
 
 import os
+import statistics
 import time
 from pathlib import Path
 
@@ -72,6 +73,7 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
     import re
     log = (out / "logs" / "soft_arm_sim.log").read_text()
     rtf = float(re.findall(r"real-time factor ([0-9.]+)", log)[-1])
+    slowest, retries = re.findall(r"slowest step ([0-9.]+) ms wall, [0-9]+ over 50 ms, ([0-9]+) start retries", log)[-1]
     wall = n_steps * sc.sim.control_period / rtf
     hops = {}
     if probe:
@@ -84,7 +86,8 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
     size = sum(f.stat().st_size for f in bag.iterdir()) if record else 0
     from soft_arm_bringup.bag.read import read_bag
     msgs = sum(read_bag(bag).counts.values()) if record else 0
-    return {"rtf": rtf, "hops": hops, "bag_bytes": size, "messages": msgs, "wall": wall, "recorder_cpu": rec_cpu,
+    return {"rtf": rtf, "slowest_ms": float(slowest), "start_retries": int(retries), "hops": hops,
+            "bag_bytes": size, "messages": msgs, "wall": wall, "recorder_cpu": rec_cpu,
             "sim_seconds": sc.sim.duration}
 
 
@@ -106,7 +109,9 @@ def run(repeats: int = 3) -> None:
         results = sorted(runs[label], key=lambda r: r["rtf"])
         rtfs = [r["rtf"] for r in results]
         rows.append({"case": label, "rtf": {"median": rtfs[len(rtfs) // 2], "min": rtfs[0], "max": rtfs[-1],
-                                            "n": repeats}})
+                                            "n": repeats},
+                     "slowest_ms": statistics.median(r["slowest_ms"] for r in results),
+                     "retried": sum(r["start_retries"] > 0 for r in results)})
         print(f"  graph {label}: real-time factor {rtfs}", flush=True)
         if not (record and executor == "events"):
             continue
@@ -121,9 +126,11 @@ def run(repeats: int = 3) -> None:
                          "p99_ms": 1e3 * float(np.percentile(x, 99)), "samples": int(x.size)})
         print(f"  hop {hop}: median {1e3 * np.median(x):.3f} ms, p99 {1e3 * np.percentile(x, 99):.3f} ms")
     save("Closed loop through the node graph (lockstep, separate processes)", rows,
-         [("case", "case"), ("rtf", "real-time factor, median (min-max)")],
-         notes=f"{repeats} runs of 10 s of sim time each; 5 processes with the recorder, 4 without. The "
-               "factor counts from the first state, so discovery at start-up is not in it.",
+         [("case", "case"), ("rtf", "real-time factor, median (min-max)"),
+          ("slowest_ms", "slowest round trip [ms], median"), ("retried", "runs with a start-up retry")],
+         notes=f"{repeats} runs of 10 s of sim time each, the cases interleaved; 5 processes with the recorder, "
+               "4 without. The factor counts from the first state: discovery before it is not in it, a "
+               "start-up retry after it is (such a run shows as the minimum).",
          replaces=("Closed loop through the node graph (lockstep, 5 processes incl. recorder)",))
     save("DDS latency per hop (paper setup, 2000 steps)", hop_rows,
          [("hop", "hop"), ("median_ms", "median [ms]"), ("p99_ms", "p99 [ms]"), ("samples", "steps")],
