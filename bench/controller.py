@@ -65,6 +65,9 @@ def run(repeats: int = 5) -> None:
         ("residual_p99", "residual p99 [-]")],
         notes="States, targets and warm starts from a 2 s closed-loop run of paper_damped.yaml at N nodes; "
               "every solver replays the same sequence. Residual: design-equation residual relative to its terms.")
+
+
+def run_inprocess(repeats: int = 5) -> None:
     sc = load_scenario(CONFIG / "paper_damped.yaml")
 
     def rtf():

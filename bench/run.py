@@ -5,7 +5,8 @@ import argparse
 
 from . import allocation, controller, graph, sim_core, vs_pyelastica
 
-SECTIONS = {"sim": sim_core.run, "controller": controller.run, "closed_loop": controller.run_closed_loop_comparison,
+SECTIONS = {"sim": sim_core.run, "controller": controller.run, "inprocess": controller.run_inprocess,
+            "closed_loop": controller.run_closed_loop_comparison,
             "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run}
 
 

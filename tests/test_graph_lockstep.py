@@ -51,9 +51,16 @@ def test_graph_matches_in_process_run(tmp_path, ros_context):
     assert sorted(states) == list(range(n_steps + 1))
     p_graph = np.array([np.stack([states[k].p_y, states[k].p_z], axis=1) for k in range(n_steps + 1)])
     th_graph = np.array([states[k].theta for k in range(n_steps + 1)])
-    m_graph = np.array([actuations[k].m_c for k in range(n_steps)])
+    # The probe sees every state: the sim waits until its state writer has matched the probe. The
+    # inner loop's writer may match the probe later (discovery is not symmetric; once it took the
+    # whole 1.5 s run), so the probe can miss actuations. The states cannot be missed, and they
+    # depend bit for bit on every actuation the sim applied, so they carry the check; the
+    # actuations the probe did see are compared as well.
+    got = [k for k in range(n_steps) if k in actuations]
+    print(f"\nthe probe saw {len(got)} of {n_steps} actuations")
+    m_graph = np.array([actuations[k].m_c for k in got]).reshape(len(got), -1)
     gap = max(np.abs(p_graph - ref.p).max(), np.abs(th_graph - ref.theta).max())
-    gap_m = np.abs(m_graph - ref.m_c[:n_steps]).max()
+    gap_m = np.abs(m_graph - ref.m_c[got]).max() if got else 0.0
     print(f"\ngraph vs in-process over {n_steps} steps: max |p, theta gap| = {gap:.1e}, max |m_c gap| = {gap_m:.1e}; "
           f"{n_steps * 0.005 / wall:.2f}x real time through the graph")
     assert gap <= 1e-9 and gap_m <= 1e-9

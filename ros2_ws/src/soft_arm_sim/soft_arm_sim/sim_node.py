@@ -53,7 +53,9 @@ class SimNode(Node):
         # Graph needed before step 0, as "topic:min_subscribers:min_publishers" (the loop's links and,
         # when recording, the recorder's subscriptions), so that no message of the run is lost.
         self.declare_parameter("wait_for", ["/soft_arm/state:1:1", "/soft_arm/actuation:1:1"])
-        self.declare_parameter("settle_time", 0.3)  # [s] wall time after the graph is complete
+        # [s] wall time after the sim's view of the graph is complete: the other nodes' views (who
+        # matched whom) complete later, and a message sent before its reader is matched is lost.
+        self.declare_parameter("settle_time", 1.0)
         self.declare_parameter("log_every", 2.0)  # [s] sim time between progress lines
         # [s] wall time after which state 0 is offered again if no actuation came back: a message
         # sent right after discovery can miss a reader that the sender has not matched yet.

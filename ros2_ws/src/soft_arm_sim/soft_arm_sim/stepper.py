@@ -87,9 +87,11 @@ class Simulator:
         return self.rod.energy(self.state, m_c, n_c)
 
     def _check(self, st: RodState) -> None:
-        stretch = np.linalg.norm(st.p[1:] - st.p[:-1], axis=1) / self.rod.ds
-        if not (np.all(np.isfinite(st.p)) and np.all(np.isfinite(st.theta))
-                and np.all(np.isfinite(st.v)) and np.all(np.isfinite(st.omega))):
+        # One sum per array: a NaN or Inf anywhere makes it non-finite (a finite sum overflowing
+        # to Inf would be a blow-up too). Squared stretch avoids a sqrt per element.
+        if not np.isfinite(st.p.sum() + st.v.sum() + st.theta.sum() + st.omega.sum()):
             raise BlowUpError(f"non-finite state at t = {st.t:.6g} s (step {self.step_count})")
-        if stretch.max() > 100.0:
-            raise BlowUpError(f"element stretch {stretch.max():.3g} > 100 at t = {st.t:.6g} s: numerical blow-up")
+        d = st.p[1:] - st.p[:-1]
+        stretch2 = float((d * d).sum(axis=1).max()) / self.rod.ds**2
+        if stretch2 > 100.0**2:
+            raise BlowUpError(f"element stretch {stretch2**0.5:.3g} > 100 at t = {st.t:.6g} s: numerical blow-up")
