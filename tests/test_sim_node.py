@@ -50,7 +50,7 @@ def _run_graph(ctx, steps, bad_every=None, ignore_first=0, start_retry=0.5):
     rejected = sim.rejected
     if ignore_first:
         states[:] = [m for m in states if m is not None]
-        rejected = (rejected, sim.start_retries)
+        rejected = (rejected, sim.start_retries, sim.timeouts)
     ex.shutdown()
     sim.destroy_node()
     ctl.destroy_node()
@@ -81,14 +81,11 @@ def test_lockstep_node_reproduces_the_core(ros_context):
 def test_a_lost_first_message_is_recovered_by_offering_state_0_again(ros_context):
     """The sim re-offers state 0 every start_retry seconds until an actuation comes back; the run
     is then the normal one (the 5 s command timeout would otherwise stall the start)."""
-    import time
-    t0 = time.monotonic()
-    states, (rejected, retries) = _run_graph(ros_context, 20, ignore_first=2, start_retry=0.2)
-    wall = time.monotonic() - t0
-    print(f"\ntwo lost start-up states: {retries} re-offers, {wall:.2f} s wall")
+    states, (rejected, retries, timeouts) = _run_graph(ros_context, 20, ignore_first=2, start_retry=0.2)
+    print(f"\ntwo lost start-up states: {retries} re-offers, {timeouts} command timeouts")
     assert retries == 2 and rejected == 0
+    assert timeouts == 0  # recovered by the retries, not by the 5 s command timeout
     assert [m.step for m in states] == list(range(21))
-    assert wall < 3.0  # well below the 5 s command timeout
 
 
 def test_invalid_parameters_are_rejected_when_set(ros_context):
