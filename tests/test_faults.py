@@ -136,14 +136,26 @@ def test_blow_up_stops_the_simulator_with_a_clear_message_and_a_closed_bag(tmp_p
 
 def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
     out = tmp_path / "run"
-    proc = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "60", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    console = tmp_path / "console.txt"
+    with open(console, "w") as f:  # a file, not a pipe: a full pipe would block the launcher
+        proc = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "60", "--out", str(out)],
+                                stdout=f, stderr=subprocess.STDOUT, text=True)
     t0 = time.monotonic()
     log = out / "logs" / "soft_arm_sim.log"
     while time.monotonic() - t0 < 60 and not (log.exists() and "real-time factor" in log.read_text()):
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=60)
+    try:
+        rc = proc.wait(timeout=60)  # stop() escalates to SIGKILL within about 20 s
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGUSR1)  # the launcher's faulthandler dumps its stack to the console
+        time.sleep(1.0)
+        proc.kill()
+        proc.wait()
+        pytest.fail("the launcher did not exit 60 s after SIGINT:\n" + console.read_text()[-5000:])
+    text = console.read_text()
+    assert rc == 128 + signal.SIGINT, text[-3000:]
+    assert "stopped by signal 2" in text, text[-3000:]
     ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
     assert not [line for line in ps.splitlines() if str(out) in line]  # no orphaned node
     meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

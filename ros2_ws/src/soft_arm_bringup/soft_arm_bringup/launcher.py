@@ -7,10 +7,10 @@ simulator's progress lines are echoed.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,6 +53,7 @@ class Launcher:
     env: dict | None = None
     echo: bool = True
     procs: list = field(default_factory=list)
+    stop_signal: int | None = None  # set by forward_signals(); wait() then returns
 
     @property
     def bag_path(self) -> Path:
@@ -95,11 +96,14 @@ class Launcher:
         return {p.name: p.popen.poll() is None for p in self.procs}
 
     def wait(self, timeout: float, main: str = "soft_arm_sim") -> str:
-        """Wait until `main` exits (the run is over), a node dies, or the timeout. Returns the reason."""
+        """Wait until `main` exits (the run is over), a node dies, a forwarded signal arrives or the
+        timeout. Returns the reason: "finished", "<node> exited with code N", "signal N" or "timeout"."""
         end = time.monotonic() + timeout
         sim_log = self.out_dir / "logs" / f"{main}.log"
         echoed = 0
         while time.monotonic() < end:
+            if self.stop_signal is not None:
+                return f"signal {self.stop_signal}"
             echoed = self._echo(sim_log, echoed)
             for p in self.procs:
                 rc = p.popen.poll()
@@ -150,11 +154,18 @@ class Launcher:
                 time.sleep(0.05)
 
 
-def install_signal_forwarding(launcher: Launcher) -> None:
-    """SIGINT/SIGTERM on the launcher stop the graph cleanly before the launcher exits."""
+@contextlib.contextmanager
+def forward_signals(launcher: Launcher):
+    """Within the block, SIGINT/SIGTERM only set `launcher.stop_signal`; `wait()` then returns and
+    the caller stops the graph. The handler does no work itself: stopping from inside it
+    deadlocked when the signal interrupted Popen.poll(), whose non-reentrant waitpid lock the
+    handler's Popen.wait() then waited for. The previous handlers are restored on exit."""
     def handler(signum, _frame):
-        print(f"[launcher] signal {signum}: stopping the graph", file=sys.stderr, flush=True)
-        launcher.stop()
-        raise SystemExit(128 + signum)
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
+        launcher.stop_signal = signum
+        os.write(2, f"[launcher] signal {signum}: stopping the graph\n".encode())  # no buffered I/O here
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield launcher
+    finally:
+        for sig, h in previous.items():
+            signal.signal(sig, h)

@@ -11,9 +11,11 @@ one documented change, Kelvin-Voigt damping; paper.yaml is the undamped model).
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import json
 import os
 import re
+import signal
 import sys
 import time
 from pathlib import Path
@@ -23,7 +25,7 @@ from soft_arm_sim.runner import parse_overrides
 from soft_arm_sim.scenario import load_scenario
 
 from .bag.analyze import analyze, summary_table
-from .launcher import Launcher, install_signal_forwarding
+from .launcher import Launcher, forward_signals
 
 
 def scenario_dir() -> Path:
@@ -55,6 +57,14 @@ def log_counts(log: Path, key: str) -> dict:
     return json.loads(found[-1]) if found else {}
 
 
+class Interrupted(Exception):
+    """The run was stopped by SIGINT/SIGTERM; the graph is down and the bag closed."""
+
+    def __init__(self, signum: int, bag: Path):
+        super().__init__(f"stopped by signal {signum}; the bag up to that point is closed in {bag}")
+        self.signum = signum
+
+
 def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None = None) -> dict:
     sc = load_scenario(scenario_path, overrides)
     if out.exists():
@@ -64,14 +74,18 @@ def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None =
     with domain_coordinator.domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         launcher = Launcher(sc, out, env=env)
-        install_signal_forwarding(launcher)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
               f"output {out}", flush=True)
         t0 = time.monotonic()
-        launcher.start()
-        reason = launcher.wait(timeout or 120.0 + 10.0 * sc.sim.duration)
-        codes = launcher.stop()
+        with forward_signals(launcher):
+            try:
+                launcher.start()
+                reason = launcher.wait(timeout or 120.0 + 10.0 * sc.sim.duration)
+            finally:
+                codes = launcher.stop()  # also when start() fails half-way: no orphaned node
         wall = time.monotonic() - t0
+    if launcher.stop_signal is not None:
+        raise Interrupted(launcher.stop_signal, launcher.bag_path)
     if reason != "finished" and not (reason.startswith("soft_arm_sim exited") and launcher.bag_path.exists()):
         raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'})")
     m = analyze(launcher.bag_path, out)  # also after a blow-up: the bag up to that point is complete
@@ -94,6 +108,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>)")
     ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
     args = ap.parse_args(argv)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1 <pid>`: where is it stuck?
     try:
         path = resolve(args.scenario)
         overrides = parse_overrides(args.set)
@@ -107,6 +122,9 @@ def main(argv=None) -> int:
     except RuntimeError as e:
         print(f"launch_graph: {e}", file=sys.stderr)
         return 3
+    except Interrupted as e:
+        print(f"launch_graph: {e}", file=sys.stderr)
+        return 128 + e.signum
     if m["run_status"] != "finished":
         errors = [e["text"] for e in m["events"] if e["level"] >= 2]
         print(f"launch_graph: the simulator stopped: {m['run_status']}; {'; '.join(errors)}", file=sys.stderr)
