@@ -25,7 +25,7 @@ def cpu_seconds(pid: int) -> float:
 
 
 def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, record: bool = True,
-              executor: str = "events"):
+              executor: str = "events", node_params: dict | None = None):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from soft_arm_bringup.graph_params import wait_for
@@ -43,9 +43,22 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
                       .replace("/soft_arm/actuation:2:", "/soft_arm/actuation:3:") for w in links]
         nodes = Launcher.nodes if record else tuple(n for n in Launcher.nodes if n != "soft_arm_recorder")
         launcher = Launcher(sc, out, nodes=nodes, env=env, echo=False,
-                            extra_params={"soft_arm_sim": {"wait_for": links}})
+                            extra_params={"soft_arm_sim": {"wait_for": links}, **(node_params or {})})
+        launcher.start()
+        t0 = time.monotonic()
         ctx = rclpy.context.Context()
         rclpy.init(context=ctx, domain_id=domain)
+        if probe:  # join once the nodes are up, so that every writer matches it (see test_graph_lockstep.py)
+            watcher = rclpy.create_node("graph_watcher", context=ctx)
+            while not (watcher.count_publishers("/soft_arm/actuation") and watcher.count_publishers("/soft_arm/state")):
+                if time.monotonic() - t0 > 60:
+                    launcher.stop()
+                    raise RuntimeError("the graph's nodes did not come up within 60 s")
+                time.sleep(0.05)
+            watcher.destroy_node()
+            ctx.try_shutdown()
+            ctx = rclpy.context.Context()
+            rclpy.init(context=ctx, domain_id=domain)
         node = rclpy.create_node("latency_probe", context=ctx)
         if probe:
             for key, typ, topic in (("state", RodState, "/soft_arm/state"), ("cmd", OuterLoopCommand,
@@ -54,8 +67,6 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
                                                                                           time.perf_counter()), 1000)
         ex = SingleThreadedExecutor(context=ctx)
         ex.add_node(node)
-        launcher.start()
-        t0 = time.monotonic()
         rec = next((p for p in launcher.procs if p.name == "soft_arm_recorder"), None)
         rec_cpu = 0.0
         while time.monotonic() - t0 < 1200:

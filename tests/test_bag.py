@@ -41,15 +41,18 @@ time.sleep(1.0)
     return script
 
 
-def _recorder(bag, flush=0.2):
-    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/recorder_node"
-    return subprocess.Popen([str(exe), "--ros-args", "-p", f"output:={bag}", "-p", f"flush_period:={flush}"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+RECORDER = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/recorder_node"
 
 
-def test_bag_is_complete_and_readable_without_the_workspace(tmp_path):
+def _recorder(bag, flush=0.2, take=0.05):
+    return subprocess.Popen([str(RECORDER), "--ros-args", "-p", f"output:={bag}", "-p", f"flush_period:={flush}",
+                             "-p", f"take_period:={take}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+@pytest.mark.parametrize("take", [0.05, 0.0], ids=["taken every 50 ms", "callback per message"])
+def test_bag_is_complete_and_readable_without_the_workspace(tmp_path, take):
     bag = tmp_path / "bag"
-    rec = _recorder(bag)
+    rec = _recorder(bag, take=take)
     pub = subprocess.run([sys.executable, str(_publisher_script(tmp_path, 200, 200))], capture_output=True,
                          timeout=120)
     assert pub.returncode == 0, pub.stderr[-2000:]
@@ -87,6 +90,15 @@ with open(r"{bag / 'bag.mcap'}", "rb") as f:
     from soft_arm_bringup.bag.read import read_bag
     d = read_bag(bag)
     assert d.p.shape == (200, 11, 2) and d.p[7, 0, 0] == 7.0
+
+
+@pytest.mark.parametrize("field, value", [("take_period", "-0.1"), ("flush_period", "0.0"),
+                                          ("discovery_period", "'often'")])
+def test_recorder_rejects_a_bad_period_by_name(tmp_path, field, value):
+    out = subprocess.run([str(RECORDER), "--ros-args", "-p", f"output:={tmp_path / 'bag'}", "-p", f"{field}:={value}"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert f"invalid parameters: {field} = " in out.stderr and "must be" in out.stderr, out.stderr[-2000:]
 
 
 def test_recorder_sigkill_is_recoverable_up_to_the_last_flush(tmp_path):

@@ -9,6 +9,7 @@
 """
 from __future__ import annotations
 
+import bisect
 import os
 from pathlib import Path
 
@@ -82,19 +83,24 @@ class BagWriter:
         self._arrival += 1
         self.counts[topic] += 1
 
-    def _drain(self, keep_newest: bool) -> None:
+    def _drain(self, keep_stamps: int) -> None:
+        """Write the pending messages sorted, all but those of the `keep_stamps` newest stamps: a
+        lockstep step's last messages (command, actuation) may still be in flight when its state
+        is here, and holding them back keeps the file in time order across chunks."""
         if not self.pending:
             return
         self.pending.sort()
-        newest = self.pending[-1][0]
-        keep = [m for m in self.pending if keep_newest and m[0] >= newest]
-        for ts, topic, _, data in self.pending[: len(self.pending) - len(keep)]:
+        n = len(self.pending)
+        if keep_stamps > 0:
+            stamps = sorted({m[0] for m in self.pending})
+            n = 0 if len(stamps) <= keep_stamps else bisect.bisect_left(self.pending, (stamps[-keep_stamps],))
+        for ts, topic, _, data in self.pending[:n]:
             self.writer.write(self.connections[topic], ts, data)
-        self.pending = keep
+        self.pending = self.pending[n:]
 
     def flush(self) -> None:
-        """Write buffered messages (all but those of the newest stamp), close the chunk, flush the file."""
-        self._drain(keep_newest=True)
+        """Write buffered messages (all but those of the 3 newest stamps), close the chunk, flush the file."""
+        self._drain(keep_stamps=3)
         storage = self.writer.storage
         if storage is not None and getattr(storage, "chunk", None) is not None and storage.chunk.msgs:
             storage.close_chunk()
@@ -105,7 +111,7 @@ class BagWriter:
     def close(self) -> dict:
         """Write everything, the MCAP summary and metadata.yaml. Returns message counts per topic."""
         if not self.closed:
-            self._drain(keep_newest=False)
+            self._drain(keep_stamps=0)
             self.writer.close()
             self.closed = True
         return dict(self.counts)
