@@ -68,13 +68,13 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
         ex = SingleThreadedExecutor(context=ctx)
         ex.add_node(node)
         rec = next((p for p in launcher.procs if p.name == "soft_arm_recorder"), None)
-        rec_cpu = 0.0
+        rec_cpu = []  # (wall, recorder CPU seconds): the share is taken over the run, not start-up
         while time.monotonic() - t0 < 1200:
             ex.spin_once(timeout_sec=0.01)
             if any(p.popen.poll() is not None for p in launcher.procs):
                 break
             try:
-                rec_cpu = cpu_seconds(rec.popen.pid) if rec else 0.0
+                rec_cpu.append((time.monotonic(), cpu_seconds(rec.popen.pid) if rec else 0.0))
             except (OSError, IndexError):
                 pass
         launcher.stop()
@@ -86,6 +86,13 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
     rtf = float(re.findall(r"real-time factor ([0-9.]+)", log)[-1])
     slowest, retries = re.findall(r"slowest step ([0-9.]+) ms wall, [0-9]+ over 50 ms, ([0-9]+) start retries", log)[-1]
     wall = n_steps * sc.sim.control_period / rtf
+    # Recorder CPU over the middle 80 % of the run (the sim's first state to its exit).
+    share = 0.0
+    if rec_cpu:
+        t_end = rec_cpu[-1][0]
+        a = min(rec_cpu, key=lambda x: abs(x[0] - (t_end - 0.9 * wall)))
+        b = min(rec_cpu, key=lambda x: abs(x[0] - (t_end - 0.1 * wall)))
+        share = (b[1] - a[1]) / (b[0] - a[0]) if b[0] > a[0] else 0.0
     hops = {}
     if probe:
         ks = [k for k in range(n_steps) if all(k in arrivals[x] for x in ("state", "cmd", "act"))
@@ -98,7 +105,7 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
     from soft_arm_bringup.bag.read import read_bag
     msgs = sum(read_bag(bag).counts.values()) if record else 0
     return {"rtf": rtf, "slowest_ms": float(slowest), "start_retries": int(retries), "hops": hops,
-            "bag_bytes": size, "messages": msgs, "wall": wall, "recorder_cpu": rec_cpu,
+            "bag_bytes": size, "messages": msgs, "wall": wall, "recorder_cpu_share": share,
             "sim_seconds": sc.sim.duration}
 
 
@@ -107,16 +114,18 @@ def run(repeats: int = 3) -> None:
     rows, hop_rows, bag_rows = [], [], []
     # The silicone set is not here: its closed loop blows up within 0.07 s at 200 Hz (README), so a
     # graph real-time factor would measure nothing; its simulator core figures are in the sim section.
-    cases = (("paper setup (N = 11), recorder, EventsExecutor (default)", True, "events"),
-             ("paper setup (N = 11), recorder, SingleThreadedExecutor", True, "single"),
-             ("paper setup (N = 11), no recorder, EventsExecutor", False, "events"))
-    runs = {label: [] for label, _, _ in cases}
+    per_message = {"soft_arm_recorder": {"take_period": 0.0}}
+    cases = (("paper setup (N = 11), recorder, EventsExecutor (default)", True, "events", None),
+             ("paper setup (N = 11), recorder with a callback per message", True, "events", per_message),
+             ("paper setup (N = 11), recorder, SingleThreadedExecutor", True, "single", None),
+             ("paper setup (N = 11), no recorder, EventsExecutor", False, "events", None))
+    runs = {label: [] for label, *_ in cases}
     for _ in range(repeats):  # interleaved, so that a drift in the machine's speed hits every case alike
-        for label, record, executor in cases:
+        for label, record, executor, params in cases:
             with tempfile.TemporaryDirectory() as d:
                 runs[label].append(graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run",
-                                             probe=False, record=record, executor=executor))
-    for label, record, executor in cases:
+                                             probe=False, record=record, executor=executor, node_params=params))
+    for label, record, executor, _ in cases:
         results = sorted(runs[label], key=lambda r: r["rtf"])
         rtfs = [r["rtf"] for r in results]
         rows.append({"case": label, "rtf": {"median": rtfs[len(rtfs) // 2], "min": rtfs[0], "max": rtfs[-1],
@@ -125,11 +134,11 @@ def run(repeats: int = 3) -> None:
                      "retried": sum(r["start_retries"] > 0 for r in results)})
         print(f"  graph {label}: real-time factor {rtfs}", flush=True)
         if not (record and executor == "events"):
-            continue
+            continue  # the bag rows: the default recorder and the per-message one
         r = results[len(results) // 2]
         bag_rows.append({"case": label, "bag_mb_per_sim_s": r["bag_bytes"] / 1e6 / r["sim_seconds"],
                          "msgs_per_s": r["messages"] / r["wall"], "mb_per_s": r["bag_bytes"] / 1e6 / r["wall"],
-                         "recorder_cpu_share": r["recorder_cpu"] / r["wall"]})
+                         "recorder_cpu_share": r["recorder_cpu_share"]})
     with tempfile.TemporaryDirectory() as d:
         r = graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run", probe=True)
     for hop, x in r["hops"].items():
@@ -149,4 +158,5 @@ def run(repeats: int = 3) -> None:
     save("Bags: size and recorder throughput", bag_rows,
          [("case", "case"), ("bag_mb_per_sim_s", "bag MB per sim second"), ("msgs_per_s", "messages/s"),
           ("mb_per_s", "MB/s"), ("recorder_cpu_share", "recorder CPU share (of one core)")],
-         notes="Throughput is what the recorder sustained in the lockstep run (the graph sets the pace).")
+         notes="Throughput is what the recorder sustained in the lockstep run (the graph sets the pace); "
+               "its CPU share is over the middle 80 % of the run (start-up imports excluded).")
