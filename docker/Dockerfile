@@ -5,7 +5,7 @@ FROM ros:jazzy-ros-base
 
 SHELL ["/bin/bash", "-c"]
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      python3-numpy python3-scipy python3-matplotlib python3-yaml python3-pip \
+      python3-numpy python3-scipy python3-numba python3-matplotlib python3-yaml python3-pip \
       ros-jazzy-rosbag2-storage-mcap ros-jazzy-visualization-msgs \
     && rm -rf /var/lib/apt/lists/*
 # Pure-Python bag tools used by the analysis CLI (no ROS runtime needed for them).

@@ -14,7 +14,6 @@ hold by construction of the grid.
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -23,6 +22,7 @@ from soft_arm_sim.grid import Grid
 from soft_arm_sim.params import RodParams
 
 from .gains import OuterLoopGains
+from .sweep_kernel import sweep, warm_up
 from .targets import TargetSample
 
 STATUS_OK, STATUS_NOT_CONVERGED, STATUS_HELD = 0, 1, 2
@@ -59,16 +59,6 @@ def element_forces(theta: np.ndarray, a: np.ndarray, ks: float, ka: float) -> np
     return np.stack([c * n1 - s * n2, s * n1 + c * n2], axis=1)
 
 
-def element_force(theta: float, a0: float, a1: float, ks: float, ka: float):
-    """N(theta) (2,) and its first derivative for strain vector a = p_s (global)."""
-    c, s = math.cos(theta), math.sin(theta)
-    al1, al2 = c * a0 + s * a1, -s * a0 + c * a1
-    n1, n2 = ks * al1, ka * (al2 - 1.0)
-    d_n1, d_n2 = ks * al2, -ka * al1
-    f0, f1 = c * n1 - s * n2, s * n1 + c * n2
-    return f0, f1, -f1 + (c * d_n1 - s * d_n2), f0 + (s * d_n1 + c * d_n2)
-
-
 class OuterLoop:
     def __init__(self, params: RodParams, gains: OuterLoopGains = OuterLoopGains(), max_iter: int = 20):
         self.params, self.gains, self.max_iter = params, gains, max_iter
@@ -78,6 +68,7 @@ class OuterLoop:
         self.gravity = np.asarray(params.gravity)
         self.theta_prev: np.ndarray | None = None
         self.k_v_prev: np.ndarray | None = None
+        warm_up()  # compiled now, not in the first control step
 
     def design_terms(self, p, v, target: TargetSample):
         """b_j = p*_tt - g + [(K_q p~_s)_s] - K_p p~ and p~_t: the equation's known parts (N, 2)."""
@@ -110,33 +101,11 @@ class OuterLoop:
         b, pt, lap, kp = self.design_terms(p, v, target)
         a = (p[1:] - p[:-1]) / self.grid.ds
         warm = (self.theta_prev if self.theta_prev is not None else
-                theta if theta is not None else np.zeros(n - 1)).tolist()
-        theta_star = np.empty(n - 1)
-        k_v = np.tile(np.asarray(g.k_v_ref, dtype=float), (n, 1))
-        res = np.zeros((n, 2))
-        forces = np.zeros((n, 2))  # forces[e] = N_e(theta*_e); forces[N-1] = 0 beyond the tip
-        # The sweep is sequential scalar work: plain floats are several times faster than numpy scalars.
-        a_l, b_l, pt_l, m_l, warm_l = a.tolist(), b.tolist(), pt.tolist(), self.mass.tolist(), list(warm)
-        kref, kmin, kmax, mu, lam = tuple(g.k_v_ref), g.k_v_min, g.k_v_max, g.ref_weight, g.smoothing
-        f0 = f1 = 0.0  # N_j of the element beyond node j (none beyond the tip)
-        iters = 0
-        ok = True
-        for j in range(n - 1, 0, -1):
-            m = m_l[j]
-            c0, c1 = f0 - m * b_l[j][0], f1 - m * b_l[j][1]
-            d0, d1 = m * pt_l[j][0], m * pt_l[j][1]
-            a0, a1 = a_l[j - 1]
-            th, it, conv = _node_solve(warm_l[j - 1], a0, a1, ks, ka, c0, c1, d0, d1, kref, kmin, kmax, mu, lam,
-                                       self.max_iter)
-            iters += it
-            ok &= conv
-            f0, f1, _, _ = element_force(th, a0, a1, ks, ka)
-            k0 = _gain(f0 - c0, d0, kref[0], kmin, kmax)
-            k1 = _gain(f1 - c1, d1, kref[1], kmin, kmax)
-            k_v[j] = k0, k1
-            res[j] = (f0 - c0 - d0 * k0) / m, (f1 - c1 - d1 * k1) / m
-            theta_star[j - 1] = th
-            forces[j - 1] = f0, f1
+                theta if theta is not None else np.zeros(n - 1))
+        kr0, kr1 = (float(k) for k in g.k_v_ref)
+        theta_star, k_v, res, forces, iters, ok = sweep(
+            a, b, pt, self.mass, np.ascontiguousarray(warm, dtype=float), float(ks), float(ka), kr0, kr1,
+            float(g.k_v_min), float(g.k_v_max), float(g.ref_weight), float(g.smoothing), self.max_iter)
         r_abs, r_rel = self.residual_norms(res, forces, target, lap, k_v * pt, kp)
         self.theta_prev = theta_star.copy()
         self.k_v_prev = k_v.copy()
@@ -144,59 +113,3 @@ class OuterLoop:
         msg = "" if ok else "a node's angle iteration did not converge"
         return OuterLoopResult(theta_star, k_v, res, r_abs, r_rel, iters, time.perf_counter() - t0, status,
                                message=msg)
-
-
-def _gain(dev, dd, kref, kmin, kmax):
-    """K_v component for the deviation dev = D K: dev/D within bounds (k_v_ref when D gives no grip)."""
-    if dd == 0.0:
-        return kref
-    k = dev / dd
-    return kmin if k < kmin else kmax if k > kmax else k
-
-
-def _node_solve(th, a0, a1, ks, ka, c0, c1, d0, d1, kref, kmin, kmax, mu, lam, max_iter):
-    """Gauss-Newton on one node's angle: minimise saturated residual^2 + mu |N - c - D k_v_ref|^2
-    + lam |dN/dtheta|^2 (theta - theta_warm)^2 (the last term keeps theta* continuous in time).
-
-    element_force and _gain are inlined: this loop is the hot path of the outer loop."""
-    cos, sin = math.cos, math.sin
-    th_warm = th
-    kr0, kr1 = kref
-    step = 0.0
-    for it in range(1, max_iter + 1):
-        c, s = cos(th), sin(th)
-        al1, al2 = c * a0 + s * a1, -s * a0 + c * a1
-        n1, n2 = ks * al1, ka * (al2 - 1.0)
-        dn1, dn2 = ks * al2, -ka * al1
-        f0, f1 = c * n1 - s * n2, s * n1 + c * n2
-        g0, g1 = -f1 + (c * dn1 - s * dn2), f0 + (s * dn1 + c * dn2)
-        dev0, dev1 = f0 - c0, f1 - c1
-        r0, r1 = dev0 - d0 * kr0, dev1 - d1 * kr1
-        grad = mu * (r0 * g0 + r1 * g1)
-        hess = mu * (g0 * g0 + g1 * g1)
-        # A component whose gain would leave [kmin, kmax] (or has no grip, D = 0) keeps a residual.
-        if d0 == 0.0:
-            grad += dev0 * g0
-            hess += g0 * g0
-        else:
-            k = dev0 / d0
-            if k < kmin or k > kmax:
-                grad += (dev0 - d0 * (kmin if k < kmin else kmax)) * g0
-                hess += g0 * g0
-        if d1 == 0.0:
-            grad += dev1 * g1
-            hess += g1 * g1
-        else:
-            k = dev1 / d1
-            if k < kmin or k > kmax:
-                grad += (dev1 - d1 * (kmin if k < kmin else kmax)) * g1
-                hess += g1 * g1
-        dn = g0 * g0 + g1 * g1
-        grad += lam * dn * (th - th_warm)
-        hess += lam * dn
-        step = -grad / hess if hess > 0.0 else 0.0
-        step = -0.3 if step < -0.3 else 0.3 if step > 0.3 else step
-        th += step
-        if abs(step) < 1e-11:
-            return th, it, True
-    return th, max_iter, abs(step) < 1e-8

@@ -1,0 +1,73 @@
+"""The outer loop's sweep: the compiled kernel against its Python reference, and the design
+equation checked independently of the sweep on states from a real closed-loop run."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_bringup/config"
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    """(outer loop, [(p, v, target)] every 10th step of 1 s of paper_damped, sweep target)."""
+    from soft_arm_control.closed_loop import run_closed_loop
+    from soft_arm_control.outer_loop import OuterLoop
+    from soft_arm_control.setup_from_scenario import build_target
+    from soft_arm_sim.scenario import load_scenario
+
+    cases = []
+    for name in ("paper_damped", "sweep"):
+        sc = load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": 1.0})
+        log = run_closed_loop(sc)
+        target = build_target(sc.sections.get("target"), sc.sim.rod)
+        cases += [(log.p[k], log.v[k], target(log.t[k]), log.theta_star[max(k - 1, 0)])
+                  for k in range(0, len(log.t), 10)]
+    return OuterLoop(sc.sim.rod), cases
+
+
+def _inputs(ol, p, v, tg, warm):
+    g = ol.gains
+    b, pt, _, _ = ol.design_terms(p, v, tg)
+    a = (p[1:] - p[:-1]) / ol.grid.ds
+    ks, ka = ol.params.k1
+    return (a, b, pt, ol.mass, warm, float(ks), float(ka), float(g.k_v_ref[0]), float(g.k_v_ref[1]),
+            float(g.k_v_min), float(g.k_v_max), float(g.ref_weight), float(g.smoothing), ol.max_iter)
+
+
+def test_compiled_sweep_equals_its_python_reference_bit_for_bit(recorded):
+    from soft_arm_control.sweep_kernel import sweep
+    ol, cases = recorded
+    for p, v, tg, warm in cases:
+        args = _inputs(ol, p, v, tg, warm)
+        fast, ref = sweep(*args), sweep.py_func(*args)
+        for x, y in zip(fast[:4], ref[:4], strict=True):
+            assert np.array_equal(x, y)
+        assert fast[4:] == ref[4:]
+    print(f"\n{len(cases)} recorded states: compiled and Python sweeps identical")
+
+
+def test_sweep_output_satisfies_the_discretised_design_equation(recorded):
+    """Independently of the sweep: with the element forces recomputed from theta* (vectorised),
+    N_j - N_{j-1} over the node mass + g - p*_tt - [(K_q p~_s)_s] + K_v p~_t + K_p p~ must equal
+    the residual the solver reports, and K_v must stay within [k_v_min, k_v_max]."""
+    from soft_arm_control.outer_loop import element_forces
+    ol, cases = recorded
+    g = ol.gains
+    worst, saturated = 0.0, 0
+    for p, v, tg, _ in cases:
+        r = ol.solve(p, v, tg)
+        a = (p[1:] - p[:-1]) / ol.grid.ds
+        forces = np.zeros((p.shape[0], 2))
+        forces[:-1] = element_forces(r.theta_star, a, *ol.params.k1)
+        _, pt, lap, kp = ol.design_terms(p, v, tg)
+        lhs = (forces[1:] - forces[:-1]) / ol.mass[1:, None] + ol.gravity - tg.p_tt[1:]
+        rhs = lap[1:] - r.k_v[1:] * pt[1:] - kp[1:]
+        scale = np.abs(lhs).max() + np.abs(rhs).max()
+        err = np.abs((rhs - lhs) - r.residual[1:]).max()  # residual = right-hand side - left-hand side
+        worst = max(worst, err / scale)
+        assert np.all(r.k_v >= g.k_v_min) and np.all(r.k_v <= g.k_v_max)
+        saturated += int(np.any(np.abs(r.residual[1:]) > 1e-9 * scale))
+    print(f"\ndesign equation vs reported residual over {len(cases)} states: worst {worst:.2e} (relative); "
+          f"{saturated} states with a saturated gain")
+    assert worst < 1e-12
