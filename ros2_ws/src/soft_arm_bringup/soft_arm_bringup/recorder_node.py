@@ -129,6 +129,12 @@ class RecorderNode(Node):
             self.take_all()  # what DDS delivered so far goes into this chunk
         self.bag.flush()
 
+    def destroy_node(self):
+        reader = getattr(self, "reader", self)
+        if reader is not self:
+            reader.destroy_node()
+        return super().destroy_node()
+
     def close(self) -> dict:
         if self.take_period > 0:
             self.take_all()
