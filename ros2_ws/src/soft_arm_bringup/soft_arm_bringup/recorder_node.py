@@ -99,9 +99,9 @@ class RecorderNode(Node):
             reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable
                              else ReliabilityPolicy.BEST_EFFORT)
-            self.subs[topic] = (self.reader.create_subscription(
-                _type_class(msgtype), topic, self._callback(topic, stamp_of(msgtype)), qos, raw=True),
-                self._callback(topic, stamp_of(msgtype)))
+            on_message = self._callback(topic, stamp_of(msgtype))
+            sub = self.reader.create_subscription(_type_class(msgtype), topic, on_message, qos, raw=True)
+            self.subs[topic] = (sub, on_message)
             self.get_logger().info(f"recording {topic} [{msgtype}]")
 
     def _callback(self, topic, stamp):
