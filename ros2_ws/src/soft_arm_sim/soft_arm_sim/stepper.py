@@ -10,9 +10,12 @@ import math
 
 import numpy as np
 
+from . import kernels
 from .params import ParameterError, RodParams
 from .rod import Rod, RodState
 from .stability import max_frequency, max_stable_dt
+
+_ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
 
 
 class BlowUpError(RuntimeError):
@@ -27,7 +30,7 @@ class Simulator:
     """
 
     def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
-                 state: RodState | None = None):
+                 state: RodState | None = None, compiled: bool = True):
         if not (isinstance(control_dt, (int, float)) and math.isfinite(control_dt) and control_dt > 0):
             raise ParameterError(f"control_dt = {control_dt!r}: must be a finite number > 0")
         if not (isinstance(cfl, (int, float)) and 0 < cfl <= 1):
@@ -43,6 +46,14 @@ class Simulator:
         self.step_count = 0
         self._acc = None
         self._inputs = (None, None, None)
+        # compiled: kernels.py (bitwise equal to the numpy path, which external loads still take).
+        self.compiled = compiled
+        r = self.rod
+        self._consts = (r.ds, np.asarray(r.k1, dtype=float), np.asarray(r.k1_t, dtype=float), r.k1_t is r.k1,
+                        float(r.k2), float(r.eta), float(r.c_lin), float(r.c_ang), r.node_mass, r.element_inertia,
+                        np.asarray(r.hinge_lengths, dtype=float), np.asarray(r.gravity, dtype=float))
+        if compiled:
+            self._accelerations(self.state.copy(), None, None)  # compile (or load the cache) now
 
     def _choose_substeps(self, substeps, cfl) -> int:
         if substeps == "auto":
@@ -63,25 +74,41 @@ class Simulator:
         (forcing.ExternalLoads) held constant. Returns the state (owned by the simulator)."""
         rod, st, dt = self.rod, self.state, self.dt
         inputs = (m_c, n_c, loads)
+        fast = self.compiled and loads is None
         if self._acc is None or any(a is not b for a, b in zip(inputs, self._inputs, strict=True)):
-            self._acc = rod.accelerations(st, m_c, n_c, loads)
+            self._acc = self._accelerations(st, m_c, n_c) if fast else rod.accelerations(st, m_c, n_c, loads)
             self._inputs = inputs
         acc_p, acc_th = self._acc
-        half = 0.5 * dt
-        for _ in range(self.substeps):
-            st.v += half * acc_p
-            st.omega += half * acc_th
-            st.p += dt * st.v
-            st.theta += dt * st.omega
-            acc_p, acc_th = rod.accelerations(st, m_c, n_c, loads)
-            st.v += half * acc_p
-            st.omega += half * acc_th
-        st.v[0] = 0.0
+        if fast:
+            mc, has_mc, nc, has_nc = self._inputs_arrays(m_c, n_c)
+            acc_p, acc_th = kernels.verlet(st.p, st.v, st.theta, st.omega, acc_p, acc_th, self.substeps, dt,
+                                           mc, has_mc, nc, has_nc, *self._consts)
+        else:
+            half = 0.5 * dt
+            for _ in range(self.substeps):
+                st.v += half * acc_p
+                st.omega += half * acc_th
+                st.p += dt * st.v
+                st.theta += dt * st.omega
+                acc_p, acc_th = rod.accelerations(st, m_c, n_c, loads)
+                st.v += half * acc_p
+                st.omega += half * acc_th
+            st.v[0] = 0.0
         self._acc = (acc_p, acc_th)
         self.step_count += 1
         st.t = self.step_count * self.control_dt
         self._check(st)
         return st
+
+    def _inputs_arrays(self, m_c, n_c):
+        n_el = self.params.n_nodes - 1
+        mc = _ZERO1 if m_c is None else np.ascontiguousarray(m_c, dtype=float).reshape(n_el)
+        nc = _ZERO2 if n_c is None else np.ascontiguousarray(n_c, dtype=float).reshape(n_el, 2)
+        return mc, m_c is not None, nc, n_c is not None
+
+    def _accelerations(self, st: RodState, m_c, n_c):
+        mc, has_mc, nc, has_nc = self._inputs_arrays(m_c, n_c)
+        return kernels.accelerations(st.p, st.v, st.theta, st.omega, mc, has_mc, nc, has_nc, *self._consts)
 
     def energy(self, m_c=None, n_c=None) -> dict:
         return self.rod.energy(self.state, m_c, n_c)

@@ -1,0 +1,45 @@
+"""The compiled simulator path (soft_arm_sim/kernels.py) against the numpy reference, bit for bit,
+over every branch: Kelvin-Voigt and viscous damping, a separate torque stiffness, m_c and n_c
+present or absent, several sub-steps, and a bent, moving start."""
+import numpy as np
+import pytest
+from soft_arm_sim.params import Damping, RodParams
+from soft_arm_sim.stepper import Simulator
+
+CASES = {
+    "paper, Kelvin-Voigt, m_c": (RodParams.paper(gravity=(0.0, 0.1), damping=Damping(kelvin_voigt=0.1)), "m"),
+    "paper isotropic K_5 (k1_t != k1), viscous, m_c and n_c":
+        (RodParams.paper(k5_reading="isotropic", damping=Damping(viscous_linear=0.3, viscous_angular=0.2)), "mn"),
+    "paper undamped, sideways gravity, no input": (RodParams.paper(gravity=(0.3, 0.0)), ""),
+    "paper N = 41, Kelvin-Voigt and viscous, n_c only":
+        (RodParams.paper(n_nodes=41, damping=Damping(kelvin_voigt=0.05, viscous_linear=0.1)), "n"),
+    "silicone (12 sub-steps), gravity, m_c": (RodParams.silicone(n_nodes=11), "m"),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_compiled_stepper_equals_the_numpy_stepper_bit_for_bit(name):
+    params, inputs = CASES[name]
+    rng = np.random.default_rng(7)
+    sims = [Simulator(params, 0.005, compiled=c) for c in (True, False)]
+    assert sims[0].substeps == sims[1].substeps
+    n_el = params.n_nodes - 1
+    v0, w0 = 0.05 * rng.standard_normal((params.n_nodes, 2)), 0.5 * rng.standard_normal(n_el)
+    for s in sims:  # a moving start: the rate-dependent terms act from the first step
+        s.state.v[1:] += v0[1:]
+        s.state.omega += w0
+    scale = params.k2 * 2.0
+    last = (None, None)
+    for k in range(60):
+        m_c = scale * rng.standard_normal(n_el) if "m" in inputs else None
+        n_c = 0.02 * rng.standard_normal((n_el, 2)) if "n" in inputs else None
+        if k % 3 == 2:  # inputs held from the previous step reuse the last accelerations (FSAL)
+            m_c, n_c = last
+        states = [s.step(m_c, n_c) for s in sims]
+        last = (m_c, n_c)
+        for field in ("p", "v", "theta", "omega"):
+            a, b = getattr(states[0], field), getattr(states[1], field)
+            assert np.array_equal(a, b), (name, k, field, np.abs(a - b).max())
+    moved = np.abs(sims[0].state.p - sims[0].rod.grid.s_nodes[:, None] * np.array([0.0, 1.0])).max()
+    print(f"\n{name}: {sims[0].substeps} sub-steps, 60 steps identical; tip moved {moved:.3e} m")
+    assert moved > 1e-6  # the comparison covered a moving rod
