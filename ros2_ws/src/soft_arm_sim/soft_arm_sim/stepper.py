@@ -52,8 +52,10 @@ class Simulator:
         self._consts = (r.ds, np.asarray(r.k1, dtype=float), np.asarray(r.k1_t, dtype=float), r.k1_t is r.k1,
                         float(r.k2), float(r.eta), float(r.c_lin), float(r.c_ang), r.node_mass, r.element_inertia,
                         np.asarray(r.hinge_lengths, dtype=float), np.asarray(r.gravity, dtype=float))
-        if compiled:
-            self._accelerations(self.state.copy(), None, None)  # compile (or load the cache) now
+        if compiled:  # compile (or load the cache) now, not in the first control step
+            w = self.state.copy()
+            acc = self._accelerations(w, None, None)
+            kernels.verlet(w.p, w.v, w.theta, w.omega, *acc, 1, self.dt, _ZERO1, False, _ZERO2, False, *self._consts)
 
     def _choose_substeps(self, substeps, cfl) -> int:
         if substeps == "auto":
