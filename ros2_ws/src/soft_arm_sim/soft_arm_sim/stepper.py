@@ -53,9 +53,9 @@ class Simulator:
                         float(r.k2), float(r.eta), float(r.c_lin), float(r.c_ang), r.node_mass, r.element_inertia,
                         np.asarray(r.hinge_lengths, dtype=float), np.asarray(r.gravity, dtype=float))
         if compiled:  # compile (or load the cache) now, not in the first control step
-            w = self.state.copy()
-            acc = self._accelerations(w, None, None)
-            kernels.verlet(w.p, w.v, w.theta, w.omega, *acc, 1, self.dt, _ZERO1, False, _ZERO2, False, *self._consts)
+            w, inputs = self.state.copy(), self._input_arrays(None, None)
+            acc = self._accelerations(w, inputs)
+            kernels.verlet(w.p, w.v, w.theta, w.omega, *acc, 1, self.dt, *inputs, *self._consts)
 
     def _choose_substeps(self, substeps, cfl) -> int:
         if substeps == "auto":
@@ -77,14 +77,14 @@ class Simulator:
         rod, st, dt = self.rod, self.state, self.dt
         inputs = (m_c, n_c, loads)
         fast = self.compiled and loads is None
+        arrays = self._input_arrays(m_c, n_c) if fast else None
         if self._acc is None or any(a is not b for a, b in zip(inputs, self._inputs, strict=True)):
-            self._acc = self._accelerations(st, m_c, n_c) if fast else rod.accelerations(st, m_c, n_c, loads)
+            self._acc = self._accelerations(st, arrays) if fast else rod.accelerations(st, m_c, n_c, loads)
             self._inputs = inputs
         acc_p, acc_th = self._acc
         if fast:
-            mc, has_mc, nc, has_nc = self._inputs_arrays(m_c, n_c)
             acc_p, acc_th = kernels.verlet(st.p, st.v, st.theta, st.omega, acc_p, acc_th, self.substeps, dt,
-                                           mc, has_mc, nc, has_nc, *self._consts)
+                                           *arrays, *self._consts)
         else:
             half = 0.5 * dt
             for _ in range(self.substeps):
@@ -102,15 +102,15 @@ class Simulator:
         self._check(st)
         return st
 
-    def _inputs_arrays(self, m_c, n_c):
+    def _input_arrays(self, m_c, n_c) -> tuple:
+        """(m_c, has_m_c, n_c, has_n_c) as the kernels take them (placeholders for absent inputs)."""
         n_el = self.params.n_nodes - 1
         mc = _ZERO1 if m_c is None else np.ascontiguousarray(m_c, dtype=float).reshape(n_el)
         nc = _ZERO2 if n_c is None else np.ascontiguousarray(n_c, dtype=float).reshape(n_el, 2)
         return mc, m_c is not None, nc, n_c is not None
 
-    def _accelerations(self, st: RodState, m_c, n_c):
-        mc, has_mc, nc, has_nc = self._inputs_arrays(m_c, n_c)
-        return kernels.accelerations(st.p, st.v, st.theta, st.omega, mc, has_mc, nc, has_nc, *self._consts)
+    def _accelerations(self, st: RodState, arrays: tuple):
+        return kernels.accelerations(st.p, st.v, st.theta, st.omega, *arrays, *self._consts)
 
     def energy(self, m_c=None, n_c=None) -> dict:
         return self.rod.energy(self.state, m_c, n_c)
