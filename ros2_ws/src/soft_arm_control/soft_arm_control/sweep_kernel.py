@@ -35,6 +35,18 @@ def gain(dev, dd, kref, kmin, kmax):
 
 
 @njit(cache=True)
+def _kept_residual(dev, dd, kmin, kmax):
+    """(True, residual) for a component whose gain would leave [kmin, kmax] or has no grip (D = 0),
+    else (False, 0)."""
+    if dd == 0.0:
+        return True, dev
+    k = dev / dd
+    if k < kmin or k > kmax:
+        return True, dev - dd * (kmin if k < kmin else kmax)
+    return False, 0.0
+
+
+@njit(cache=True)
 def node_solve(th, a0, a1, ks, ka, c0, c1, d0, d1, kr0, kr1, kmin, kmax, mu, lam, max_iter):
     """Gauss-Newton on one node's angle: minimise saturated residual^2 + mu |N - c - D k_v_ref|^2
     + lam |dN/dtheta|^2 (theta - theta_warm)^2 (the last term keeps theta* continuous in time).
@@ -47,23 +59,14 @@ def node_solve(th, a0, a1, ks, ka, c0, c1, d0, d1, kr0, kr1, kmin, kmax, mu, lam
         r0, r1 = dev0 - d0 * kr0, dev1 - d1 * kr1
         grad = mu * (r0 * g0 + r1 * g1)
         hess = mu * (g0 * g0 + g1 * g1)
-        # A component whose gain would leave [kmin, kmax] (or has no grip, D = 0) keeps a residual.
-        if d0 == 0.0:
-            grad += dev0 * g0
+        sat0, kept0 = _kept_residual(dev0, d0, kmin, kmax)
+        if sat0:
+            grad += kept0 * g0
             hess += g0 * g0
-        else:
-            k = dev0 / d0
-            if k < kmin or k > kmax:
-                grad += (dev0 - d0 * (kmin if k < kmin else kmax)) * g0
-                hess += g0 * g0
-        if d1 == 0.0:
-            grad += dev1 * g1
+        sat1, kept1 = _kept_residual(dev1, d1, kmin, kmax)
+        if sat1:
+            grad += kept1 * g1
             hess += g1 * g1
-        else:
-            k = dev1 / d1
-            if k < kmin or k > kmax:
-                grad += (dev1 - d1 * (kmin if k < kmin else kmax)) * g1
-                hess += g1 * g1
         dn = g0 * g0 + g1 * g1
         grad += lam * dn * (th - th_warm)
         hess += lam * dn
