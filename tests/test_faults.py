@@ -164,7 +164,10 @@ def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
     from soft_arm_bringup.bag.read import read_bag
     from soft_arm_bringup.main_job import log_counts
     d = read_bag(out / "bag")
-    assert len(d.t) == n_states["/soft_arm/state"]  # the summary agrees with what is in the file
+    # The summary agrees with what is in the file; read_bag keeps one state per step, and each
+    # start-up retry re-offered state 0 once more.
+    retries = sum(1 for _, _, _, code, _ in d.events if code == "start_retry")
+    assert len(d.t) + retries == n_states["/soft_arm/state"]
     published = log_counts(out / "logs" / "soft_arm_sim.log", "published counts")
     print(f"\nSIGINT: sim published {published}, bag holds {n_states}")
     for topic in ("/soft_arm/state", "/clock"):
