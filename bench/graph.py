@@ -114,9 +114,9 @@ def run(repeats: int = 3) -> None:
     rows, hop_rows, bag_rows = [], [], []
     # The silicone set is not here: its closed loop blows up within 0.07 s at 200 Hz (README), so a
     # graph real-time factor would measure nothing; its simulator core figures are in the sim section.
-    per_message = {"soft_arm_recorder": {"take_period": 0.0}}
-    cases = (("paper setup (N = 11), recorder, EventsExecutor (default)", True, "events", None),
-             ("paper setup (N = 11), recorder with a callback per message", True, "events", per_message),
+    batched = {"soft_arm_recorder": {"take_period": 0.05}}
+    cases = (("paper setup (N = 11), recorder taking every 50 ms (take_period 0.05)", True, "events", batched),
+             ("paper setup (N = 11), recorder, EventsExecutor (default)", True, "events", None),
              ("paper setup (N = 11), recorder, SingleThreadedExecutor", True, "single", None),
              ("paper setup (N = 11), no recorder, EventsExecutor", False, "events", None))
     runs = {label: [] for label, *_ in cases}

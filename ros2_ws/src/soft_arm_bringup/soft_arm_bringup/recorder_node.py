@@ -51,7 +51,7 @@ class RecorderNode(Node):
         self.declare_parameter("output", "soft_arm_bag")
         self.declare_parameter("topics", ["all"])
         # Dynamically typed, so that `flush_period:=1` is accepted and 'often' gets our error.
-        for name, default in (("flush_period", 1.0), ("discovery_period", 0.2), ("take_period", 0.05)):
+        for name, default in (("flush_period", 1.0), ("discovery_period", 0.2), ("take_period", 0.0)):
             self.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True))
         # A parameter file to store in the bag's metadata (custom_data "soft_arm.graph_params"), so
         # that the bag alone says how the graph was configured (replay --regression uses it).
@@ -68,9 +68,10 @@ class RecorderNode(Node):
         self.subs = {}
         self.last_stamp = 0
         # take_period > 0: the subscriptions live on a second node that no executor serves, and a
-        # timer takes everything queued every take_period. The recorder then no longer wakes for
-        # each of the ~11 messages of a step, in the middle of the loop's critical path (it used
-        # half the CPU; README, Bags). 0: one executor callback per message.
+        # timer takes everything queued every take_period. That halves the recorder's CPU, but in
+        # 2 of 17 SIGINT runs the bag then missed the last messages the stopping nodes sent (0 of
+        # 8 with a callback per message; cause not found), so it is opt-in. 0 (default): one
+        # executor callback per message.
         self.take_period = periods["take_period"]
         self.reader = Node("soft_arm_recorder_reader", context=self.context) if self.take_period > 0 else self
         self._discover()
