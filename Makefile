@@ -11,7 +11,7 @@ run: setup        ## the main job (see README)
 	@$(ENV) ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph $(ARGS)
 
 test: setup       ## the test suite (what .ci/run runs); "no tests collected" (pytest exit 5) fails
-	@$(ENV) python -m pytest tests $(PYTEST_ARGS); rc=$$?; \
+	@$(ENV) python -m pytest tests ros2_ws/src/*/test $(PYTEST_ARGS); rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 lint: setup

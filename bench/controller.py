@@ -9,8 +9,7 @@ from soft_arm_control.closed_loop import run_closed_loop
 from soft_arm_control.gains import OuterLoopGains
 from soft_arm_control.outer_loop import OuterLoop
 from soft_arm_control.outer_loop_baseline import BaselineOuterLoop
-from soft_arm_control.setup_from_scenario import build_target
-from soft_arm_control.targets import TargetSample
+from soft_arm_control.targets import TargetSample, build_target
 from soft_arm_sim.scenario import load_scenario
 
 from .common import CONFIG, repeat, save

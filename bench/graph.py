@@ -28,7 +28,7 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
               executor: str = "events", node_params: dict | None = None):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from soft_arm_bringup.graph_params import wait_for
+    from soft_arm_bringup.graph import wait_for
     from soft_arm_bringup.launcher import Launcher
     from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 

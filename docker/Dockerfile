@@ -18,7 +18,7 @@ RUN source /opt/ros/jazzy/setup.bash && cd ros2_ws && colcon build --cmake-args 
 # The graph's parameter file, generated from a scenario exactly as the pip path's launcher does.
 ARG SCENARIO=paper_damped
 RUN source /opt/ros/jazzy/setup.bash && source ros2_ws/install/setup.bash && mkdir -p /soft_arm/params \
-    && python3 -m soft_arm_bringup.graph_params ros2_ws/src/soft_arm_bringup/config/${SCENARIO}.yaml --record \
+    && python3 -m soft_arm_bringup.graph params ros2_ws/src/soft_arm_bringup/config/${SCENARIO}.yaml --record \
        > /soft_arm/params/graph_params.yaml
 
 COPY docker/entrypoint.sh /entrypoint.sh

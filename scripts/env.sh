@@ -22,5 +22,12 @@ unset _d _soft_arm_site
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # Keep DDS discovery on this machine unless the user asks otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# The executables of our packages (install/<pkg>/lib/<pkg>, where `ros2 run` looks) on PATH, so that
+# `soft_arm_bag`, `replay`, `launch_graph`, ... run by name as the README shows them.
+for _d in "$_soft_arm_root"/ros2_ws/install/soft_arm_*/lib/soft_arm_*; do
+  case ":$PATH:" in *":$_d:"*) ;; *) [ -d "$_d" ] && PATH="$_d:$PATH" ;; esac
+done
+export PATH
+unset _d
 export SOFT_ARM_ROOT="$_soft_arm_root"
 unset _soft_arm_root _soft_arm_venv

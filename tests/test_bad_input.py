@@ -120,8 +120,8 @@ def test_invalid_controller_parameters_are_refused_when_set(ros_context):
     try:
         cases = [(outer, "controller.outer.k_p", [-4.0, 4.0], "k_p[0] = -4.0"),
                  (outer, "controller.outer.k_v_min", 5e3, "k_v_min"),
-                 (outer, "controller.filter.bandwidth", 0.0, "bandwidth = 0.0"),
-                 (outer, "rod.n_nodes", 51, "fixed once the node runs"),
+                 (outer, "controller.filter.bandwidth", 0.0, "read-only parameter: controller.filter.bandwidth"),
+                 (outer, "rod.n_nodes", 51, "read-only parameter: rod.n_nodes"),
                  (inner, "controller.inner.k_w", -2.0, "k_w = -2.0"),
                  (inner, "allocation.p_min", 2e5, "allocation.p_min = 200000.0"),
                  (inner, "allocation.areas", [1e-4, 0.0], "allocation.areas[1] = 0.0")]
@@ -183,12 +183,12 @@ def test_fuzz_every_node_with_random_and_malformed_messages(ros_context):
         g.spin(1.0)
         rejected = {n.get_name(): n.rejected for n in (g.sim, g.target, g.outer, g.inner)}
         print(f"\nfuzz: {sent} messages sent in 6 s; rejected with a named field: {rejected}; "
-              f"loop at step {g.sim.step}")
-        st = g.sim.sim.state
+              f"loop at step {g.sim.driver.step}")
+        st = g.sim.driver.sim.state
         assert all(np.all(np.isfinite(x)) for x in (st.p, st.v, st.theta, st.omega))
         assert all(n >= 50 for n in rejected.values()), rejected
-        before = g.sim.step
-        g.spin(10, until=lambda: g.sim.step > before + 20)
-        assert g.sim.step > before + 20 or g.sim.finished  # still alive and advancing
+        before = g.sim.driver.step
+        g.spin(10, until=lambda: g.sim.driver.step > before + 20)
+        assert g.sim.driver.step > before + 20 or g.sim.driver.finished  # still alive and advancing
     finally:
         g.close()

@@ -30,7 +30,8 @@ while pub.get_subscription_count() < 1 or clk.get_subscription_count() < 1:
     rclpy.spin_once(node, timeout_sec=0.05)
 time.sleep(0.5)
 for k in range({n}):
-    m = RodState(step=k, s=np.linspace(0, 0.5, 11), p_y=np.full(11, float(k)), p_z=np.zeros(11))
+    m = RodState(step=k, s=np.linspace(0, 0.5, 11), p_y=np.full(11, float(k)), p_z=np.zeros(11), v_y=np.zeros(11),
+                 v_z=np.zeros(11), theta=np.zeros(10), omega=np.zeros(10))
     m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 5_000_000, 10**9)
     c = Clock(); c.clock = m.header.stamp
     pub.publish(m); clk.publish(c)

@@ -33,7 +33,8 @@ def _wait_running(launcher, timeout=60.0):
 
 
 def test_killed_outer_loop_pauses_the_run_and_a_restart_resumes_it(tmp_path):
-    from soft_arm_bringup.launcher import EXECUTABLES, Launcher, executable
+    from soft_arm_bringup.graph import OUTER_NODE
+    from soft_arm_bringup.launcher import Launcher, executable
     from soft_arm_sim.scenario import load_scenario
 
     sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 8.0, "sim.command_timeout": 0.5,
@@ -46,7 +47,7 @@ def test_killed_outer_loop_pauses_the_run_and_a_restart_resumes_it(tmp_path):
         outer.popen.send_signal(signal.SIGKILL)
         outer.popen.wait()
         time.sleep(2.0)  # the simulator waits; its watchdog fires and re-offers the state
-        exe = executable(*EXECUTABLES["soft_arm_outer_loop"])
+        exe = executable(OUTER_NODE.package, OUTER_NODE.executable)
         restarted = subprocess.Popen([str(exe), "--ros-args", "--params-file",
                                       str(launcher.out_dir / "graph_params.yaml")],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -162,7 +163,7 @@ def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
     n_states = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert n_states["/soft_arm/state"] > 50
     from soft_arm_bringup.bag.read import read_bag
-    from soft_arm_bringup.main_job import log_counts
+    from soft_arm_bringup.launch_graph import log_counts
     d = read_bag(out / "bag")
     # The summary agrees with what is in the file; read_bag keeps one state per step, and each
     # start-up retry re-offered state 0 once more.

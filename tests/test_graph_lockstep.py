@@ -23,8 +23,8 @@ def test_graph_matches_in_process_run(tmp_path, ros_context):
     n_steps = round(duration / 0.005)
 
     # The probe is a subscriber of state and actuation: the simulator waits for it on both.
-    from soft_arm_bringup.graph_params import wait_for
-    links = [w.replace("/soft_arm/actuation:1:", "/soft_arm/actuation:2:") for w in wait_for(False, 1)]
+    from soft_arm_bringup.graph import wait_for
+    links = [w.replace("actuation:1:", "actuation:2:") for w in wait_for(False, 1)]
     launcher = Launcher(sc, tmp_path, nodes=("soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop",
                                              "soft_arm_sim"), extra_state_subscribers=1, echo=False,
                         extra_params={"soft_arm_sim": {"wait_for": links}})

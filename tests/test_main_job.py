@@ -26,10 +26,14 @@ def test_main_job_short_run(graph_run):
     assert set(m["counts"]) == EXPECTED
     assert m["counts"] == {t: m["published"][t] for t in EXPECTED}  # nothing lost
     assert m["counts"]["/soft_arm/state"] == 201 and m["steps"] == 201
-    # Metrics recomputed from the bag itself agree with the job's.
-    from soft_arm_bringup.bag.read import l2, node_weights, read_bag
+    # Metrics recomputed from the bag itself, with the trapezoidal weights of its own s grid, agree
+    # with the job's.
+    from soft_arm_bringup.bag.read import read_bag
     d = read_bag(out / "bag")
-    pe = l2(node_weights(d.s), d.p - d.p_star)
+    w = np.zeros_like(d.s)
+    w[:-1] += 0.5 * np.diff(d.s)
+    w[1:] += 0.5 * np.diff(d.s)
+    pe = np.sqrt(((d.p - d.p_star) ** 2).sum(axis=2) @ w)
     assert np.isclose(pe[0], m["p_err_0"], rtol=1e-12) and np.isclose(pe[-1], m["p_err_final"], rtol=1e-12)
     assert m["p_err_final"] < m["p_err_0"]  # converging
     for fig in ("tracking", "error", "controls"):

@@ -13,7 +13,7 @@ def recorded():
     """(outer loop, [(p, v, target)] every 10th step of 1 s of paper_damped, sweep target)."""
     from soft_arm_control.closed_loop import run_closed_loop
     from soft_arm_control.outer_loop import OuterLoop
-    from soft_arm_control.setup_from_scenario import build_target
+    from soft_arm_control.targets import build_target
     from soft_arm_sim.scenario import load_scenario
 
     cases = []

@@ -21,6 +21,7 @@ def test_regression_recomputes_the_recorded_controller_outputs_exactly(graph_run
 
 
 def test_regression_detects_a_controller_that_changed(graph_run, tmp_path):
+    from soft_arm_bringup.graph import node_parameters
     from soft_arm_bringup.replay import regression
 
     out, _ = graph_run
@@ -30,7 +31,7 @@ def test_regression_detects_a_controller_that_changed(graph_run, tmp_path):
     meta = yaml.safe_load(meta_path.read_text())
     info = meta["rosbag2_bagfile_information"]
     params = yaml.safe_load(info["custom_data"]["soft_arm.graph_params"])
-    params["soft_arm_inner_loop"]["ros__parameters"]["controller"]["inner"]["k_w"] = 2.5
+    node_parameters(params, "soft_arm_inner_loop")["controller"]["inner"]["k_w"] = 2.5
     info["custom_data"]["soft_arm.graph_params"] = yaml.safe_dump(params)
     meta_path.write_text(yaml.safe_dump(meta))
     r = regression(bag)

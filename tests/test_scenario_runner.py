@@ -3,7 +3,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from soft_arm_sim.params import ParameterError
+from soft_arm_common.errors import ParameterError
 from soft_arm_sim.runner import main as run_main
 from soft_arm_sim.scenario import load_scenario
 

@@ -1,8 +1,9 @@
 """The compiled simulator path (soft_arm_sim/kernels.py) against the numpy reference, bit for bit,
-over every branch: Kelvin-Voigt and viscous damping, a separate torque stiffness, m_c and n_c
-present or absent, several sub-steps, and a bent, moving start."""
+over every branch: Kelvin-Voigt and viscous damping, a separate torque stiffness, m_c, n_c and
+external loads (the forcing seam) present or absent, several sub-steps, and a bent, moving start."""
 import numpy as np
 import pytest
+from soft_arm_sim.forcing import ExternalLoads
 from soft_arm_sim.params import Damping, RodParams
 from soft_arm_sim.stepper import Simulator
 
@@ -14,6 +15,8 @@ CASES = {
     "paper N = 41, Kelvin-Voigt and viscous, n_c only":
         (RodParams.paper(n_nodes=41, damping=Damping(kelvin_voigt=0.05, viscous_linear=0.1)), "n"),
     "silicone (12 sub-steps), gravity, m_c": (RodParams.silicone(n_nodes=11), "m"),
+    "paper, Kelvin-Voigt, m_c and external loads": (RodParams.paper(damping=Damping(kelvin_voigt=0.1)), "ml"),
+    "silicone, external loads only": (RodParams.silicone(n_nodes=11), "l"),
 }
 
 
@@ -29,14 +32,16 @@ def test_compiled_stepper_equals_the_numpy_stepper_bit_for_bit(name):
         s.state.v[1:] += v0[1:]
         s.state.omega += w0
     scale = params.k2 * 2.0
-    last = (None, None)
+    last = (None, None, None)
     for k in range(60):
         m_c = scale * rng.standard_normal(n_el) if "m" in inputs else None
         n_c = 0.02 * rng.standard_normal((n_el, 2)) if "n" in inputs else None
+        loads = ExternalLoads(0.01 * rng.standard_normal((n_el + 1, 2)), 1e-3 * rng.standard_normal(n_el)) \
+            if "l" in inputs else None
         if k % 3 == 2:  # inputs held from the previous step reuse the last accelerations (FSAL)
-            m_c, n_c = last
-        states = [s.step(m_c, n_c) for s in sims]
-        last = (m_c, n_c)
+            m_c, n_c, loads = last
+        states = [s.step(m_c, n_c, loads) for s in sims]
+        last = (m_c, n_c, loads)
         for field in ("p", "v", "theta", "omega"):
             a, b = getattr(states[0], field), getattr(states[1], field)
             assert np.array_equal(a, b), (name, k, field, np.abs(a - b).max())

@@ -45,12 +45,12 @@ def _run_graph(ctx, steps, bad_every=None, ignore_first=0, start_retry=0.5):
     ex.add_node(ctl)
     import time
     end = time.monotonic() + 60
-    while (not sim.finished or len(states) - ignore_first < steps + 1) and time.monotonic() < end:
+    while (not sim.driver.finished or len(states) - ignore_first < steps + 1) and time.monotonic() < end:
         ex.spin_once(timeout_sec=0.1)
     rejected = sim.rejected
     if ignore_first:
         states[:] = [m for m in states if m is not None]
-        rejected = (rejected, sim.start_retries, sim.timeouts)
+        rejected = (rejected, sim.driver.start_retries, sim.driver.timeouts)
     ex.shutdown()
     sim.destroy_node()
     ctl.destroy_node()
@@ -88,24 +88,43 @@ def test_a_lost_first_message_is_recovered_by_offering_state_0_again(ros_context
     assert [m.step for m in states] == list(range(21))
 
 
-def test_invalid_parameters_are_rejected_when_set(ros_context):
+def test_parameters_follow_the_schema_when_set(ros_context):
+    """Read-only parameters are refused by name; dynamic ones are validated in the on-set callback
+    (refused with the field and the value) and applied in the post-set one; invalid values at
+    construction stop the node with a ParameterError."""
+    from soft_arm_common.errors import ParameterError
     from soft_arm_sim.sim_node import SimNode
 
     node = SimNode(context=ros_context)
-    cases = [("rod.n_nodes", 2, "n_nodes"), ("rod.k4", -1.0, "k4"), ("sim.mode", "fast", "mode"),
-             ("rod.model", "physical", None), ("rod.youngs_modulus", 0.0, "youngs_modulus"),
-             ("sim.substeps", "1", "stability limit"), ("marker_every", 0, "marker_every = 0"),
-             ("settle_time", -1.0, "settle_time = -1.0"), ("start_retry", 0.0, "start_retry = 0.0"),
-             ("log_every", 0.0, "log_every = 0.0")]
-    for name, value, word in cases:
-        if word is None:
-            assert node.set_parameters([Parameter(name, value=value)])[0].successful
-            continue
-        res = node.set_parameters([Parameter(name, value=value)])[0]
-        assert not res.successful and word in res.reason, (name, res.reason)
-    res = node.set_parameters([Parameter("sim.rate_factor", value=2.0)])[0]
-    assert res.successful
-    node.destroy_node()
+    try:
+        for name, value in [("rod.n_nodes", 21), ("rod.k4", 2.0), ("rod.model", "physical"), ("sim.substeps", "4"),
+                            ("sim.cfl", 0.5), ("sim.mode", "realtime"), ("sim.control_period", 0.01),
+                            ("sim.rate_factor", 2.0), ("initial", "static")]:
+            res = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not res.successful and f"read-only parameter: {name}" in res.reason, (name, res.reason)
+        for name, value, text in [("marker_every", 0, "marker_every = 0: must be an integer >= 1"),
+                                  ("settle_time", -1.0, "settle_time = -1.0: must be >= 0"),
+                                  ("start_retry", 0.0, "start_retry = 0.0: must be >= 0.001"),
+                                  ("log_every", 0.0, "log_every = 0.0: must be > 0"),
+                                  ("sim.command_timeout", 0.0, "sim.command_timeout = 0.0: must be > 0"),
+                                  ("sim.timeout_policy", "later", "sim.timeout_policy = 'later': must be one of")]:
+            res = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not res.successful and text in res.reason, (name, res.reason)
+        assert node.driver.config.command_timeout == 5.0 and node.node_params["marker_every"] == 10  # unchanged
+        for name, value in [("sim.duration", 3.0), ("sim.timeout_policy", "hold"), ("marker_every", 5),
+                            ("start_retry", 0.2)]:
+            assert node.set_parameters([Parameter(name, value=value)])[0].successful, name
+        assert node.driver.config.duration == 3.0 and node.driver.config.timeout_policy == "hold"
+        assert node.node_params["marker_every"] == 5 and node.driver.timing.start_retry == 0.2
+    finally:
+        node.destroy_node()
+    for overrides, text in [([Parameter("rod.model", value="physical"), Parameter("sim.substeps", value="1")],
+                             "stability limit"),
+                            ([Parameter("rod.model", value="physical"), Parameter("rod.youngs_modulus", value=0.0)],
+                             "youngs_modulus = 0.0"),
+                            ([Parameter("rod.n_nodes", value=2)], "n_nodes = 2")]:
+        with pytest.raises(ParameterError, match=text):
+            SimNode(context=ros_context, parameter_overrides=overrides)
 
 
 def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_context):
@@ -137,11 +156,11 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
     ex.add_node(sim)
     ex.add_node(ctl)
     t0 = time.monotonic()
-    while not sim.finished and time.monotonic() - t0 < 30:
+    while not sim.driver.finished and time.monotonic() - t0 < 30:
         ex.spin_once(timeout_sec=0.005)
     wall = time.monotonic() - t0
-    stale, steps = sim.stale_commands, sim.step
-    tip_y = sim.sim.state.p[-1, 0]
+    stale, steps = sim.driver.stale_commands, sim.driver.step
+    tip_y = sim.driver.sim.state.p[-1, 0]
     ex.shutdown()
     sim.destroy_node()
     ctl.destroy_node()
@@ -158,7 +177,7 @@ def test_executor_choice_events_by_default_single_on_request_bad_value_named(mon
 
     from rclpy.executors import SingleThreadedExecutor as Single
     from soft_arm_bringup.launcher import executable
-    from soft_arm_sim.executors import make_executor
+    from soft_arm_common.spin import make_executor
 
     monkeypatch.delenv("SOFT_ARM_EXECUTOR", raising=False)
     assert type(make_executor(context=ros_context)).__name__ == "EventsExecutor"

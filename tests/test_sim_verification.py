@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from soft_arm_common.errors import ParameterError
 from soft_arm_sim.forcing import ExternalLoads
 from soft_arm_sim.grid import Grid
-from soft_arm_sim.params import Damping, ParameterError, RodParams
+from soft_arm_sim.params import Damping, RodParams
 from soft_arm_sim.references import arc_tip, euler_bernoulli_f1, hanging_length, static_cantilever_bvp
-from soft_arm_sim.rod import RodState
+from soft_arm_sim.rod import RodKinematics
 from soft_arm_sim.statics import solve_static
 from soft_arm_sim.stepper import Simulator
 
@@ -119,7 +120,7 @@ def test_stability_limit_is_real_and_unstable_settings_are_refused():
         Simulator(p, 0.005, substeps=math.floor(0.005 / dt_max))
     # Just below the limit the undamped rod stays bounded; 5 % above it, it blows up.
     for factor, stable in ((0.95, True), (1.05, False)):
-        st = RodState.straight(Grid(p.length, p.n_nodes))
+        st = RodKinematics.straight(Grid(p.length, p.n_nodes))
         st.p[-1, 0] += 1e-6
         s = Simulator(p, factor * dt_max, substeps=1, state=st) if stable else None
         if not stable:

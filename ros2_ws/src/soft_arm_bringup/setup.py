@@ -24,8 +24,8 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder_node = soft_arm_bringup.recorder_node:main",
-            "launch_graph = soft_arm_bringup.main_job:main",
-            "soft_arm_bag = soft_arm_bringup.bag.analyze:main",
+            "launch_graph = soft_arm_bringup.launch_graph:main",
+            "soft_arm_bag = soft_arm_bringup.bag.cli:main",
             "inprocess = soft_arm_bringup.inprocess:main",
             "replay = soft_arm_bringup.replay:main",
         ],

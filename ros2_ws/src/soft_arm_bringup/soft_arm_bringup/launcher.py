@@ -16,16 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ament_index_python.packages import get_package_prefix
+from soft_arm_common import names
 
-from .graph_params import dump, graph_parameters
-
-EXECUTABLES = {
-    "soft_arm_sim": ("soft_arm_sim", "sim_node"),
-    "soft_arm_target": ("soft_arm_control", "target_node"),
-    "soft_arm_outer_loop": ("soft_arm_control", "outer_loop_node"),
-    "soft_arm_inner_loop": ("soft_arm_control", "inner_loop_node"),
-    "soft_arm_recorder": ("soft_arm_bringup", "recorder_node"),
-}
+from .graph import BY_NAME, NODES, dump, parameters
 
 
 def executable(package: str, name: str) -> Path:
@@ -46,8 +39,7 @@ class Proc:
 class Launcher:
     scenario: object
     out_dir: Path
-    nodes: tuple = ("soft_arm_recorder", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop",
-                    "soft_arm_sim")
+    nodes: tuple = tuple(n.name for n in NODES)   # start order (graph.NODES)
     extra_state_subscribers: int = 0
     extra_params: dict = field(default_factory=dict)
     env: dict | None = None
@@ -61,17 +53,16 @@ class Launcher:
 
     @property
     def recording(self) -> bool:
-        return "soft_arm_recorder" in self.nodes
+        return names.RECORDER in self.nodes
 
     def params_file(self) -> Path:
-        params = graph_parameters(self.scenario, self.extra_state_subscribers, self.recording)
-        if self.recording:
-            params["soft_arm_recorder"] = {"ros__parameters": {
-                "output": str(self.bag_path), "params_file": str(self.out_dir / "graph_params.yaml")}}
-        for node, values in self.extra_params.items():
-            params.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+        """The graph's parameter file (graph.parameters) in the run directory."""
         path = self.out_dir / "graph_params.yaml"
+        params = parameters(self.scenario, self.extra_state_subscribers, self.recording, bag=self.bag_path,
+                            params_file=path)
+        for node, values in self.extra_params.items():
+            params[BY_NAME[node].fqn]["ros__parameters"].update(values)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
         path.write_text(dump(params))
         return path
 
@@ -84,9 +75,10 @@ class Launcher:
         env["PYTHONUNBUFFERED"] = "1"
         env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
         for name in self.nodes:
-            exe = executable(*EXECUTABLES[name])
+            node = BY_NAME[name]
+            exe = executable(node.package, node.executable)
             log = open(logs / f"{name}.log", "w")  # noqa: SIM115 (closed in stop())
-            cmd = [str(exe), "--ros-args", "--params-file", str(pfile)]
+            cmd = [str(exe), "--ros-args", "-r", f"__ns:={names.NAMESPACE}", "--params-file", str(pfile)]
             # Each node leads its own process group, so a terminal's Ctrl-C reaches only us and
             # we stop the nodes in order.
             p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
@@ -95,7 +87,7 @@ class Launcher:
     def alive(self) -> dict:
         return {p.name: p.popen.poll() is None for p in self.procs}
 
-    def wait(self, timeout: float, main: str = "soft_arm_sim") -> str:
+    def wait(self, timeout: float, main: str = names.SIM) -> str:
         """Wait until `main` exits (the run is over), a node dies, a forwarded signal arrives or the
         timeout. Returns the reason: "finished", "<node> exited with code N", "signal N" or "timeout"."""
         end = time.monotonic() + timeout
@@ -128,10 +120,10 @@ class Launcher:
         """Stop the graph: the simulator and controllers first, the recorder last (so it closes a
         bag that holds everything they sent). SIGINT, then SIGTERM, then SIGKILL; returns exit
         codes. No orphan is left."""
-        order = [p for p in self.procs if p.name != "soft_arm_recorder"]
+        order = [p for p in self.procs if p.name != names.RECORDER]
         self._stop_group(order, grace)
         time.sleep(0.3 if self.recording else 0.0)  # the last messages in flight reach the recorder
-        self._stop_group([p for p in self.procs if p.name == "soft_arm_recorder"], grace)
+        self._stop_group([p for p in self.procs if p.name == names.RECORDER], grace)
         codes = {}
         for p in self.procs:
             codes[p.name] = p.popen.wait()

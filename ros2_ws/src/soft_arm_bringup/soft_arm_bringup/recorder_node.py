@@ -13,58 +13,42 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from soft_arm_sim.params import ParameterError
+from soft_arm_common import names
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.node import declare_section, message_class, read_section
+from soft_arm_common.spin import run_node
 
+from .bag.errors import BagError
 from .bag.writer import BagWriter, qos_from_rclpy, stamp_of
+from .graph import RECORDER
 
 
-def _interesting(topic: str, wanted) -> bool:
-    if wanted == ["all"]:
-        return topic.startswith("/soft_arm/") or topic == "/clock"
-    return topic in wanted
-
-
-# Periods [s]: (lowest valid value, how the error says it). Read once at start-up.
-PERIOD_LIMITS = {"flush_period": (1e-3, ">= 0.001"), "discovery_period": (1e-3, ">= 0.001"),
-                 "take_period": (0.0, ">= 0 (0: a callback per message)")}
-
-
-def check_periods(values: dict) -> dict:
-    """The recorder's periods as floats; ParameterError naming the first invalid one."""
-    out = {}
-    for name, (low, text) in PERIOD_LIMITS.items():
-        v = values[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= low:
-            raise ParameterError(f"{name} = {v!r}: must be {text}")
-        out[name] = float(v)
-    return out
+def wanted(topic: str, topics: list[str], namespace: str) -> bool:
+    """Whether to record `topic`: ["all"] is every topic in the graph's namespace and /clock."""
+    if topics == ["all"]:
+        return topic.startswith(namespace.rstrip("/") + "/") or topic == names.CLOCK
+    return topic in topics
 
 
 class RecorderNode(Node):
-    def __init__(self, **kwargs):
-        super().__init__("soft_arm_recorder", **kwargs)
-        self.declare_parameter("output", "soft_arm_bag")
-        self.declare_parameter("topics", ["all"])
-        # Dynamically typed, so that `flush_period:=1` is accepted and 'often' gets our error.
-        for name, default in (("flush_period", 1.0), ("discovery_period", 0.2), ("take_period", 0.0)):
-            self.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True))
-        # A parameter file to store in the bag's metadata (custom_data "soft_arm.graph_params"), so
-        # that the bag alone says how the graph was configured (replay --regression uses it).
-        self.declare_parameter("params_file", "")
-        periods = check_periods({name: self.get_parameter(name).value for name in PERIOD_LIMITS})
-        self.add_on_set_parameters_callback(self._refuse_changes)
-        self.wanted = list(self.get_parameter("topics").value)
-        self.bag = BagWriter(self.get_parameter("output").value)
-        pfile = self.get_parameter("params_file").value
-        if pfile:
-            from pathlib import Path
+    """Not a SoftArmNode: it publishes nothing (a publisher of its own would show in the bag's
+    offered QoS). Every parameter is read-only (RECORDER): start a new recording to change one."""
 
-            self.bag.writer.set_custom_data("soft_arm.graph_params", Path(pfile).read_text())
+    def __init__(self, **kwargs):
+        kwargs.setdefault("namespace", names.NAMESPACE)
+        super().__init__(names.RECORDER, **kwargs)
+        declare_section(self, RECORDER)
+        p = RECORDER.check(read_section(self, RECORDER))
+        self.wanted = list(p["topics"])
+        self.bag = BagWriter(p["output"])
+        if p["params_file"]:
+            # The graph's parameter file in the bag's metadata (custom_data "soft_arm.graph_params"):
+            # the bag alone says how the graph was configured (replay --regression uses it).
+            self.bag.set_custom_data("soft_arm.graph_params", Path(p["params_file"]).read_text())
         self.subs = {}
         self.last_stamp = 0
         # take_period > 0: the subscriptions live on a second node that no executor serves, and a
@@ -72,25 +56,18 @@ class RecorderNode(Node):
         # 2 of 17 SIGINT runs the bag then missed the last messages the stopping nodes sent (0 of
         # 8 with a callback per message; cause not found), so it is opt-in. 0 (default): one
         # executor callback per message.
-        self.take_period = periods["take_period"]
+        self.take_period = float(p["take_period"])
         self.reader = Node("soft_arm_recorder_reader", context=self.context) if self.take_period > 0 else self
         self._discover()
-        self.create_timer(periods["discovery_period"], self._discover)
+        self.create_timer(float(p["discovery_period"]), self._discover)
         if self.take_period > 0:
             self.create_timer(self.take_period, self.take_all)
-        self.create_timer(periods["flush_period"], self.flush)
+        self.create_timer(float(p["flush_period"]), self.flush)
         self.get_logger().info(f"recording {self.wanted} to {self.bag.path}")
-
-    def _refuse_changes(self, params):
-        from rcl_interfaces.msg import SetParametersResult
-
-        names = ", ".join(p.name for p in params)
-        return SetParametersResult(successful=False, reason=f"{names}: fixed once the recorder runs "
-                                   "(start a new recording with the new value)")
 
     def _discover(self):
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subs or not _interesting(topic, self.wanted) or not types:
+            if topic in self.subs or not wanted(topic, self.wanted, self.get_namespace()) or not types:
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
@@ -101,7 +78,7 @@ class RecorderNode(Node):
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable
                              else ReliabilityPolicy.BEST_EFFORT)
             on_message = self._callback(topic, stamp_of(msgtype))
-            sub = self.reader.create_subscription(_type_class(msgtype), topic, on_message, qos, raw=True)
+            sub = self.reader.create_subscription(message_class(msgtype), topic, on_message, qos, raw=True)
             self.subs[topic] = (sub, on_message)
             self.get_logger().info(f"recording {topic} [{msgtype}]")
 
@@ -136,7 +113,13 @@ class RecorderNode(Node):
             reader.destroy_node()
         return super().destroy_node()
 
+    def on_stopped(self, executor, _why: str) -> None:
+        """Stopped by a signal between callbacks: take what is already queued."""
+        for _ in range(200):
+            executor.spin_once(timeout_sec=0.0)
+
     def close(self) -> dict:
+        """Write everything and close the bag (after the executor is down)."""
         if self.take_period > 0:
             self.take_all()
         counts = self.bag.close()
@@ -144,36 +127,8 @@ class RecorderNode(Node):
         return counts
 
 
-def _type_class(msgtype: str):
-    """Import the Python class of 'pkg/msg/Type' (a raw subscription still needs the type)."""
-    pkg, _, name = msgtype.split("/")
-    module = __import__(f"{pkg}.msg", fromlist=[name])
-    return getattr(module, name)
-
-
 def main(argv=None):
-    from soft_arm_sim.executors import init, make_executor, spin_until_stopped
-
-    init(argv if argv is not None else sys.argv)
-    try:
-        node = RecorderNode()
-    except (ParameterError, FileExistsError) as e:
-        print(f"invalid parameters: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = make_executor()
-    executor.add_node(node)
-    try:
-        spin_until_stopped(executor)
-        # Stopped by a signal between callbacks: take what is already queued, then close the bag.
-        for _ in range(200):
-            executor.spin_once(timeout_sec=0.0)
-    finally:
-        executor.shutdown()
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(RecorderNode, argv, refused=(ParameterError, BagError))
 
 
 if __name__ == "__main__":

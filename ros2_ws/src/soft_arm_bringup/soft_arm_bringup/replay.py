@@ -18,80 +18,72 @@ from pathlib import Path
 import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader
+from soft_arm_common import names
+
+from .bag.errors import BagError, BagNotFoundError, NotRecordedByLauncherError
 
 
 def graph_params_of(bag: Path) -> dict:
-    meta = yaml.safe_load((Path(bag) / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    """The graph's parameter file the recorder stored in the bag (custom_data soft_arm.graph_params)."""
+    meta_path = Path(bag) / "metadata.yaml"
+    if not meta_path.is_file():
+        raise BagNotFoundError(f"{bag}: not a rosbag2 bag (no metadata.yaml)")
+    meta = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
     text = (meta.get("custom_data") or {}).get("soft_arm.graph_params")
     if not text:
-        raise SystemExit(f"replay: {bag} holds no soft_arm.graph_params (recorded without the launcher)")
+        raise NotRecordedByLauncherError(f"{bag} holds no soft_arm.graph_params (recorded without the launcher)")
     return yaml.safe_load(text)
 
 
+FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "m_c_design", "m_c", "pressures")
+
+
 def regression(bag: Path, tol: float = 0.0) -> dict:
-    """Recompute every outer command and actuation from the recorded inputs; max |difference| per field."""
-    from soft_arm_control.allocation import Allocator, allocate, geometry_from_section
-    from soft_arm_control.controller import OuterStage
-    from soft_arm_control.inner_loop import InnerLoop
-    from soft_arm_control.setup_from_scenario import controller_settings
+    """Recompute every outer command and actuation from the recorded states and targets with the
+    same two stages the nodes run (soft_arm_control.controller); max |difference| per field."""
+    from soft_arm_common.convert import array, command_fields, command_k_v, state_fields, target_fields
+    from soft_arm_control.allocation import geometry_from_section
+    from soft_arm_control.controller import Controller, controller_settings
     from soft_arm_control.targets import TargetSample
     from soft_arm_sim.config import rod_from_dict
-    from soft_arm_sim.rod import RodState
+    from soft_arm_sim.rod import RodKinematics
 
+    from .bag.read import ACTUATION, COMMAND, STATE, TARGET
     from .bag.typestore import typestore
+    from .graph import node_parameters
 
     params = graph_params_of(bag)
-    outer_p = params["soft_arm_outer_loop"]["ros__parameters"]
-    inner_p = params["soft_arm_inner_loop"]["ros__parameters"]
+    outer_p, inner_p = node_parameters(params, names.OUTER_LOOP), node_parameters(params, names.INNER_LOOP)
     rod = rod_from_dict(outer_p["rod"])
-    dt = outer_p["control_period"]
-    st = controller_settings({**outer_p["controller"], **inner_p["controller"]})
-    stage = OuterStage(rod, dt, st.outer, st.filter, st.solver, st.baseline_max_nfev)
-    inner = InnerLoop(rod, st.inner, dt, st.midpoint)
-    alloc_p = dict(inner_p.get("allocation", {}))
-    allocator = None
-    if alloc_p.pop("enabled", False):
-        if list(alloc_p.get("boundaries", [])) == [-1.0]:
-            alloc_p.pop("boundaries")
-        allocator = Allocator(geometry_from_section(alloc_p, rod.length), inner.grid)
+    settings = controller_settings({**outer_p["controller"], **inner_p["controller"]})
+    ctl = Controller(rod, outer_p["control_period"], settings,
+                     geometry_from_section(dict(inner_p.get("allocation", {"enabled": False})), rod.length))
+    n = rod.n_nodes
     ts = typestore()
     msgs: dict[str, dict[int, object]] = {}
     with Reader(bag) as reader:
         for conn, _, raw in reader.messages():
-            if conn.topic in ("/soft_arm/state", "/soft_arm/target", "/soft_arm/outer_command",
-                              "/soft_arm/actuation"):
+            if conn.topic in (STATE, TARGET, COMMAND, ACTUATION):
                 m = ts.deserialize_cdr(raw, conn.msgtype)
                 msgs.setdefault(conn.topic, {})[int(m.step)] = m
-    worst = {"theta_star": 0.0, "theta_star_t": 0.0, "theta_star_tt": 0.0, "k_v": 0.0, "m_c_design": 0.0,
-             "m_c": 0.0, "pressures": 0.0}
-    steps = sorted(set(msgs["/soft_arm/state"]) & set(msgs["/soft_arm/outer_command"]))
+    worst = dict.fromkeys(FIELDS, 0.0)
 
-    def a(x):
-        return np.asarray(x, dtype=float)
+    def gap(name, mine, recorded):
+        worst[name] = max(worst[name], float(np.abs(mine - recorded).max()))
+    steps = sorted(set(msgs.get(STATE, {})) & set(msgs.get(COMMAND, {})))
     for k in steps:
-        s, tg = msgs["/soft_arm/state"][k], msgs["/soft_arm/target"][k]
-        state = RodState(np.stack([a(s.p_y), a(s.p_z)], 1), np.stack([a(s.v_y), a(s.v_z)], 1), a(s.theta), a(s.omega))
-        target = TargetSample(np.stack([a(tg.p_y), a(tg.p_z)], 1), np.stack([a(tg.v_y), a(tg.v_z)], 1),
-                              np.stack([a(tg.a_y), a(tg.a_z)], 1))
-        cmd = stage.step(state, target)
-        rec = msgs["/soft_arm/outer_command"][k]
-        for f, mine in (("theta_star", cmd.theta_star), ("theta_star_t", cmd.theta_star_t),
-                        ("theta_star_tt", cmd.theta_star_tt)):
-            worst[f] = max(worst[f], float(np.abs(mine - a(getattr(rec, f))).max()))
-        k_v_rec = np.stack([a(rec.k_v_y), a(rec.k_v_z)], 1)
-        worst["k_v"] = max(worst["k_v"], float(np.abs(cmd.result.k_v - k_v_rec).max()))
-        if k in msgs.get("/soft_arm/actuation", {}):
-            act = msgs["/soft_arm/actuation"][k]
-            m_c = inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t, cmd.theta_star_tt,
-                            v=state.v)
-            worst["m_c_design"] = max(worst["m_c_design"], float(np.abs(m_c - a(act.m_c_design)).max()))
-            real = m_c
-            if allocator is not None:
-                al = allocate(allocator, m_c)
-                real = al.m_c
-                dp = float(np.abs(al.pressures.ravel() - a(act.pressures)).max())
-                worst["pressures"] = max(worst["pressures"], dp)
-            worst["m_c"] = max(worst["m_c"], float(np.abs(real - a(act.m_c)).max()))
+        state = RodKinematics(*state_fields(msgs[STATE][k], n))
+        cmd = ctl.outer.step(state, TargetSample(*target_fields(msgs[TARGET][k], n)))
+        rec = msgs[COMMAND][k]
+        for name, recorded in zip(FIELDS[:3], command_fields(rec, n), strict=True):
+            gap(name, getattr(cmd, name), recorded)
+        gap("k_v", cmd.result.k_v, command_k_v(rec, n))
+        if k in msgs.get(ACTUATION, {}):
+            act, recorded = ctl.inner.step(state, cmd), msgs[ACTUATION][k]
+            gap("m_c_design", act.m_c_design, array(recorded, "m_c_design", n - 1))
+            gap("m_c", act.m_c, array(recorded, "m_c", n - 1))
+            if act.allocation is not None:
+                gap("pressures", act.allocation.pressures.ravel(), np.asarray(recorded.pressures, dtype=float))
     return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values())}
 
 
@@ -102,7 +94,7 @@ def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wai
 
     reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
-    from .recorder_node import _type_class
+    from soft_arm_common.node import message_class
 
     rclpy.init()
     node = rclpy.create_node("soft_arm_replay")
@@ -113,7 +105,7 @@ def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wai
         for c in conns:
             if c.topic == "/clock" and not clock:
                 continue
-            pubs[c.topic] = node.create_publisher(_type_class(c.msgtype), c.topic, reliable)
+            pubs[c.topic] = node.create_publisher(message_class(c.msgtype), c.topic, reliable)
             sent[c.topic] = 0
         clock_pub = None
         if clock and not has_clock:
@@ -158,10 +150,14 @@ def main(argv=None) -> int:
     ap.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                     help="wait (up to 10 s) until every topic has N subscribers before starting")
     args = ap.parse_args(argv)
-    if args.rate <= 0:
-        ap.error(f"--rate {args.rate}: must be > 0")
+    if not args.rate > 0:  # nan included
+        ap.error(f"--rate {args.rate}: must be a number > 0")
     if args.regression:
-        r = regression(args.bag)
+        try:
+            r = regression(args.bag)
+        except BagError as e:
+            print(f"replay: {e}", file=sys.stderr)
+            return 2
         for k, v in r["max_abs_difference"].items():
             print(f"  {k:<14} max |recomputed - recorded| = {v:.3e}")
         print(f"regression over {r['steps']} steps: {'PASSED (bitwise equal)' if r['passed'] else 'FAILED'}")

@@ -23,8 +23,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, Section
 from soft_arm_sim.grid import Grid
-from soft_arm_sim.params import ParameterError
 
 ATM = 101_325.0  # [Pa]
 
@@ -200,25 +201,33 @@ class Allocator:
         return err, err / ref if ref > 0 else 0.0
 
 
-ALLOCATION_FIELDS = {"n_segments": 8, "offsets": [0.01, -0.01], "areas": [1e-4, 1e-4], "p_min": -0.9 * ATM,
-                     "p_max": 100e3, "boundaries": [], "n_c_mode": "cancel", "cancel_weight": 1e4}
+ALLOCATION = Section("allocation", (
+    Param("enabled", False, doc="allocate m_c to chamber pressures (a scenario's allocation: section turns it on)",
+          dynamic=True),
+    Param("n_segments", 8, doc="actuated segments along the rod", dynamic=True),
+    Param("offsets", (0.01, -0.01), "m", "r_i: chamber offsets along the local b_2 axis (alpha entries)",
+          dynamic=True),
+    Param("areas", (1e-4, 1e-4), "m^2", "A_i: chamber areas (alpha entries)", dynamic=True),
+    Param("p_min", -0.9 * ATM, "Pa", "lower gauge pressure bound (vacuum is bounded by -1 atm)", dynamic=True),
+    Param("p_max", 100e3, "Pa", "upper gauge pressure bound", dynamic=True),
+    Param("boundaries", (-1.0,), "m", "segment boundaries, n_segments + 1 values from 0 to l; [-1] or []: equal",
+          dynamic=True),
+    Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c",
+          choices=("cancel", "account"), dynamic=True),
+    Param("cancel_weight", 1e4, "1/m^2", "cancel mode: weight of n_c^2 against m_c^2", dynamic=True),
+), "Fluidic chamber allocation (eq. actuator model)")
 
 
-def geometry_from_section(section: dict, length: float) -> ChamberGeometry:
-    """A scenario's `allocation:` section (see ALLOCATION_FIELDS) for a rod of this length."""
-    unknown = set(section) - set(ALLOCATION_FIELDS)
-    if unknown:
-        raise ParameterError(f"allocation: unknown field(s) {sorted(unknown)}; known: {sorted(ALLOCATION_FIELDS)}")
-    v = {**ALLOCATION_FIELDS, **section}
-    try:
-        return ChamberGeometry(length=length, n_segments=v["n_segments"], offsets=tuple(v["offsets"]),
-                               areas=tuple(v["areas"]), p_min=float(v["p_min"]), p_max=float(v["p_max"]),
-                               boundaries=tuple(v["boundaries"]) or None, n_c_mode=v["n_c_mode"],
-                               cancel_weight=float(v["cancel_weight"]))
-    except (TypeError, ValueError) as e:
-        if isinstance(e, ParameterError):
-            raise
-        raise ParameterError(f"allocation: {e}") from None
+def geometry_from_section(section: dict, length: float) -> ChamberGeometry | None:
+    """A scenario's `allocation:` section (or the allocation.* parameters) for a rod of this
+    length; None when allocation is off (`enabled: false`; a scenario section turns it on). The
+    geometry is validated either way; only an allocation that is on must fit the rod's grid."""
+    v = ALLOCATION.merge({"enabled": True, **section})
+    boundaries = None if v["boundaries"] in ((), (-1.0,)) else v["boundaries"]
+    geometry = ChamberGeometry(length=length, n_segments=v["n_segments"], offsets=v["offsets"], areas=v["areas"],
+                               p_min=v["p_min"], p_max=v["p_max"], boundaries=boundaries, n_c_mode=v["n_c_mode"],
+                               cancel_weight=v["cancel_weight"])
+    return geometry if v["enabled"] else None
 
 
 @dataclass
@@ -227,8 +236,8 @@ class AllocationResult:
     m_c: np.ndarray           # [N m] realised, hinges (N-1,)
     n_c: np.ndarray           # [N] realised local force, elements (N-1, 2): (b_2, b_3)
     saturated: np.ndarray     # uint8 (n_seg, alpha)
-    residual: float           # [N m^1.5]
-    residual_rel: float       # [-]
+    residual_abs: float       # [N m^1.5] ||m_c - m_design||_L2 over s
+    residual_rel: float       # [-] relative to ||m_design||_L2
 
 
 def allocate(allocator: Allocator, m_design: np.ndarray) -> AllocationResult:

@@ -10,9 +10,10 @@ from soft_arm_sim.scenario import Scenario
 from soft_arm_sim.statics import solve_static
 from soft_arm_sim.stepper import BlowUpError, Simulator
 
+from . import metrics
 from .allocation import geometry_from_section
-from .controller import Controller
-from .setup_from_scenario import build_target, controller_settings
+from .controller import Controller, controller_settings
+from .targets import build_target
 
 
 @dataclass
@@ -37,25 +38,20 @@ class ClosedLoopLog:
     error: str | None = None
     wall_time: float = 0.0
 
-    def l2(self, x: np.ndarray) -> np.ndarray:
-        """||x(., t)||_L2 over s for node fields x (T, N, 2)."""
-        return np.sqrt(np.einsum("n,tnk->t", self.weights, x**2))
-
     @property
     def p_err(self):
-        return self.l2(self.p - self.p_star)
+        """||p~||_L2 (T,) [m^1.5]."""
+        return metrics.l2(self.weights, self.p - self.p_star)
 
     @property
     def v_err(self):
-        return self.l2(self.v - self.v_star)
+        """||p~_t||_L2 (T,) [m^1.5/s]."""
+        return metrics.l2(self.weights, self.v - self.v_star)
 
     def summary(self) -> dict:
-        pe, ve = self.p_err, self.v_err
-        return {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": float(pe[-1] / pe[0]),
-                "v_err_peak": float(ve.max()), "v_err_final": float(ve[-1]),
-                "residual_median": float(np.median(self.residual_rel[:-1])),
-                "solve_time_median": float(np.median(self.solve_time[:-1])),
-                "solve_time_p99": float(np.percentile(self.solve_time[:-1], 99)),
+        """metrics.tracking and metrics.outer_loop (over the applied steps: the last is not)."""
+        return {**metrics.tracking(self.weights, self.p, self.p_star, self.v, self.v_star),
+                **metrics.outer_loop(self.residual_rel[:-1], self.solve_time[:-1], self.status[:-1]),
                 "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
 
 
@@ -69,7 +65,7 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     target = build_target(scenario.sections.get("target"), params)
     alloc_section = scenario.sections.get("allocation")
     geometry = None if not alloc_section else geometry_from_section(alloc_section, params.length)
-    ctl = Controller.from_settings(params, dt, controller_settings(scenario.sections.get("controller")), geometry)
+    ctl = Controller(params, dt, controller_settings(scenario.sections.get("controller")), geometry)
     n_steps = round((cfg.duration if duration is None else duration) / dt)
     n = params.n_nodes
     T = n_steps + 1
@@ -82,24 +78,24 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     for k in range(n_steps + 1):
         t = k * dt
         tg = target(t)
-        cmd, m_design, m_c, n_c = ctl.step(sim.state, tg)
+        cmd, act = ctl.step(sim.state, tg)
         st = sim.state
         log.t[k], log.p[k], log.v[k], log.theta[k] = t, st.p, st.v, st.theta
         log.p_star[k], log.v_star[k], log.theta_star[k] = tg.p, tg.p_t, cmd.theta_star
-        log.k_v[k], log.m_c[k], log.m_c_design[k] = cmd.result.k_v, m_c, m_design
-        if ctl.last_allocation is not None:
+        log.k_v[k], log.m_c[k], log.m_c_design[k] = cmd.result.k_v, act.m_c, act.m_c_design
+        a = act.allocation
+        if a is not None:
             if log.pressures is None:
-                log.pressures = np.zeros((T, *ctl.last_allocation.pressures.shape))
+                log.pressures = np.zeros((T, *a.pressures.shape))
                 log.alloc_residual = np.zeros(T)
-                log.saturated = np.zeros((T, *ctl.last_allocation.pressures.shape), dtype=np.uint8)
-            a = ctl.last_allocation
+                log.saturated = np.zeros((T, *a.pressures.shape), dtype=np.uint8)
             log.pressures[k], log.alloc_residual[k], log.saturated[k] = a.pressures, a.residual_rel, a.saturated
         log.residual_rel[k], log.solve_time[k], log.status[k] = (cmd.result.residual_rel, cmd.result.solve_time,
                                                                 cmd.result.status)
         if k == n_steps:
             break
         try:
-            sim.step(m_c, n_c)
+            sim.step(act.m_c, act.n_c)
         except BlowUpError as e:
             log.error, k_last = str(e), k
             break

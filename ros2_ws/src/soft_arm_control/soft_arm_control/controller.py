@@ -1,48 +1,88 @@
-"""The whole inner-outer loop controller for one control step (what the two nodes do together):
-outer loop -> theta* derivative filter -> inner loop m_c."""
+"""The controller's two stages, as every user runs them (the nodes, Controller in process, and
+replay --regression):
+
+    OuterStage   state, target          -> outer-loop solve (theta*, K_v) + theta* derivative filter
+    InnerStage   state, outer command   -> eq. (m_c) -> chamber allocation -> actuation
+
+and their settings from a scenario's `controller:` section (the schema sections of gains.py).
+"""
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
+from soft_arm_common.errors import ParameterError
 from soft_arm_sim.params import RodParams
-from soft_arm_sim.rod import RodState
 
-from .allocation import Allocator, allocate
+from .allocation import AllocationResult, Allocator, ChamberGeometry, allocate
 from .derivative_filter import DerivativeFilter
-from .gains import FilterParams, InnerLoopGains, OuterLoopGains
+from .gains import FILTER, INNER, OUTER, FilterParams, InnerLoopGains, OuterLoopGains
 from .inner_loop import InnerLoop
 from .outer_loop import STATUS_HELD, OuterLoop, OuterLoopResult
 from .outer_loop_baseline import BaselineOuterLoop
 from .targets import TargetSample
 
+# Actuation status (soft_arm_msgs/Actuation STATUS_*).
+ACTUATION_OK, ACTUATION_SATURATED = 0, 1
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    outer: OuterLoopGains = OuterLoopGains()
+    inner: InnerLoopGains = InnerLoopGains()
+    filter: FilterParams = FilterParams()
+    solver: str = "sweep"
+    baseline_max_nfev: int = 30
+    midpoint: bool = True
+
+
+def controller_settings(section: dict | None) -> ControllerSettings:
+    """A scenario's `controller:` section ({outer, inner, filter}, each as gains.py's schema)."""
+    section = {} if section is None else section
+    if not isinstance(section, dict):
+        raise ParameterError(f"controller: must be a mapping with outer, inner and filter, got {section!r}")
+    unknown = set(section) - {"outer", "inner", "filter"}
+    if unknown:
+        raise ParameterError(f"controller: unknown field(s) {sorted(unknown)}; known: ['filter', 'inner', 'outer']")
+    outer = OUTER.check(OUTER.merge(section.get("outer"), "controller.outer"))
+    inner = INNER.check(INNER.merge(section.get("inner"), "controller.inner"))
+    filt = FILTER.merge(section.get("filter"), "controller.filter")
+    solver, nfev, midpoint = outer.pop("solver"), outer.pop("baseline_max_nfev"), inner.pop("midpoint")
+    return ControllerSettings(OuterLoopGains(**outer), InnerLoopGains(**inner), FilterParams(**filt), solver, nfev,
+                              midpoint)
+
 
 @dataclass
 class OuterCommand:
-    """What the outer-loop node publishes: the solve and the filtered theta* triple."""
+    """What the outer-loop node publishes: the solve and the filtered theta* triple (result is None
+    for a command read back from a message, which carries only the triple)."""
 
-    result: OuterLoopResult
-    theta_star: np.ndarray
-    theta_star_t: np.ndarray
-    theta_star_tt: np.ndarray
+    result: OuterLoopResult | None
+    theta_star: np.ndarray      # [rad] (N-1,)
+    theta_star_t: np.ndarray    # [rad/s] (N-1,)
+    theta_star_tt: np.ndarray   # [rad/s^2] (N-1,)
 
 
 class OuterStage:
     """Outer-loop solve plus the theta* derivative filter (the outer-loop node's core)."""
 
     def __init__(self, params: RodParams, dt: float, gains=OuterLoopGains(), filt=FilterParams(),
-                 solver: str = "sweep", baseline_max_nfev: int | None = 30):
+                 solver: str = "sweep", baseline_max_nfev: int = 30):
+        OUTER["solver"].check(solver, "controller.outer.solver")
         if solver == "sweep":
             self.solver = OuterLoop(params, gains)
-        elif solver == "least_squares_baseline":
-            self.solver = BaselineOuterLoop(params, gains, max_nfev=baseline_max_nfev)
         else:
-            from soft_arm_sim.params import ParameterError
-            raise ParameterError(f"outer.solver = {solver!r}: must be 'sweep' or 'least_squares_baseline'")
+            self.solver = BaselineOuterLoop(params, gains, max_nfev=baseline_max_nfev)
         self.filter = DerivativeFilter(params.n_nodes - 1, dt, filt.bandwidth)
         self._last: OuterCommand | None = None
 
-    def step(self, state: RodState, target: TargetSample) -> OuterCommand:
+    @classmethod
+    def from_settings(cls, params: RodParams, dt: float, settings: ControllerSettings) -> OuterStage:
+        return cls(params, dt, settings.outer, settings.filter, settings.solver, settings.baseline_max_nfev)
+
+    def step(self, state, target: TargetSample) -> OuterCommand:
+        """state: p, v (N, 2), theta (N-1,) (a RodKinematics); target at the same time."""
         try:
             res = self.solver.solve(state.p, state.v, target, theta=state.theta)
             ok = np.all(np.isfinite(res.theta_star)) and np.all(np.isfinite(res.k_v))
@@ -61,28 +101,57 @@ class OuterStage:
         return self._last
 
 
-class Controller:
-    """Outer stage + inner loop, in process."""
+@dataclass
+class Actuation:
+    """What the inner-loop node publishes: designed and realised inputs of one control step."""
 
-    def __init__(self, params: RodParams, dt: float, outer_gains=OuterLoopGains(), inner_gains=InnerLoopGains(),
-                 filt=FilterParams(), solver: str = "sweep", baseline_max_nfev: int | None = 30,
-                 midpoint: bool = True, geometry=None):
-        self.outer = OuterStage(params, dt, outer_gains, filt, solver, baseline_max_nfev)
-        self.inner = InnerLoop(params, inner_gains, dt, midpoint)
+    m_c_design: np.ndarray              # [N m] (N-1,) eq. (m_c) on the hinges
+    m_c: np.ndarray                     # [N m] (N-1,) realised (= m_c_design without allocation)
+    n_c: np.ndarray | None              # [N] (N-1, 2) realised local force, None without allocation
+    allocation: AllocationResult | None
+    status: int = ACTUATION_OK
+    message: str = ""
+    compute_time: float = 0.0           # [s] wall time of the stage
+
+
+class InnerStage:
+    """Inner loop, eq. (m_c), then chamber allocation when a geometry is given (the inner-loop
+    node's core)."""
+
+    def __init__(self, params: RodParams, dt: float, gains=InnerLoopGains(), midpoint: bool = True,
+                 geometry: ChamberGeometry | None = None):
+        self.inner = InnerLoop(params, gains, dt, midpoint)
         self.allocator = None if geometry is None else Allocator(geometry, self.inner.grid)
-        self.last_allocation = None
 
     @classmethod
-    def from_settings(cls, params: RodParams, dt: float, settings, geometry=None) -> Controller:
-        return cls(params, dt, settings.outer, settings.inner, settings.filter, settings.solver,
-                   settings.baseline_max_nfev, settings.midpoint, geometry)
+    def from_settings(cls, params: RodParams, dt: float, settings: ControllerSettings,
+                      geometry: ChamberGeometry | None = None) -> InnerStage:
+        return cls(params, dt, settings.inner, settings.midpoint, geometry)
 
-    def step(self, state: RodState, target: TargetSample):
-        """(outer command, designed m_c, realised m_c, realised n_c or None)."""
-        cmd = self.outer.step(state, target)
+    def step(self, state, cmd) -> Actuation:
+        """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""
+        t0 = time.perf_counter()
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
                              cmd.theta_star_tt, v=state.v)
         if self.allocator is None:
-            return cmd, m_c, m_c, None
-        self.last_allocation = alloc = allocate(self.allocator, m_c)
-        return cmd, m_c, alloc.m_c, alloc.n_c
+            return Actuation(m_c, m_c, None, None, compute_time=time.perf_counter() - t0)
+        a = allocate(self.allocator, m_c)
+        out = Actuation(m_c, a.m_c, a.n_c, a)
+        if a.saturated.any():
+            out.status = ACTUATION_SATURATED
+            out.message = f"{int(np.count_nonzero(a.saturated))} chamber(s) at a pressure bound"
+        out.compute_time = time.perf_counter() - t0
+        return out
+
+
+class Controller:
+    """The two stages in process, one control step at a time."""
+
+    def __init__(self, params: RodParams, dt: float, settings: ControllerSettings = ControllerSettings(),
+                 geometry: ChamberGeometry | None = None):
+        self.outer = OuterStage.from_settings(params, dt, settings)
+        self.inner = InnerStage.from_settings(params, dt, settings, geometry)
+
+    def step(self, state, target: TargetSample) -> tuple[OuterCommand, Actuation]:
+        cmd = self.outer.step(state, target)
+        return cmd, self.inner.step(state, cmd)

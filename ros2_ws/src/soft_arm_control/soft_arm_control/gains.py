@@ -1,20 +1,17 @@
-"""Controller gains as frozen, validated dataclasses (paper Section IV defaults)."""
+"""Controller gains as frozen, validated dataclasses (paper Section IV defaults).
+
+Each field's metadata is its schema entry (unit, meaning, rule, dynamic): `OUTER`, `INNER` and
+`FILTER` below are the `controller.*` sections of scenarios and node parameters, and the same
+rules validate an instance (schema.check_fields).
+"""
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field
 
-from soft_arm_sim.params import ParameterError
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, check_fields, from_dataclass, spec
 
-
-def _positive(obj, names):
-    for name in names:
-        v = getattr(obj, name)
-        vals = v if isinstance(v, tuple) else (v,)
-        for i, x in enumerate(vals):
-            label = f"{name}[{i}]" if isinstance(v, tuple) else name
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
-                raise ParameterError(f"{label} = {x!r}: must be a finite number > 0")
+POSITIVE = {"low": 0.0, "low_open": True}
 
 
 def _as_pair(obj, name):
@@ -36,21 +33,25 @@ class OuterLoopGains:
     the value it is pulled towards when the equation leaves it free, within [k_v_min, k_v_max].
     """
 
-    k_q: tuple = (1.0, 1.0)
-    k_p: tuple = (4.0, 4.0)
-    k_v_ref: tuple = (4.0, 4.0)
-    k_v_min: float = 1e-3
-    k_v_max: float = 1e3
-    ref_weight: float = 1e-2   # weight of |K_v - k_v_ref| against the residual in each node's solve
-    smoothing: float = 1e-3    # weight of |theta* - theta*_previous step| (force-scaled) in each node's solve
-    tolerance: float = 1e-6    # relative residual below which a step is STATUS_OK
+    k_q: tuple = field(default=(1.0, 1.0), metadata=spec("m^2/s^2", "K_q = diag(k_q): the p~_ss gain", dynamic=True,
+                                                          **POSITIVE))
+    k_p: tuple = field(default=(4.0, 4.0), metadata=spec("1/s^2", "K_p = diag(k_p): the p~ gain", dynamic=True,
+                                                          **POSITIVE))
+    k_v_ref: tuple = field(default=(4.0, 4.0), metadata=spec("1/s", "K_v where the equation leaves it free",
+                                                              dynamic=True, **POSITIVE))
+    k_v_min: float = field(default=1e-3, metadata=spec("1/s", "lower bound of K_v", dynamic=True, **POSITIVE))
+    k_v_max: float = field(default=1e3, metadata=spec("1/s", "upper bound of K_v", dynamic=True, **POSITIVE))
+    ref_weight: float = field(default=1e-2, metadata=spec(
+        "-", "weight of |K_v - k_v_ref| against the residual in each node's solve", dynamic=True, **POSITIVE))
+    smoothing: float = field(default=1e-3, metadata=spec(
+        "-", "weight of |theta* - theta* of the previous step| (force-scaled)", dynamic=True, low=0.0))
+    tolerance: float = field(default=1e-6, metadata=spec(
+        "-", "relative residual below which a step is STATUS_OK", dynamic=True, **POSITIVE))
 
     def __post_init__(self):
         for name in ("k_q", "k_p", "k_v_ref"):
             _as_pair(self, name)
-        _positive(self, [f.name for f in fields(self) if f.name != "smoothing"])
-        if not (isinstance(self.smoothing, (int, float)) and math.isfinite(self.smoothing) and self.smoothing >= 0):
-            raise ParameterError(f"smoothing = {self.smoothing!r}: must be a finite number >= 0")
+        check_fields(self)
         if self.k_v_min >= self.k_v_max:
             raise ParameterError(f"k_v_min = {self.k_v_min!r}: must be < k_v_max = {self.k_v_max!r}")
 
@@ -59,19 +60,32 @@ class OuterLoopGains:
 class InnerLoopGains:
     """Inner loop, paper eq. (m_c): k_u = 0.5 [m^2/s^2], k_theta = 4 [1/s^2], k_w = 2 [1/s]."""
 
-    k_u: float = 0.5
-    k_theta: float = 4.0
-    k_w: float = 2.0
+    k_u: float = field(default=0.5, metadata=spec("m^2/s^2", "theta~_ss gain", dynamic=True, **POSITIVE))
+    k_theta: float = field(default=4.0, metadata=spec("1/s^2", "theta~ gain", dynamic=True, **POSITIVE))
+    k_w: float = field(default=2.0, metadata=spec("1/s", "theta~_t gain", dynamic=True, **POSITIVE))
 
     def __post_init__(self):
-        _positive(self, [f.name for f in fields(self)])
+        check_fields(self)
 
 
 @dataclass(frozen=True)
 class FilterParams:
     """theta* derivative estimator: bandwidth [rad/s] of the third-order tracking filter."""
 
-    bandwidth: float = 40.0
+    bandwidth: float = field(default=40.0, metadata=spec("rad/s", "triple pole of the theta* tracking filter",
+                                                         **POSITIVE))
 
     def __post_init__(self):
-        _positive(self, ["bandwidth"])
+        check_fields(self)
+
+
+SOLVERS = ("sweep", "least_squares_baseline")
+OUTER = from_dataclass(OuterLoopGains, "controller.outer", extra=(
+    Param("solver", "sweep", doc="the outer-loop solve", choices=SOLVERS),
+    Param("baseline_max_nfev", 30, doc="least_squares_baseline: function evaluations per step", integer=True,
+          low=1),
+), doc="Outer loop (theta*, K_v), eq. (desired rotation differential form)")
+INNER = from_dataclass(InnerLoopGains, "controller.inner", extra=(
+    Param("midpoint", True, doc="evaluate eq. (m_c) at the middle of the hold interval", dynamic=True),
+), doc="Inner loop, eq. (m_c)")
+FILTER = from_dataclass(FilterParams, "controller.filter", doc="theta* derivative filter (derivative_filter.py)")

@@ -1,77 +1,55 @@
 """Outer-loop node: RodState + Target (same stamp) -> OuterLoopCommand (theta*, K_v, residual).
 
-  sub /soft_arm/state    soft_arm_msgs/RodState
-  sub /soft_arm/target   soft_arm_msgs/Target
-  pub /soft_arm/outer_command  soft_arm_msgs/OuterLoopCommand  (stamped with the state's stamp)
-Parameters: rod.*, control_period, controller.outer.* (OuterLoopGains, solver, baseline_max_nfev),
-controller.filter.bandwidth.
+  sub state          soft_arm_msgs/RodState
+  sub target         soft_arm_msgs/Target
+  pub outer_command  soft_arm_msgs/OuterLoopCommand  (stamped with the state's stamp)
+Parameters: rod.*, control_period, controller.outer.*, controller.filter.* (gains.py).
 """
 from __future__ import annotations
 
 import sys
 
+from soft_arm_common import names
+from soft_arm_common.convert import command_to_msg
+from soft_arm_common.qos import RELIABLE
+from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
-from soft_arm_sim.counting import counted
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.ros_convert import msg_to_state
-from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 
-from .controller import OuterStage
-from .gains import FilterParams, OuterLoopGains
-from .matching import StampMatcher
-from .node_common import RELIABLE, ControllerNode, dataclass_defaults, spin
-from .ros_convert import command_to_msg, msg_to_target
-from .setup_from_scenario import controller_settings
-
-OUTER_DEFAULTS = {**dataclass_defaults(OuterLoopGains), "solver": "sweep", "baseline_max_nfev": 30}
-FILTER_DEFAULTS = dataclass_defaults(FilterParams)
+from .controller import OuterStage, controller_settings
+from .controller_node import ControllerNode
+from .gains import FILTER, OUTER
+from .parameters import OUTER_NODE_SECTIONS
 
 
 class OuterLoopNode(ControllerNode):
     def __init__(self, **kwargs):
-        super().__init__("soft_arm_outer_loop", **kwargs)
-        declare_group(self, "controller.outer", OUTER_DEFAULTS)
-        declare_group(self, "controller.filter", FILTER_DEFAULTS)
-        self.settings = self._settings({})
-        self.grid = Grid(self.rod.length, self.rod.n_nodes)
-        self.stage = OuterStage(self.rod, self.control_period, self.settings.outer, self.settings.filter,
-                                self.settings.solver, self.settings.baseline_max_nfev)
-        self.add_on_set_parameters_callback(validating_callback(self._settings, self._apply))
-        self.matcher = StampMatcher()
-        self.pub = counted(self, OuterLoopCommand, "/soft_arm/outer_command", RELIABLE)
-        self.create_subscription(RodState, "/soft_arm/state", self._on_state, RELIABLE)
-        self.create_subscription(Target, "/soft_arm/target", self._on_target, RELIABLE)
-        self.get_logger().info(f"outer loop '{self.settings.solver}' for N={self.rod.n_nodes}")
+        super().__init__(names.OUTER_LOOP, OUTER_NODE_SECTIONS, **kwargs)
+        self.stage = OuterStage.from_settings(self.rod, self.control_period, self.configure({}))
+        self.pub = self.publisher(OuterLoopCommand, names.OUTER_COMMAND)
+        self.create_subscription(RodState, names.STATE, self._on_state, RELIABLE)
+        self.create_subscription(Target, names.TARGET, self._on_target, RELIABLE)
+        self.get_logger().info(f"outer loop '{type(self.stage.solver).__name__}' for N={self.rod.n_nodes}")
 
-    def _settings(self, overrides):
-        outer = read_group(self, "controller.outer", OUTER_DEFAULTS, overrides)
-        filt = read_group(self, "controller.filter", FILTER_DEFAULTS, overrides)
-        return controller_settings({"outer": outer, "filter": filt})
+    def configure(self, overrides):
+        return controller_settings({"outer": self.values(OUTER, overrides), "filter": self.values(FILTER, overrides)})
 
-    def _apply(self, settings):
-        reason = None
-        if settings.solver != self.settings.solver:
-            reason = "controller.outer.solver is fixed once the node runs"
-        if reason is None:
-            self.settings = settings
-            self.stage.solver.gains = settings.outer  # gains apply from the next step
-        return reason
+    def apply(self, settings):
+        self.stage.solver.gains = settings.outer  # the dynamic ones: gains apply from the next step
 
     def _on_state(self, msg: RodState):
-        self.on_pair_input(msg, "left", lambda m: (m.step, msg_to_state(m, self.rod.n_nodes)))
+        self.on_pair_input(msg, "left", self.state_of)
 
     def _on_target(self, msg: Target):
-        self.on_pair_input(msg, "right", lambda m: msg_to_target(m, self.rod.n_nodes))
+        self.on_pair_input(msg, "right", self.target_of)
 
     def on_pair(self, stamp: int, step_state, target):
         step, state = step_state
-        cmd = self.stage.step(state, target)
-        self.last_output = command_to_msg(OuterLoopCommand(), cmd, self.grid, step, stamp)
+        self.last_output = command_to_msg(OuterLoopCommand(), self.stage.step(state, target), self.grid, step, stamp)
         self.pub.publish(self.last_output)
 
 
 def main(argv=None):
-    return spin(OuterLoopNode, argv)
+    return run_node(OuterLoopNode, argv)
 
 
 if __name__ == "__main__":

@@ -1,69 +1,46 @@
-"""Target node: publishes p*, p*_t, p*_tt on /soft_arm/target for every control step, so that the
-target is recorded, and the desired shape as a marker. It follows sim time on /clock and runs one
-step ahead (the target is a function of time only), which keeps it off the critical path of the
-loop: when the clock reaches step k, the targets of k (if not sent yet) and k+1 go out.
+"""Target node: publishes p*, p*_t, p*_tt for every control step, so that the target is recorded,
+and the desired shape as a marker. It follows sim time on /clock and runs one step ahead (the
+target is a function of time only), which keeps it off the critical path of the loop: when the
+clock reaches step k, the targets of k (if not sent yet) and k+1 go out.
 
-  sub /clock            rosgraph_msgs/Clock       (sim time, one tick per control period)
-  pub /soft_arm/target  soft_arm_msgs/Target
-  pub /soft_arm/markers visualization_msgs/MarkerArray  (namespace "target", every marker_every steps)
-Parameters: rod.*, control_period, marker_every, target.{type, curvature, u0, u1, frequency}.
+  sub /clock   rosgraph_msgs/Clock              sim time, one tick per control period
+  pub target   soft_arm_msgs/Target
+  pub markers  visualization_msgs/MarkerArray   namespace "target", every marker_every steps
+Parameters: rod.*, control_period, target.* (targets.py), marker_every.
 """
 from __future__ import annotations
 
 import sys
 
 from rosgraph_msgs.msg import Clock
+from soft_arm_common import names
+from soft_arm_common.convert import stamp_to_ns, target_to_msg
+from soft_arm_common.markers import target_markers
+from soft_arm_common.qos import RELIABLE
+from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Target
-from soft_arm_sim.counting import counted
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.markers import target_markers
-from soft_arm_sim.params import ParameterError
-from soft_arm_sim.ros_convert import stamp_to_ns
-from soft_arm_sim.ros_params import declare_group, read_group, validating_callback
 from visualization_msgs.msg import MarkerArray
 
-from .node_common import RELIABLE, ControllerNode, spin
-from .ros_convert import target_to_msg
-from .setup_from_scenario import build_target
-
-TARGET_DEFAULTS = {"type": "static_shape", "curvature": 2.0, "u0": 2.0, "u1": 1.0, "frequency": 0.2}
-
-
-def _section(d: dict) -> dict:
-    keys = {"static_shape": ("type", "curvature"), "arc_sweep": ("type", "u0", "u1", "frequency")}
-    return {k: d[k] for k in keys.get(d["type"], d)}
+from .controller_node import ControllerNode
+from .parameters import TARGET_MARKERS, TARGET_NODE_SECTIONS
+from .targets import TARGET, build_target, target_of_type
 
 
 class TargetNode(ControllerNode):
     def __init__(self, **kwargs):
-        super().__init__("soft_arm_target", **kwargs)
-        declare_group(self, "target", TARGET_DEFAULTS)
-        self.declare_parameter("marker_every", 10)  # as the sim's, so both shapes show at 20 Hz
-        self.grid = Grid(self.rod.length, self.rod.n_nodes)
-        self.target = self._build({})
-        self.marker_every = self._marker_every({})
-        self.add_on_set_parameters_callback(validating_callback(self._build, self._apply))
-        self.add_on_set_parameters_callback(validating_callback(self._marker_every, self._apply_marker_every))
-        self.pub = counted(self, Target, "/soft_arm/target", RELIABLE)
-        self.pub_markers = counted(self, MarkerArray, "/soft_arm/markers", RELIABLE)
-        self.create_subscription(Clock, "/clock", self._on_clock, RELIABLE)
+        super().__init__(names.TARGET_NODE, TARGET_NODE_SECTIONS, **kwargs)
+        self.apply(self.configure({}))
+        self.pub = self.publisher(Target, names.TARGET)
+        self.pub_markers = self.publisher(MarkerArray, names.MARKERS)
+        self.create_subscription(Clock, names.CLOCK, self._on_clock, RELIABLE)
         self.next_step = 0
-        self.dt_ns = round(self.control_period * 1e9)
 
-    def _build(self, overrides):
-        return build_target(_section(read_group(self, "target", TARGET_DEFAULTS, overrides)), self.rod)
+    def configure(self, overrides):
+        target = build_target(target_of_type(self.values(TARGET, overrides)), self.rod)
+        return target, TARGET_MARKERS.check(self.values(TARGET_MARKERS, overrides))["marker_every"]
 
-    def _apply(self, target):
-        self.target = target
-
-    def _marker_every(self, overrides) -> int:
-        v = overrides.get("marker_every", self.get_parameter("marker_every").value)
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise ParameterError(f"marker_every = {v!r}: must be an integer >= 1")
-        return v
-
-    def _apply_marker_every(self, v: int):
-        self.marker_every = v
+    def apply(self, configured):
+        self.target, self.marker_every = configured
 
     def publish_step(self, k: int):
         sample = self.target(k * self.control_period)
@@ -95,7 +72,7 @@ class TargetNode(ControllerNode):
 
 
 def main(argv=None):
-    return spin(TargetNode, argv)
+    return run_node(TargetNode, argv)
 
 
 if __name__ == "__main__":

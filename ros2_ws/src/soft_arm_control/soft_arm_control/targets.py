@@ -14,6 +14,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, Section
+from soft_arm_sim.grid import Grid
+from soft_arm_sim.params import RodParams
+from soft_arm_sim.statics import solve_static
+
+TARGET = Section("target", (
+    Param("type", "static_shape", doc="static_shape or arc_sweep", choices=("static_shape", "arc_sweep"),
+          dynamic=True),
+    Param("curvature", 2.0, "1/m", "static_shape: equilibrium of the model rod under m_c = K_2 * curvature",
+          dynamic=True),
+    Param("u0", 2.0, "1/m", "arc_sweep: mean curvature", dynamic=True),
+    Param("u1", 1.0, "1/m", "arc_sweep: curvature amplitude", dynamic=True),
+    Param("frequency", 0.2, "Hz", "arc_sweep: u(t) = u0 + u1 sin(2 pi frequency t)", dynamic=True),
+), "The task-space target p*(s, t)")
+TARGET_FIELDS = {"static_shape": ("type", "curvature"), "arc_sweep": ("type", "u0", "u1", "frequency")}
 
 
 @dataclass(frozen=True)
@@ -59,3 +75,24 @@ class ArcSweepTarget:
         dp = np.stack([(-r * c * w).sum(1), (-r * s * w).sum(1)], axis=1)         # dp/du
         d2p = np.stack([(r * r * s * w).sum(1), (-r * r * c * w).sum(1)], axis=1)  # d2p/du2
         return TargetSample(p, dp * u_t, d2p * u_t**2 + dp * u_tt)
+
+
+def build_target(section: dict | None, params: RodParams):
+    """A scenario's `target:` section (the fields of its type only) as a target p*(t)."""
+    d = dict(section or {"type": "static_shape", "curvature": 2.0})
+    kind = d.get("type", "static_shape")
+    TARGET["type"].check(kind, "target.type")
+    unknown = set(d) - set(TARGET_FIELDS[kind])
+    if unknown:
+        raise ParameterError(f"target: unknown field(s) {sorted(unknown)} for type {kind}; "
+                             f"known: {sorted(TARGET_FIELDS[kind])}")
+    v = TARGET.merge(d)
+    if kind == "static_shape":
+        shape = solve_static(params, m_c=np.full(params.n_nodes - 1, params.k2 * v["curvature"]))
+        return StaticShapeTarget(shape.p)
+    return ArcSweepTarget(Grid(params.length, params.n_nodes).s_nodes, v["u0"], v["u1"], v["frequency"])
+
+
+def target_of_type(values: dict) -> dict:
+    """The fields of values (all of TARGET's) that its type uses."""
+    return {k: values[k] for k in TARGET_FIELDS.get(values["type"], values)}

@@ -6,10 +6,10 @@
 # midpoints s_n (N - 1). Jumps of piecewise-constant chamber actuation act between hinges as
 # point moments.
 
-uint8 STATUS_OK = 0               # designed m_c realised (ideal actuation, or allocation converged)
-uint8 STATUS_SATURATED = 1        # at least one chamber at a pressure bound
-uint8 STATUS_HELD = 2             # inputs rejected or missing; previous actuation held (see message)
-uint8 STATUS_ZERO = 3             # zero actuation applied by policy
+uint8 STATUS_OK = 0               # designed m_c realised (ideal actuation, or allocation within bounds)
+uint8 STATUS_SATURATED = 1        # at least one chamber at a pressure bound (see message)
+# A missing or late actuation is handled by the simulator (sim.timeout_policy), which records it
+# as a SimEvent (command_timeout, command_resumed), not by a status here.
 
 std_msgs/Header header   # stamp: equal to the stamp of the RodState this actuation answers
 uint64 step              # control-step index of that state
@@ -25,8 +25,8 @@ uint32 n_segments        # number of actuated segments (0 for ideal, infinite-di
 uint32 n_chambers        # chambers per segment (alpha)
 float64[] pressures      # [Pa] gauge chamber pressures, row-major (n_segments x n_chambers)
 uint8[] saturated        # per chamber (row-major): 0 free, 1 at P_min, 2 at P_max
-float64 allocation_residual      # [N m^1.5] ||m_c - m_c_design||_L2 over s (absolute)
-float64 allocation_residual_rel  # [-] allocation residual relative to ||m_c_design||_L2
+float64 allocation_residual_abs  # [N m^1.5] ||m_c - m_c_design||_L2 over s (absolute)
+float64 allocation_residual_rel  # [-] the same relative to ||m_c_design||_L2
 float64 compute_time     # [s] wall-clock time of inner loop plus allocation
 uint8 status             # one of the STATUS_* constants above
 string message           # human-readable detail when status != STATUS_OK

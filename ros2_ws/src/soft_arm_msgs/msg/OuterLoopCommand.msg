@@ -2,10 +2,10 @@
 # paper eq. (desired rotation differential form) with theta*(0) = 0 and theta*_s(l) = theta_s(l).
 # theta* arrays live on the N - 1 elements (s_theta), K_v on the N nodes (s); base to tip.
 
-uint8 STATUS_OK = 0               # solved; residual within tolerance
-uint8 STATUS_NOT_CONVERGED = 1    # best iterate returned; residual above tolerance
-uint8 STATUS_HELD = 2             # solver failed; the previous theta* and K_v are held
-uint8 STATUS_INVALID_INPUT = 3    # state or target rejected (see message); previous command held
+uint8 STATUS_OK = 0               # solved; relative residual within controller.outer.tolerance
+uint8 STATUS_NOT_CONVERGED = 1    # best iterate returned; residual above tolerance (see message)
+uint8 STATUS_HELD = 2             # solver failed; the previous theta* and K_v are held (see message)
+# A rejected state or target gets no command: the outer-loop node records a SimEvent (invalid_input).
 
 std_msgs/Header header   # stamp: equal to the stamp of the RodState this command answers
 uint64 step              # control-step index of that state
@@ -18,10 +18,10 @@ float64[] theta_star_tt  # [rad/s^2] estimate of theta*_tt
 float64[] k_v_y          # [1/s] K_v(s) = diag(k_v_y, k_v_z), first diagonal entry (> 0)
 float64[] k_v_z          # [1/s] second diagonal entry (> 0)
 
-float64 residual         # [-] design-equation residual ||r||_L2 / (size of its terms), relative
-float64 residual_abs     # [m/s^2] design-equation residual ||r||_L2 over s (absolute)
+float64 residual_rel     # [-] design-equation residual ||r||_L2 relative to the sum of the L2 norms of its terms
+float64 residual_abs     # [m^1.5/s^2] design-equation residual ||r||_L2 over s (absolute)
 uint32 iterations        # solver iterations (or function evaluations for the baseline) this step
 float64 solve_time       # [s] wall-clock time of the solve
-string solver            # solver name, e.g. "shooting" or "least_squares_baseline"
+string solver            # controller.outer.solver: "sweep" or "least_squares_baseline"
 uint8 status             # one of the STATUS_* constants above
 string message           # human-readable detail when status != STATUS_OK

@@ -1,42 +1,60 @@
-"""Simulator configuration: one frozen dataclass, validated in one place, built from a flat dict
-(ROS parameters or the `rod:` / `sim:` sections of a scenario YAML)."""
+"""Simulator configuration: the `rod:` and `sim:` schema sections (defaults, units, rules), and
+one frozen, validated SimConfig built from them (ROS parameters or a scenario's sections)."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-from .params import Damping, ParameterError, RodParams
-from .stability import max_stable_dt
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, Section
 
-ROD_FIELDS = {
-    "model": "paper",          # "paper" (normalised K_3, K_4, K_5) or "physical"
-    "n_nodes": 11,
-    "length": 0.5,             # [m]
-    "gravity": [0.0, 0.0],     # [m/s^2] (g_y, g_z)
-    # paper model
-    "k3": [1.0, 1.5], "k4": 1.0, "k5": 1.5, "k5_reading": "proportional",
-    # physical model
-    "density": 1070.0, "youngs_modulus": 1.0e6, "poisson_ratio": 0.5, "radius": 0.01,
-    # damping (both models)
-    "viscous_linear": 0.0, "viscous_angular": 0.0, "kelvin_voigt": 0.0,
-}
-SIM_FIELDS = {
-    "control_period": 0.005,   # [s] period of states and actuation (the paper's dt)
-    "substeps": "auto",        # "auto" or an integer
-    "cfl": 0.8,                # safety factor on the stability limit, (0, 1]
-    "mode": "lockstep",        # "lockstep" or "realtime"
-    "rate_factor": 1.0,        # realtime mode: sim seconds per wall second
-    "duration": 10.0,          # [s] sim time; <= 0 runs until stopped
-    "command_timeout": 5.0,    # [s] wall time without the actuation for the current state
-    "timeout_policy": "pause",  # "pause" (lockstep: wait, re-offering the state), "hold" or "zero"
-}
+from .params import Damping, RodParams
+from .stability import substeps_for
+
+ROD = Section("rod", (
+    Param("model", "paper", doc="'paper': the normalised K_3, K_4, K_5; 'physical': from material data",
+          choices=("paper", "physical")),
+    Param("n_nodes", 11, doc="N: nodes of the grid (N - 1 elements)", note="an integer >= 3 (RodParams)"),
+    Param("length", 0.5, "m", "l: undeformed length", note="> 0 (RodParams)"),
+    Param("gravity", (0.0, 0.0), "m/s^2", "(g_y, g_z); +z along the straight arm"),
+    Param("k3", (1.0, 1.5), "m^2/s^2", "paper model: K_3 = K_1 / (rho sigma), (shear, axial)", note="> 0 each"),
+    Param("k4", 1.0, "m^2/s^2", "paper model: K_4 = K_2 / (rho J)", note="> 0"),
+    Param("k5", 1.5, "1/s^2", "paper model: K_5 = K_1 / (rho J), read as k5_reading says (a pair for matrix)",
+          any_type=True),
+    Param("k5_reading", "proportional", doc="paper model: how the scalar K_5 is read (RodParams.paper)",
+          choices=("proportional", "isotropic", "matrix")),
+    Param("density", 1070.0, "kg/m^3", "physical model: rho", note="> 0"),
+    Param("youngs_modulus", 1.0e6, "Pa", "physical model: E", note="> 0"),
+    Param("poisson_ratio", 0.5, "-", "physical model: nu (G = E / (2 (1 + nu)))", note="in (-1, 0.5]"),
+    Param("radius", 0.01, "m", "physical model: solid circular cross-section", note="> 0"),
+    Param("viscous_linear", 0.0, "1/s", "viscous damping of V: force -c rho sigma V", note=">= 0"),
+    Param("viscous_angular", 0.0, "1/s", "viscous damping of w: moment -c rho J w", note=">= 0"),
+    Param("kelvin_voigt", 0.0, "s", "Kelvin-Voigt retardation time eta: n += eta K_1 q_t, m += eta K_2 u_t",
+          note=">= 0"),
+), "The rod (RodParams validates the values; the rule column says what it requires)")
+
+SIM = Section("sim", (
+    Param("control_period", 0.005, "s", "period of states and actuation (the paper's dt)", low=0.0, low_open=True),
+    Param("substeps", "auto", doc="Verlet sub-steps per control period", either=("auto",), integer=True, low=1),
+    Param("cfl", 0.8, "-", "safety factor on the stability limit (substeps auto)", low=0.0, low_open=True,
+          high=1.0),
+    Param("mode", "lockstep", doc="lockstep: wait for each actuation; realtime: a wall timer",
+          choices=("lockstep", "realtime")),
+    Param("rate_factor", 1.0, "-", "realtime mode: sim seconds per wall second", low=0.0, low_open=True),
+    Param("duration", 10.0, "s", "sim time of the run; <= 0 runs until stopped", dynamic=True),
+    Param("command_timeout", 5.0, "s", "wall time without the actuation for the current state",
+          low=0.0, low_open=True, dynamic=True),
+    Param("timeout_policy", "pause", doc="after command_timeout: pause (re-offer the state), hold or zero",
+          choices=("pause", "hold", "zero"), dynamic=True),
+), "Time stepping and the run")
+# The controller-side nodes take the graph's control period at the top level.
+CONTROL_PERIOD = Section("", (SIM["control_period"],), "The graph's control period")
 
 
 @dataclass(frozen=True)
 class SimConfig:
     rod: RodParams
     control_period: float = 0.005
-    substeps: object = "auto"
+    substeps: object = "auto"      # "auto" or an integer >= 1
     cfl: float = 0.8
     mode: str = "lockstep"
     rate_factor: float = 1.0
@@ -46,67 +64,31 @@ class SimConfig:
     raw: dict = field(default_factory=dict, compare=False)
 
     def __post_init__(self):
-        cp = self.control_period
-        if not (isinstance(cp, (int, float)) and math.isfinite(cp) and cp > 0):
-            raise ParameterError(f"control_period = {cp!r}: must be a finite number > 0")
-        if self.mode not in ("lockstep", "realtime"):
-            raise ParameterError(f"mode = {self.mode!r}: must be 'lockstep' or 'realtime'")
-        if not (isinstance(self.rate_factor, (int, float)) and self.rate_factor > 0):
-            raise ParameterError(f"rate_factor = {self.rate_factor!r}: must be > 0")
-        if not (isinstance(self.command_timeout, (int, float)) and self.command_timeout > 0):
-            raise ParameterError(f"command_timeout = {self.command_timeout!r}: must be > 0")
-        if self.timeout_policy not in ("pause", "hold", "zero"):
-            raise ParameterError(f"timeout_policy = {self.timeout_policy!r}: must be 'pause', 'hold' or 'zero'")
-        if not (isinstance(self.cfl, (int, float)) and 0 < self.cfl <= 1):
-            raise ParameterError(f"cfl = {self.cfl!r}: must be in (0, 1]")
-        if self.substeps != "auto":
-            if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
-                raise ParameterError(f"substeps = {self.substeps!r}: must be 'auto' or an integer >= 1")
-            limit = max_stable_dt(self.rod)
-            if cp / self.substeps >= limit:
-                raise ParameterError(
-                    f"substeps = {self.substeps}: control_period / substeps = {cp / self.substeps:.3e} s exceeds "
-                    f"the stability limit {limit:.3e} s at N = {self.rod.n_nodes}; use 'auto' or "
-                    f">= {math.ceil(cp / limit + 1e-12)}")
-
-
-def _coerce(section: str, defaults: dict, d: dict) -> dict:
-    """Merge d over defaults; numbers written as strings (YAML 1.1 reads '5.0e5' as text) become floats."""
-    unknown = set(d) - set(defaults)
-    if unknown:
-        raise ParameterError(f"{section}: unknown field(s) {sorted(unknown)}; known: {sorted(defaults)}")
-    out = {**defaults, **d}
-    for k, default in defaults.items():
-        if isinstance(default, float) and isinstance(out[k], str):
-            try:
-                out[k] = float(out[k])
-            except ValueError:
-                raise ParameterError(f"{section}.{k} = {out[k]!r}: must be a number") from None
-    return out
+        SIM.check({k: getattr(self, k) for k in SIM.names()})
+        substeps_for(self.rod, self.control_period, self.substeps, self.cfl)  # refuses an unstable count
 
 
 def rod_from_dict(d: dict) -> RodParams:
-    v = _coerce("rod", ROD_FIELDS, d)
+    """A scenario's `rod:` section (or the rod.* parameters) as RodParams."""
+    v = ROD.check(ROD.merge(d))
     damping = Damping(viscous_linear=v["viscous_linear"], viscous_angular=v["viscous_angular"],
                       kelvin_voigt=v["kelvin_voigt"])
     if v["model"] == "paper":
         return RodParams.paper(n_nodes=v["n_nodes"], length=v["length"], k3=v["k3"], k4=v["k4"], k5=v["k5"],
                                k5_reading=v["k5_reading"], gravity=v["gravity"], damping=damping)
-    if v["model"] == "physical":
-        return RodParams.physical(n_nodes=v["n_nodes"], length=v["length"], density=v["density"],
-                                  youngs_modulus=v["youngs_modulus"], radius=v["radius"],
-                                  poisson_ratio=v["poisson_ratio"], gravity=v["gravity"], damping=damping)
-    raise ParameterError(f"rod.model = {v['model']!r}: must be 'paper' or 'physical'")
+    return RodParams.physical(n_nodes=v["n_nodes"], length=v["length"], density=v["density"],
+                              youngs_modulus=v["youngs_modulus"], radius=v["radius"],
+                              poisson_ratio=v["poisson_ratio"], gravity=v["gravity"], damping=damping)
 
 
 def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:
-    v = _coerce("sim", SIM_FIELDS, sim)
+    v = SIM.merge(sim)
     substeps = v["substeps"]
-    if isinstance(substeps, str) and substeps != "auto":
+    if substeps != "auto":
         try:
             substeps = int(substeps)
         except ValueError:
-            raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1") from None
+            raise ParameterError(f"sim.substeps = {substeps!r}: {SIM['substeps'].rule}") from None
     return SimConfig(rod=rod_from_dict(rod), control_period=v["control_period"], substeps=substeps,
                      cfl=v["cfl"], mode=v["mode"], rate_factor=v["rate_factor"], duration=v["duration"],
                      command_timeout=v["command_timeout"], timeout_policy=v["timeout_policy"],

@@ -6,7 +6,7 @@ vectorised reference `Rod.accelerations` (rod.py) and the numpy stepper; no fast
 checks that they agree bit for bit (tests/test_sim_kernels.py). A numpy call on an (N, 2) array
 costs about 1 us whatever N is, and one acceleration evaluation makes about 35 of them; compiled,
 it costs a few us, so the gain is largest at small N and at many sub-steps (the silicone rod).
-External loads (forcing.py) keep the numpy path.
+External loads (forcing.ExternalLoads) enter both paths at the same point of the sums.
 """
 from __future__ import annotations
 
@@ -17,13 +17,14 @@ from numba import njit
 
 
 @njit(cache=True)
-def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, ds, k1, k1_t, k1_t_is_k1, k2, eta,
-                  c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
-    """(p_tt (N, 2), theta_tt (N-1,)) as Rod.accelerations(state, m_c, n_c) with no external loads.
+def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads, ds, k1, k1_t,
+                  k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
+    """(p_tt (N, 2), theta_tt (N-1,)) as Rod.accelerations(state, m_c, n_c, loads).
 
-    m_c (N-1,) [N m] and n_c (N-1, 2) [N] are used only when has_m_c / has_n_c (else pass
-    any array of the right dtype). k1, k1_t, gravity: (2,); node_mass (N,); inertia and
-    hinge_lengths (N-1,)."""
+    m_c (N-1,) [N m], n_c (N-1, 2) [N] and the external loads f_ext (N, 2) [N] (global nodal
+    forces), tau_ext (N-1,) [N m] (element moments) are used only when has_m_c / has_n_c /
+    has_loads (else pass any array of the right dtype). k1, k1_t, gravity: (2,); node_mass (N,);
+    inertia and hinge_lengths (N-1,)."""
     n_el = theta.shape[0]
     n_nodes = n_el + 1
     big_n = np.empty((n_el, 2))
@@ -78,11 +79,13 @@ def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, ds, k1, k1_t, 
                 f = f + big_n[j, k]
             if j > 0:
                 f = f - big_n[j - 1, k]
+            if has_loads:
+                f = f + f_ext[j, k]
             a = f / node_mass[j] + gravity[k]
             if c_lin > 0.0:
                 a = a - c_lin * v[j, k]
             acc_p[j, k] = a
-    acc_p[0, 0] = 0.0
+    acc_p[0, 0] = 0.0   # rod.clamp_base
     acc_p[0, 1] = 0.0
     acc_th = np.empty(n_el)
     for e in range(n_el):
@@ -90,6 +93,8 @@ def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, ds, k1, k1_t, 
         if e + 1 < n_el:
             tau = tau + m[e + 1]   # hinge_divergence: m_{e+1} - m_e, m = 0 beyond the tip
         tau = tau + ds * (q[e, 0] * n_t[e, 1] - q[e, 1] * n_t[e, 0])
+        if has_loads:
+            tau = tau + tau_ext[e]
         a = tau / inertia[e]
         if c_ang > 0.0:
             a = a - c_ang * omega[e]
@@ -98,8 +103,8 @@ def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, ds, k1, k1_t, 
 
 
 @njit(cache=True)
-def verlet(p, v, theta, omega, acc_p, acc_th, substeps, dt, m_c, has_m_c, n_c, has_n_c, ds, k1, k1_t,
-           k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
+def verlet(p, v, theta, omega, acc_p, acc_th, substeps, dt, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads,
+           ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
     """`substeps` velocity-Verlet steps of dt in place on p, v, theta, omega, starting from the
     accelerations (acc_p, acc_th) of the current state; returns the final accelerations."""
     half = 0.5 * dt
@@ -108,10 +113,11 @@ def verlet(p, v, theta, omega, acc_p, acc_th, substeps, dt, m_c, has_m_c, n_c, h
         omega += half * acc_th
         p += dt * v
         theta += dt * omega
-        acc_p, acc_th = accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, ds, k1, k1_t, k1_t_is_k1,
-                                      k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity)
+        acc_p, acc_th = accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads, ds,
+                                      k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths,
+                                      gravity)
         v += half * acc_p
         omega += half * acc_th
-    v[0, 0] = 0.0
+    v[0, 0] = 0.0   # rod.clamp_base
     v[0, 1] = 0.0
     return acc_p, acc_th

@@ -15,9 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-
-class ParameterError(ValueError):
-    """An invalid parameter; the message names the field and the value."""
+from soft_arm_common.errors import ParameterError
 
 
 def _require(cond: bool, name: str, value, rule: str) -> None:

@@ -22,8 +22,9 @@ Q_BAR = np.array([0.0, 1.0])  # unshearable, unstretched reference strain (local
 
 
 @dataclass
-class RodState:
-    """Rod state at time t. Shapes: p, v (N, 2) in (y, z) [m], [m/s]; theta, omega (N-1,) [rad], [rad/s]."""
+class RodKinematics:
+    """Rod state at time t. Shapes: p, v (N, 2) in (y, z) [m], [m/s]; theta, omega (N-1,) [rad], [rad/s].
+    (The message soft_arm_msgs/RodState carries the same fields; soft_arm_common.convert maps them.)"""
 
     p: np.ndarray
     v: np.ndarray
@@ -32,15 +33,57 @@ class RodState:
     t: float = 0.0
 
     @classmethod
-    def straight(cls, grid: Grid) -> RodState:
+    def straight(cls, grid: Grid) -> RodKinematics:
         """The paper's initial condition eq. (IC): straight on the z axis, at rest."""
         n = grid.n_nodes
         p = np.zeros((n, 2))
         p[:, 1] = grid.s_nodes
         return cls(p=p, v=np.zeros((n, 2)), theta=np.zeros(n - 1), omega=np.zeros(n - 1))
 
-    def copy(self) -> RodState:
-        return RodState(self.p.copy(), self.v.copy(), self.theta.copy(), self.omega.copy(), self.t)
+    def copy(self) -> RodKinematics:
+        return RodKinematics(self.p.copy(), self.v.copy(), self.theta.copy(), self.omega.copy(), self.t)
+
+
+# --- the discrete mechanics, one home for the numpy paths (simulator, outer and inner loops) --------
+# kernels.py and the outer loop's sweep_kernel.py are their compiled copies; tests keep them bit
+# for bit equal. Shapes: a, q, n (N-1, 2); c, s, theta (N-1,).
+def local_strain(a: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """q_e = R(theta_e)^T a_e (N-1, 2), local (b_2, b_3), of the global p_s a_e."""
+    q = np.empty_like(a)
+    q[:, 0] = c * a[:, 0] + s * a[:, 1]
+    q[:, 1] = -s * a[:, 0] + c * a[:, 1]
+    return q
+
+
+def to_global(n: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """N_e = R(theta_e) n_e (N-1, 2): a local element force in the global frame."""
+    big_n = np.empty_like(n)
+    big_n[:, 0] = c * n[:, 0] - s * n[:, 1]
+    big_n[:, 1] = s * n[:, 0] + c * n[:, 1]
+    return big_n
+
+
+def elastic_force(q: np.ndarray, k1) -> np.ndarray:
+    """n_e = K_1 (q_e - qbar) [N] (N-1, 2), local: paper eq. (total internal force) without n_c."""
+    return k1 * (q - Q_BAR)
+
+
+def element_forces(theta: np.ndarray, a: np.ndarray, k1) -> np.ndarray:
+    """Global elastic element forces N_e(theta_e) [N] (N-1, 2) for the strain vectors a = p_s (N-1, 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return to_global(elastic_force(local_strain(a, c, s), k1), c, s)
+
+
+def shear_torque(q: np.ndarray, n: np.ndarray, ds: float) -> np.ndarray:
+    """ds (q_e x n_e) [N m] (N-1,): the couple of an element's shear and stretch forces about x."""
+    return ds * (q[:, 0] * n[:, 1] - q[:, 1] * n[:, 0])
+
+
+def clamp_base(nodal: np.ndarray) -> np.ndarray:
+    """The clamped base, paper eq. (BC): node 0 neither moves nor accelerates. Zeroes its row of a
+    nodal field (N, 2) (velocity or acceleration) in place and returns the field."""
+    nodal[0] = 0.0
+    return nodal
 
 
 class Rod:
@@ -65,12 +108,9 @@ class Rod:
         """Return (a, q, c, s): a = p_s (N-1,2) global, q = R^T p_s (N-1,2) local, cos/sin of theta."""
         a = (p[1:] - p[:-1]) / self.ds
         c, s = np.cos(theta), np.sin(theta)
-        q = np.empty_like(a)
-        q[:, 0] = c * a[:, 0] + s * a[:, 1]
-        q[:, 1] = -s * a[:, 0] + c * a[:, 1]
-        return a, q, c, s
+        return a, local_strain(a, c, s), c, s
 
-    def accelerations(self, state: RodState, m_c=None, n_c=None, loads=None):
+    def accelerations(self, state: RodKinematics, m_c=None, n_c=None, loads=None):
         """Accelerations (p_tt (N,2), theta_tt (N-1,)) of the free DOFs; the clamped node gets 0.
 
         m_c: (N-1,) [N m] internal moment input at the hinges; n_c: (N-1, 2) [N] local internal
@@ -79,9 +119,8 @@ class Rod:
         """
         p, v, theta, omega = state.p, state.v, state.theta, state.omega
         _, q, c, s = self.strains(p, theta)
-        e = q - Q_BAR
-        n = self.k1 * e
-        n_t = n if self.k1_t is self.k1 else self.k1_t * e
+        n = elastic_force(q, self.k1)
+        n_t = n if self.k1_t is self.k1 else elastic_force(q, self.k1_t)
         u = curvature(theta, self.hinge_lengths)
         m = self.k2 * u
         if self.eta > 0.0:
@@ -94,11 +133,8 @@ class Rod:
             n_t = n if self.k1_t is self.k1 else n_t - n_c
         if m_c is not None:
             m = m - m_c
-        big_n = np.empty_like(n)
-        big_n[:, 0] = c * n[:, 0] - s * n[:, 1]
-        big_n[:, 1] = s * n[:, 0] + c * n[:, 1]
-        force = node_divergence(big_n)
-        torque = hinge_divergence(m) + self.ds * (q[:, 0] * n_t[:, 1] - q[:, 1] * n_t[:, 0])
+        force = node_divergence(to_global(n, c, s))
+        torque = hinge_divergence(m) + shear_torque(q, n_t, self.ds)
         if loads is not None:
             force += loads.node_forces
             torque += loads.element_moments
@@ -108,8 +144,7 @@ class Rod:
             acc_p -= self.c_lin * v
         if self.c_ang > 0.0:
             acc_th -= self.c_ang * omega
-        acc_p[0] = 0.0
-        return acc_p, acc_th
+        return clamp_base(acc_p), acc_th
 
     def _strain_rates(self, v, omega, q, c, s):
         a_t = (v[1:] - v[:-1]) / self.ds
@@ -118,7 +153,7 @@ class Rod:
         q_t[:, 1] = -s * a_t[:, 0] + c * a_t[:, 1] - omega * q[:, 0]
         return q_t, curvature(omega, self.hinge_lengths)
 
-    def energy(self, state: RodState, m_c=None, n_c=None) -> dict:
+    def energy(self, state: RodKinematics, m_c=None, n_c=None) -> dict:
         """Energies [J]: kinetic, elastic, gravity, and the potential of constant inputs (m_c, n_c).
 
         With constant inputs and no damping, 'total' is conserved by the semi-discrete model.

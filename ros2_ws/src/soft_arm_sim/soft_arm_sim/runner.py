@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from soft_arm_common.errors import ParameterError
 
-from .params import ParameterError
 from .scenario import ScenarioError, load_scenario
 from .statics import solve_static
 from .stepper import BlowUpError, Simulator

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from soft_arm_common.errors import ParameterError
 
 from .config import SimConfig, sim_config_from_dicts
-from .params import ParameterError
 
 SECTIONS = {"name", "description", "rod", "sim", "initial", "actuation", "target", "controller", "allocation",
             "graph", "output"}
@@ -86,8 +86,13 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario {origin}: top level must be a mapping")
     for k, v in (overrides or {}).items():
-        section, _, key = k.partition(".")
-        data.setdefault(section, {})[key] = v
+        *path, key = k.split(".")
+        d = data
+        for i, part in enumerate(path):
+            d = d.setdefault(part, {})
+            if not isinstance(d, dict):
+                raise ScenarioError(f"--set {k}: {'.'.join(path[:i + 1])} is not a section")
+        d[key] = v
     unknown = set(data) - SECTIONS
     if unknown:
         raise ScenarioError(f"scenario {origin}: unknown section(s) {sorted(unknown)}; known: {sorted(SECTIONS)}")

@@ -11,9 +11,10 @@ import math
 from functools import lru_cache
 
 import numpy as np
+from soft_arm_common.errors import ParameterError
 
 from .params import Damping, RodParams
-from .rod import Rod, RodState
+from .rod import Rod, RodKinematics
 
 
 @lru_cache(maxsize=64)
@@ -22,7 +23,7 @@ def max_frequency(params: RodParams) -> float:
     from dataclasses import replace
 
     rod = Rod(replace(params, gravity=(0.0, 0.0), damping=Damping()))
-    base = RodState.straight(rod.grid)
+    base = RodKinematics.straight(rod.grid)
     n = params.n_nodes
     n_free = 3 * (n - 1)
     h = 1e-7 * params.length
@@ -60,3 +61,22 @@ def max_stable_dt(params: RodParams) -> float:
     rate = max(d.viscous_linear, d.viscous_angular) + d.kelvin_voigt * w * w
     zeta = rate / (2.0 * w)
     return (2.0 / w) * (math.sqrt(1.0 + zeta * zeta) - zeta)
+
+
+def substeps_for(params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8) -> int:
+    """Velocity-Verlet sub-steps per control period of control_dt [s]: the smallest count that keeps
+    the sub-step below cfl * max_stable_dt for "auto"; an explicit count is refused (ParameterError)
+    when its sub-step reaches the stability limit."""
+    limit = max_stable_dt(params)
+    if substeps == "auto":
+        return max(1, math.ceil(control_dt / (cfl * limit) - 1e-12))
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1")
+    dt = control_dt / substeps
+    if dt >= limit:
+        need = math.ceil(control_dt / limit + 1e-12)
+        raise ParameterError(
+            f"substeps = {substeps}: dt_sub = {dt:.3e} s exceeds the stability limit {limit:.3e} s "
+            f"(2/omega_max, omega_max = {max_frequency(params):.4g} rad/s at N = {params.n_nodes}); "
+            f"use substeps >= {need} or 'auto'")
+    return substeps

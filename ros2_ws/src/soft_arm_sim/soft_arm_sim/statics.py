@@ -14,7 +14,7 @@ import numpy as np
 
 from .forcing import ExternalLoads
 from .params import Damping, RodParams
-from .rod import Rod, RodState
+from .rod import Rod, RodKinematics
 
 
 class StaticSolveError(RuntimeError):
@@ -22,10 +22,10 @@ class StaticSolveError(RuntimeError):
 
 
 def solve_static(params: RodParams, m_c=None, n_c=None, loads: ExternalLoads | None = None,
-                 initial: RodState | None = None, load_steps: int = 5, max_iter: int = 30) -> RodState:
+                 initial: RodKinematics | None = None, load_steps: int = 5, max_iter: int = 30) -> RodKinematics:
     """Equilibrium state of the discrete rod under gravity, m_c, n_c and loads (velocities zero)."""
     rod = Rod(replace(params, damping=Damping()))
-    state = initial.copy() if initial is not None else RodState.straight(rod.grid)
+    state = initial.copy() if initial is not None else RodKinematics.straight(rod.grid)
     state.v[:] = 0.0
     state.omega[:] = 0.0
     ds = rod.ds

@@ -2,18 +2,17 @@
 
 Inputs (m_c, n_c) are held constant over a control period (zero-order hold, as a digital
 controller applies them). The sub-step count is the smallest that keeps dt_sub below
-`cfl * max_stable_dt`; an explicit count that would be unstable is refused.
+`cfl * max_stable_dt`; an explicit count that would be unstable is refused (stability.substeps_for).
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from . import kernels
-from .params import ParameterError, RodParams
-from .rod import Rod, RodState
-from .stability import max_frequency, max_stable_dt
+from .config import SIM
+from .params import RodParams
+from .rod import Rod, RodKinematics, clamp_base
+from .stability import max_frequency, max_stable_dt, substeps_for
 
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
 
@@ -30,54 +29,38 @@ class Simulator:
     """
 
     def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
-                 state: RodState | None = None, compiled: bool = True):
-        if not (isinstance(control_dt, (int, float)) and math.isfinite(control_dt) and control_dt > 0):
-            raise ParameterError(f"control_dt = {control_dt!r}: must be a finite number > 0")
-        if not (isinstance(cfl, (int, float)) and 0 < cfl <= 1):
-            raise ParameterError(f"cfl = {cfl!r}: must be in (0, 1]")
+                 state: RodKinematics | None = None, compiled: bool = True):
+        SIM["control_period"].check(control_dt, "control_dt")
+        SIM["cfl"].check(cfl, "cfl")
         self.params = params
         self.rod = Rod(params)
         self.control_dt = float(control_dt)
         self.dt_limit = max_stable_dt(params)
         self.omega_max = max_frequency(params)
-        self.substeps = self._choose_substeps(substeps, cfl)
+        self.substeps = substeps_for(params, self.control_dt, substeps, cfl)
         self.dt = self.control_dt / self.substeps
-        self.state = state.copy() if state is not None else RodState.straight(self.rod.grid)
+        self.state = state.copy() if state is not None else RodKinematics.straight(self.rod.grid)
         self.step_count = 0
         self._acc = None
         self._inputs = (None, None, None)
-        # compiled: kernels.py (bitwise equal to the numpy path, which external loads still take).
+        # compiled: kernels.py (bitwise equal to the numpy path).
         self.compiled = compiled
         r = self.rod
         self._consts = (r.ds, np.asarray(r.k1, dtype=float), np.asarray(r.k1_t, dtype=float), r.k1_t is r.k1,
                         float(r.k2), float(r.eta), float(r.c_lin), float(r.c_ang), r.node_mass, r.element_inertia,
                         np.asarray(r.hinge_lengths, dtype=float), np.asarray(r.gravity, dtype=float))
         if compiled:  # compile (or load the cache) now, not in the first control step
-            w, inputs = self.state.copy(), self._input_arrays(None, None)
+            w, inputs = self.state.copy(), self._input_arrays(None, None, None)
             acc = self._accelerations(w, inputs)
             kernels.verlet(w.p, w.v, w.theta, w.omega, *acc, 1, self.dt, *inputs, *self._consts)
 
-    def _choose_substeps(self, substeps, cfl) -> int:
-        if substeps == "auto":
-            return max(1, math.ceil(self.control_dt / (cfl * self.dt_limit) - 1e-12))
-        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-            raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1")
-        dt = self.control_dt / substeps
-        if dt >= self.dt_limit:
-            need = math.ceil(self.control_dt / self.dt_limit + 1e-12)
-            raise ParameterError(
-                f"substeps = {substeps}: dt_sub = {dt:.3e} s exceeds the stability limit {self.dt_limit:.3e} s "
-                f"(2/omega_max, omega_max = {self.omega_max:.4g} rad/s at N = {self.params.n_nodes}); "
-                f"use substeps >= {need} or 'auto'")
-        return substeps
-
-    def step(self, m_c=None, n_c=None, loads=None) -> RodState:
+    def step(self, m_c=None, n_c=None, loads=None) -> RodKinematics:
         """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads
         (forcing.ExternalLoads) held constant. Returns the state (owned by the simulator)."""
         rod, st, dt = self.rod, self.state, self.dt
         inputs = (m_c, n_c, loads)
-        fast = self.compiled and loads is None
-        arrays = self._input_arrays(m_c, n_c) if fast else None
+        fast = self.compiled
+        arrays = self._input_arrays(m_c, n_c, loads) if fast else None
         if self._acc is None or any(a is not b for a, b in zip(inputs, self._inputs, strict=True)):
             self._acc = self._accelerations(st, arrays) if fast else rod.accelerations(st, m_c, n_c, loads)
             self._inputs = inputs
@@ -95,27 +78,32 @@ class Simulator:
                 acc_p, acc_th = rod.accelerations(st, m_c, n_c, loads)
                 st.v += half * acc_p
                 st.omega += half * acc_th
-            st.v[0] = 0.0
+            clamp_base(st.v)
         self._acc = (acc_p, acc_th)
         self.step_count += 1
         st.t = self.step_count * self.control_dt
         self._check(st)
         return st
 
-    def _input_arrays(self, m_c, n_c) -> tuple:
-        """(m_c, has_m_c, n_c, has_n_c) as the kernels take them (placeholders for absent inputs)."""
+    def _input_arrays(self, m_c, n_c, loads) -> tuple:
+        """(m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads) as the kernels take them
+        (placeholders for absent inputs)."""
         n_el = self.params.n_nodes - 1
         mc = _ZERO1 if m_c is None else np.ascontiguousarray(m_c, dtype=float).reshape(n_el)
         nc = _ZERO2 if n_c is None else np.ascontiguousarray(n_c, dtype=float).reshape(n_el, 2)
-        return mc, m_c is not None, nc, n_c is not None
+        if loads is None:
+            return mc, m_c is not None, nc, n_c is not None, _ZERO2, _ZERO1, False
+        f = np.ascontiguousarray(loads.node_forces, dtype=float).reshape(n_el + 1, 2)
+        tau = np.ascontiguousarray(loads.element_moments, dtype=float).reshape(n_el)
+        return mc, m_c is not None, nc, n_c is not None, f, tau, True
 
-    def _accelerations(self, st: RodState, arrays: tuple):
+    def _accelerations(self, st: RodKinematics, arrays: tuple):
         return kernels.accelerations(st.p, st.v, st.theta, st.omega, *arrays, *self._consts)
 
     def energy(self, m_c=None, n_c=None) -> dict:
         return self.rod.energy(self.state, m_c, n_c)
 
-    def _check(self, st: RodState) -> None:
+    def _check(self, st: RodKinematics) -> None:
         # One sum per array: a NaN or Inf anywhere makes it non-finite (a finite sum overflowing
         # to Inf would be a blow-up too). Squared stretch avoids a sqrt per element.
         if not np.isfinite(st.p.sum() + st.v.sum() + st.theta.sum() + st.omega.sum()):

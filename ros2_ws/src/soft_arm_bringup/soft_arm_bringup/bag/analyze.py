@@ -1,57 +1,55 @@
-"""Offline analysis of soft_arm bags (no ROS runtime: rosbags only).
-
-    soft_arm_bag analyze BAG [--out DIR]        metrics JSON, the paper's figures, a summary table
-    soft_arm_bag compare BAG_A BAG_B [--out DIR] two runs side by side (e.g. ideal vs allocated)
-    soft_arm_bag info BAG                        topics, types, counts, duration
-    soft_arm_bag recover BAG [--out NEW_BAG]     rebuild a bag cut short by a hard kill
-"""
+"""Offline analysis of soft_arm bags (no ROS runtime: rosbags only): metrics, the paper's
+figures, a summary table, two runs compared, a bag's contents. Library functions: they raise
+BagError subclasses; cli.py turns them into one-line messages."""
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
+from soft_arm_control import metrics as run_metrics
 
 from .. import plots
-from .read import l2, node_weights, read_bag
+from .errors import BagContentError
+from .read import BagData, read_bag
 
 
-def metrics(d) -> dict:
-    w = node_weights(d.s)
+def metrics(d: BagData) -> dict:
     out = {"bag": str(d.path), "counts": d.counts, "steps": len(d.t), "t_final": float(d.t[-1])}
+    w = d.weights
     if d.p_star is not None:
-        pe, ve = l2(w, d.p - d.p_star), l2(w, d.v - d.v_star)
-        out.update(p_err_0=float(pe[0]), p_err_final=float(pe[-1]), p_err_ratio=float(pe[-1] / pe[0]),
-                   v_err_peak=float(ve.max()), v_err_final=float(ve[-1]))
+        out.update(run_metrics.tracking(w, d.p, d.p_star, d.v, d.v_star))
     if d.theta_star is not None:
         n = len(d.theta_star)
-        th_err = np.sqrt(np.sum(np.diff(d.s)[None, :] * (d.theta[:n] - d.theta_star) ** 2, axis=1))
-        out.update(theta_err_final=float(th_err[-1]), residual_median=float(np.median(d.residual)),
-                   residual_p99=float(np.percentile(d.residual, 99)),
-                   solve_time_median=float(np.median(d.solve_time)),
-                   solve_time_p99=float(np.percentile(d.solve_time, 99)),
-                   outer_not_ok=int(np.count_nonzero(d.outer_status)))
+        ds = float(d.s[-1]) / (len(d.s) - 1)
+        th_err = np.sqrt(np.sum(ds * (d.theta[:n] - d.theta_star) ** 2, axis=1))
+        out.update(theta_err_final=float(th_err[-1]),
+                   **run_metrics.outer_loop(d.residual_rel, d.solve_time, d.outer_status))
     if d.pressures is not None:
-        out.update(pressure_min=float(d.pressures.min()), pressure_max=float(d.pressures.max()),
-                   pressure_rms=float(np.sqrt(np.mean(d.pressures**2))),
-                   saturated_share=float(d.saturated.astype(bool).mean()),
-                   alloc_residual_median=float(np.median(d.alloc_residual)))
+        out.update(run_metrics.allocation(d.pressures, d.saturated, d.alloc_residual_rel))
     out["events"] = [{"t": ts * 1e-9, "level": lvl, "source": src, "code": code, "text": text}
                      for ts, lvl, src, code, text in d.events]
+    if d.set_aside:
+        out["set_aside"] = [{"topic": t, "stamp_ns": s, "reason": r} for t, s, r in d.set_aside]
     return out
 
 
-def series(d):
-    w = node_weights(d.s)
-    return d.t, l2(w, d.p - d.p_star), l2(w, d.v - d.v_star)
+def series(d: BagData):
+    """(t, ||p~||_L2, ||p~_t||_L2) for Fig. error."""
+    return d.t, run_metrics.l2(d.weights, d.p - d.p_star), run_metrics.l2(d.weights, d.v - d.v_star)
+
+
+def _states(bag: Path) -> BagData:
+    d = read_bag(bag)
+    if d.t is None:
+        raise BagContentError(f"{bag} holds no /soft_arm/state messages")
+    return d
 
 
 def analyze(bag: Path, out: Path) -> dict:
-    d = read_bag(bag)
-    if d.t is None:
-        raise SystemExit(f"soft_arm_bag: {bag} holds no /soft_arm/state messages")
+    """metrics.json and the figures of one run in `out`; returns the metrics."""
+    d = _states(bag)
     out.mkdir(parents=True, exist_ok=True)
     m = metrics(d)
     figs = {}
@@ -60,7 +58,7 @@ def analyze(bag: Path, out: Path) -> dict:
         figs["error"] = str(plots.errors(out / "fig_error.png", {"": series(d)}))
     if d.m_c is not None:
         n = len(d.m_c)
-        figs["controls"] = str(plots.controls(out / "fig_controls.png", d.t[:n], d.s_m, d.m_c, d.residual[:n],
+        figs["controls"] = str(plots.controls(out / "fig_controls.png", d.t[:n], d.s_m, d.m_c, d.residual_rel[:n],
                                               d.solve_time[:n], d.pressures))
     m["figures"] = figs
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
@@ -86,7 +84,8 @@ def summary_table(m: dict) -> str:
 
 
 def compare(a: Path, b: Path, out: Path) -> str:
-    da, db = read_bag(a), read_bag(b)
+    """Two runs side by side: a figure, compare.json and a table."""
+    da, db = _states(a), _states(b)
     out.mkdir(parents=True, exist_ok=True)
     ma, mb = metrics(da), metrics(db)
     plots.errors(out / "fig_error_compare.png", {a.name: series(da), b.name: series(db)},
@@ -108,39 +107,78 @@ def info(bag: Path) -> str:
         lines.append(f"  {topic:<28} {d.topics[topic]:<40} {n:>7} msgs")
     if d.t is not None:
         lines.append(f"  duration {d.t[-1] - d.t[0]:.3f} s sim, {len(d.t)} states")
+    if d.set_aside:
+        lines.append(f"  set aside: {len(d.set_aside)} message(s) that fail the checks, e.g. {d.set_aside[0][2]}")
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="soft_arm_bag", description="soft_arm bag tools (rosbags, no ROS runtime)")
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    p = sub.add_parser("analyze")
-    p.add_argument("bag", type=Path)
-    p.add_argument("--out", type=Path)
-    p = sub.add_parser("compare")
-    p.add_argument("bag_a", type=Path)
-    p.add_argument("bag_b", type=Path)
-    p.add_argument("--out", type=Path, default=Path("runs/compare"))
-    p = sub.add_parser("info")
-    p.add_argument("bag", type=Path)
-    p = sub.add_parser("recover")
-    p.add_argument("bag", type=Path)
-    p.add_argument("--out", type=Path)
-    args = ap.parse_args(argv)
-    if args.cmd == "analyze":
-        m = analyze(args.bag, args.out or args.bag.parent / "analysis")
-        print(summary_table(m))
-        print(f"  metrics and figures in {args.out or args.bag.parent / 'analysis'}")
-    elif args.cmd == "compare":
-        print(compare(args.bag_a, args.bag_b, args.out))
-    elif args.cmd == "info":
-        print(info(args.bag))
-    elif args.cmd == "recover":
-        from .recover import recover
-        out, counts = recover(args.bag, args.out)
-        print(f"recovered {sum(counts.values())} messages into {out}: {counts}")
-    return 0
+# Fields that hold wall-clock time: they differ between any two runs of the same scenario.
+WALL_TIME_FIELDS = {"soft_arm_msgs/msg/OuterLoopCommand": ("solve_time",),
+                    "soft_arm_msgs/msg/Actuation": ("compute_time",)}
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def _fields(msg, skip=()) -> dict:
+    out = {}
+    for name in getattr(msg, "__dataclass_fields__", {}):
+        if name in skip or name == "__msgtype__":
+            continue
+        v = getattr(msg, name)
+        if hasattr(v, "__dataclass_fields__"):
+            v = _fields(v)
+        elif isinstance(v, list):
+            v = [_fields(x) for x in v]
+        elif isinstance(v, np.ndarray):
+            v = v.tolist()
+        out[name] = v
+    return out
+
+
+def _order(item):
+    stamp, _, raw = item
+    return stamp, raw
+
+
+def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
+    """Message-for-message comparison of two bags: per topic, the count in each and the messages
+    whose timestamps or fields differ (fields in `ignore` left out: wall-clock times), and the
+    metadata that differs (schemas, custom_data). Equal runs of one scenario give no differences."""
+    from rosbags.rosbag2 import Reader
+
+    from .typestore import typestore
+
+    ts = typestore()
+    sides = []
+    for path in (a, b):
+        if not (Path(path) / "metadata.yaml").is_file():
+            raise BagContentError(f"{path}: not a rosbag2 bag (no metadata.yaml)")
+        with Reader(path) as reader:
+            msgs: dict[str, list] = {}
+            for conn, stamp, raw in reader.messages():
+                msgs.setdefault(conn.topic, []).append((stamp, conn.msgtype, bytes(raw)))
+            meta = {"types": {c.topic: c.msgtype for c in reader.connections},
+                    "schemas": {c.topic: c.msgdef.data for c in reader.connections},
+                    "custom_data": dict(yaml.safe_load((Path(path) / "metadata.yaml").read_text())
+                                        ["rosbag2_bagfile_information"].get("custom_data") or {})}
+        sides.append((msgs, meta))
+    (ma, meta_a), (mb, meta_b) = sides
+    topics = {}
+    for topic in sorted(set(ma) | set(mb)):
+        # Messages of one stamp on one topic from two publishers (the rod and target markers) are
+        # in arrival order, which DDS does not fix: compare them in (stamp, bytes) order.
+        xa, xb = sorted(ma.get(topic, []), key=_order), sorted(mb.get(topic, []), key=_order)
+        differing, first = 0, None
+        for (sa, ta, ra), (sb, tb, rb) in zip(xa, xb, strict=False):
+            if sa == sb and ra == rb:
+                continue
+            skip = ignore.get(ta, ())
+            if sa == sb and ta == tb and _fields(ts.deserialize_cdr(ra, ta), skip) == \
+                    _fields(ts.deserialize_cdr(rb, tb), skip):
+                continue
+            differing += 1
+            first = first or sa
+        topics[topic] = {"a": len(xa), "b": len(xb), "differing": differing, "first_differing_stamp_ns": first}
+    metadata = {key: sorted(t for t in set(meta_a[key]) | set(meta_b[key]) if meta_a[key].get(t) != meta_b[key].get(t))
+                for key in ("types", "schemas", "custom_data")}
+    equal = all(t["a"] == t["b"] and t["differing"] == 0 for t in topics.values())
+    return {"equal": equal, "topics": topics, "metadata_differs": metadata,
+            "ignored_fields": {k: list(v) for k, v in ignore.items()}}

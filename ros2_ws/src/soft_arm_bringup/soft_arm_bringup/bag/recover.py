@@ -8,13 +8,16 @@ whole chunk; the recovered messages are written into a new, complete bag.
 """
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import yaml
+from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2.metadata import parse_qos
 
+from .errors import BagNotFoundError
 from .writer import BagWriter
 
 
@@ -31,16 +34,16 @@ def read_records(mcap_path: Path):
                     channels[rec.id] = rec
                 elif isinstance(rec, Message):
                     messages.append(rec)
-        except Exception:  # noqa: BLE001 (the truncated tail: stop at the last complete record)
-            pass
+        except (McapError, EOFError, struct.error, ValueError):
+            pass  # the truncated tail: stop at the last complete record
     return schemas, channels, messages
 
 
 def recover(bag: Path, out: Path | None = None):
     bag = Path(bag)
     files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
-    if not files:
-        raise FileNotFoundError(f"no .mcap file in {bag}")
+    if not files or not files[0].exists():
+        raise BagNotFoundError(f"no .mcap file in {bag}")
     out = Path(out) if out else bag.with_name(bag.name + "_recovered")
     writer = BagWriter(out)
     topics = {}

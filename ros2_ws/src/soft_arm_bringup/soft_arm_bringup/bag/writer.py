@@ -16,6 +16,7 @@ from pathlib import Path
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
+from .errors import BagExistsError
 from .typestore import typestore
 
 _INF = QosTime(2147483647, 4294967295)
@@ -63,7 +64,7 @@ class BagWriter:
     def __init__(self, path: Path):
         self.path = Path(path)
         if self.path.exists():
-            raise FileExistsError(f"bag path {self.path} exists: rosbag2 bags are written to a new directory")
+            raise BagExistsError(f"bag path {self.path} exists: rosbag2 bags are written to a new directory")
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.connections = {}
@@ -71,6 +72,10 @@ class BagWriter:
         self.pending: list[tuple[int, str, int, bytes]] = []
         self._arrival = 0
         self.closed = False
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """A string in metadata.yaml's custom_data (rosbag2 keeps it with the bag)."""
+        self.writer.set_custom_data(key, value)
 
     def add_topic(self, topic: str, msgtype: str, qos_profiles=()) -> None:
         """msgtype as 'pkg/msg/Type'."""
@@ -101,12 +106,7 @@ class BagWriter:
     def flush(self) -> None:
         """Write buffered messages (all but those of the 3 newest stamps), close the chunk, flush the file."""
         self._drain(keep_stamps=3)
-        storage = self.writer.storage
-        if storage is not None and getattr(storage, "chunk", None) is not None and storage.chunk.msgs:
-            storage.close_chunk()
-        if storage is not None:
-            storage.bio.flush()
-            os.fsync(storage.bio.fileno())
+        sync_chunk(self.writer)
 
     def close(self) -> dict:
         """Write everything, the MCAP summary and metadata.yaml. Returns message counts per topic."""
@@ -115,3 +115,25 @@ class BagWriter:
             self.writer.close()
             self.closed = True
         return dict(self.counts)
+
+
+def sync_chunk(writer: Writer) -> bool:
+    """Close the open MCAP chunk of a rosbags Writer and fsync the file, so that everything written
+    so far survives a hard kill (recover.py reads it back). Returns whether a chunk was closed.
+
+    rosbags has no public call for this: it is the one place that touches its MCAP storage's
+    internals (`storage.chunk`, `close_chunk()`, `bio`), checked against the pinned rosbags by
+    tests/test_bag.py. Raises AttributeError naming what changed if a rosbags update moves them.
+    """
+    storage = writer.storage
+    if storage is None:
+        return False
+    for attr in ("chunk", "close_chunk", "bio"):
+        if not hasattr(storage, attr):
+            raise AttributeError(f"rosbags MCAP storage has no '{attr}': sync_chunk needs updating for this rosbags")
+    closed = storage.chunk is not None and bool(storage.chunk.msgs)
+    if closed:
+        storage.close_chunk()
+    storage.bio.flush()
+    os.fsync(storage.bio.fileno())
+    return closed

@@ -1,4 +1,4 @@
-"""How every node process spins and stops.
+"""How every node process starts, spins and stops: `run_node` is each executable's main().
 
 rclpy's default signal handling raises KeyboardInterrupt wherever the interpreter happens to be,
 for example half-way through writing a bag chunk. Instead, SIGINT and SIGTERM only set a flag;
@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
+
+from .errors import ParameterError
 
 EXECUTORS = ("events", "single")
 
@@ -35,7 +38,7 @@ def make_executor(kind: str | None = None, context=None):
 
     "events": rclpy's EventsExecutor (rclpy.experimental, in Jazzy since rclpy 7.1.4). Its wait
     loop is C++, which roughly halves the CPU each message costs in rclpy: the lockstep graph's
-    real-time factor went from 1.2 to 2.0-2.2 on 2 cores (README, Benchmarks).
+    real-time factor went from 1.2 to 2.0-2.2 on 2 cores (docs/benchmarks.md).
     "single": rclpy's SingleThreadedExecutor, the conservative fallback.
     """
     if executor_kind(kind) == "single":
@@ -59,3 +62,34 @@ def spin_until_stopped(executor, done=None, period: float = 0.05) -> str:
         for s, h in old.items():
             signal.signal(s, h)
     return f"signal {stop['signal']}" if stop["signal"] is not None else "done"
+
+
+def run_node(factory, argv=None, refused=(ParameterError,)) -> int:
+    """The main() of every soft_arm executable: build the node, spin it until it is done (its
+    `done` future, if it has one) or signalled, then stop it cleanly.
+
+    The node may define `on_stopped(executor, why)` (work after spinning, e.g. let the last
+    messages out) and `close()` (release resources after the executor is down). Exit code: 2 when
+    the factory refuses its parameters (exceptions in `refused`, one line on stderr), else the
+    node's `exit_code` (0 by default).
+    """
+    init(argv if argv is not None else sys.argv)
+    try:
+        node = factory()
+    except refused as e:
+        print(f"invalid parameters: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        why = spin_until_stopped(executor, getattr(node, "done", None))
+        if hasattr(node, "on_stopped"):
+            node.on_stopped(executor, why)
+    finally:
+        executor.shutdown()
+        if hasattr(node, "close"):
+            node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return getattr(node, "exit_code", 0)

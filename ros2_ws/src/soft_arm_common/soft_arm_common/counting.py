@@ -2,11 +2,12 @@
 so a run can check that the bag holds exactly what was sent."""
 from __future__ import annotations
 
-import json
 from collections import Counter
 
 
 class CountingPublisher:
+    """A publisher that counts what it sends in `counter[topic]` (the resolved topic name)."""
+
     def __init__(self, publisher, counter: Counter):
         self._pub, self._counter = publisher, counter
         self.topic = publisher.topic_name
@@ -17,13 +18,3 @@ class CountingPublisher:
 
     def get_subscription_count(self) -> int:
         return self._pub.get_subscription_count()
-
-
-def counted(node, *args, **kwargs) -> CountingPublisher:
-    if not hasattr(node, "published"):
-        node.published = Counter()
-    return CountingPublisher(node.create_publisher(*args, **kwargs), node.published)
-
-
-def report(node) -> None:
-    node.get_logger().info(f"published counts: {json.dumps(dict(getattr(node, 'published', {})))}")

@@ -1,4 +1,4 @@
-"""The main job (README Quick start, command 1): the paper's scenario through the node graph.
+"""launch_graph, the main job (README Quick start, command 1): a scenario through the node graph.
 
     launch_graph [SCENARIO.yaml] [--duration S] [--out DIR] [--set section.key=value ...]
 
@@ -20,11 +20,13 @@ import sys
 import time
 from pathlib import Path
 
-from soft_arm_sim.params import ParameterError
+from soft_arm_common import names
+from soft_arm_common.errors import ParameterError
 from soft_arm_sim.runner import parse_overrides
 from soft_arm_sim.scenario import load_scenario
 
 from .bag.analyze import analyze, summary_table
+from .graph import NODES
 from .launcher import Launcher, forward_signals
 
 
@@ -86,15 +88,15 @@ def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None =
         wall = time.monotonic() - t0
     if launcher.stop_signal is not None:
         raise Interrupted(launcher.stop_signal, launcher.bag_path)
-    if reason != "finished" and not (reason.startswith("soft_arm_sim exited") and launcher.bag_path.exists()):
+    if reason != "finished" and not (reason.startswith(f"{names.SIM} exited") and launcher.bag_path.exists()):
         raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'})")
     m = analyze(launcher.bag_path, out)  # also after a blow-up: the bag up to that point is complete
     m["run_status"] = reason
     published = {}
-    for name in ("soft_arm_sim", "soft_arm_target", "soft_arm_outer_loop", "soft_arm_inner_loop"):
+    for name in (n.name for n in NODES if n.name != names.RECORDER):
         for topic, n in log_counts(out / "logs" / f"{name}.log", "published counts").items():
             published[topic] = published.get(topic, 0) + n
-    rtf = re.findall(r"real-time factor ([0-9.]+)", (out / "logs" / "soft_arm_sim.log").read_text())
+    rtf = re.findall(r"real-time factor ([0-9.]+)", (out / "logs" / f"{names.SIM}.log").read_text())
     m.update(published=published, exit_codes=codes, wall_time=wall,
              real_time_factor=float(rtf[-1]) if rtf else None, scenario=str(scenario_path))
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")

@@ -1,0 +1,209 @@
+"""The node graph, one definition: its nodes (name, package, executable, the schema sections each
+declares), the order they start in, and the parameter file a scenario gives them.
+
+Made from it: the launcher's processes (launcher.py), the parameter file of every run (stored in
+the bag for replay --regression), the launch file (launch/soft_arm.launch.py builds its nodes from
+NODES), docker/compose.yaml (`python -m soft_arm_bringup.graph compose`; a test checks the file is
+current) and docs/parameters.md (`python -m soft_arm_bringup.graph docs`; checked likewise).
+ROS-free: nothing here imports a node.
+
+    python -m soft_arm_bringup.graph params SCENARIO.yaml [--record]   the parameter file (stdout)
+    python -m soft_arm_bringup.graph compose                           docker/compose.yaml (stdout)
+    python -m soft_arm_bringup.graph docs                              docs/parameters.md (stdout)
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import yaml
+from soft_arm_common import names
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, Section, markdown_table
+from soft_arm_control.allocation import ALLOCATION
+from soft_arm_control.gains import FILTER, INNER, OUTER
+from soft_arm_control.parameters import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
+from soft_arm_control.targets import TARGET
+from soft_arm_sim.config import ROD, SIM
+from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
+
+RECORDER = Section("", (
+    Param("output", "soft_arm_bag", doc="bag directory (must not exist)"),
+    Param("topics", ("all",), doc="[all]: every topic in the graph's namespace and /clock; or a list of names"),
+    Param("flush_period", 1.0, "s", "close and flush the MCAP chunk this often (bounds what a SIGKILL loses)",
+          low=1e-3, any_type=True),
+    Param("discovery_period", 0.2, "s", "look for new topics this often", low=1e-3, any_type=True),
+    Param("take_period", 0.0, "s", "take queued messages in batches this often", low=0.0, any_type=True,
+          note="(0: a callback per message)"),
+    Param("params_file", "", doc="a parameter file stored in the bag's metadata (soft_arm.graph_params)"),
+), "The recorder node")
+
+
+@dataclass(frozen=True)
+class GraphNode:
+    name: str
+    package: str
+    executable: str
+    sections: tuple
+
+    @property
+    def fqn(self) -> str:
+        """The node's fully qualified name, the key of its parameters in the file."""
+        return f"{names.NAMESPACE}/{self.name}"
+
+
+SIM_NODE = GraphNode(names.SIM, "soft_arm_sim", "sim_node", SIM_NODE_SECTIONS)
+TARGET_NODE = GraphNode(names.TARGET_NODE, "soft_arm_control", "target_node", TARGET_NODE_SECTIONS)
+OUTER_NODE = GraphNode(names.OUTER_LOOP, "soft_arm_control", "outer_loop_node", OUTER_NODE_SECTIONS)
+INNER_NODE = GraphNode(names.INNER_LOOP, "soft_arm_control", "inner_loop_node", INNER_NODE_SECTIONS)
+RECORDER_NODE = GraphNode(names.RECORDER, "soft_arm_bringup", "recorder_node", (RECORDER,))
+# Start order: the recorder first, the simulator last (it waits for the rest anyway); the
+# launcher stops them in reverse, the recorder last.
+NODES = (RECORDER_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, SIM_NODE)
+BY_NAME = {n.name: n for n in NODES}
+
+
+def wait_for(record: bool, extra_state_subscribers: int = 0) -> list[str]:
+    """The sim's start condition, as "topic:min_subscribers:min_publishers": every link of the loop
+    (state -> outer, inner; clock -> target; target -> outer; command -> inner; actuation -> sim;
+    markers from the sim and the target) and, when recording, the recorder on every topic."""
+    r = 1 if record else 0
+    return [f"{names.STATE}:{2 + r + extra_state_subscribers}:1", f"{names.TARGET}:{1 + r}:1",
+            f"{names.OUTER_COMMAND}:{1 + r}:1", f"{names.ACTUATION}:{1 + r}:1", f"{names.CLOCK}:{1 + r}:1",
+            f"{names.MARKERS}:{r}:2", f"{names.EVENTS}:{r}:1"]
+
+
+def _nest(flat: list) -> dict:
+    """[("controller.outer", {...}), ("", {...})] -> the nested mapping of a ROS parameter file."""
+    out: dict = {}
+    for section, values in flat:
+        d = out
+        for part in section.split(".") if section else []:
+            d = d.setdefault(part, {})
+        d.update(values)
+    return out
+
+
+def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=None, params_file=None) -> dict:
+    """The graph's parameter file for a loaded scenario (soft_arm_sim.scenario.Scenario): every
+    parameter of every node, typed as the node declares it. Keys: the nodes' fully qualified names."""
+    d = sc.sections
+    ctl = d.get("controller") or {}
+    alloc = d.get("allocation") or {}
+    given = {ROD: d.get("rod"), SIM: d.get("sim"), TARGET: d.get("target"), OUTER: ctl.get("outer"),
+             FILTER: ctl.get("filter"), INNER: ctl.get("inner"), ALLOCATION: {"enabled": bool(alloc), **alloc}}
+    node_own = {
+        SIM_NODE.name: {"initial": sc.initial, "wait_for": wait_for(record, extra_state_subscribers)},
+        TARGET_NODE.name: {}, OUTER_NODE.name: {}, INNER_NODE.name: {},
+        RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or "")},
+    }
+    for n in (TARGET_NODE, OUTER_NODE, INNER_NODE):  # the controllers run at the simulator's period
+        node_own[n.name]["control_period"] = SIM.merge(d.get("sim"))["control_period"]
+    out = {}
+    for node in NODES if record else NODES[1:]:
+        own = node_own[node.name]
+        flat = [(s.name, s.to_ros({k: v for k, v in own.items() if k in s.names()} if s.name == "" else given.get(s)))
+                for s in node.sections]
+        out[node.fqn] = {"ros__parameters": _nest(flat)}
+    return out
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """rcl's YAML parser refuses anchors and aliases: write every section out in full."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
+def dump(params: dict) -> str:
+    return yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False)
+
+
+def node_parameters(params: dict, node_name: str) -> dict:
+    """A node's ros__parameters in a parameter file (keyed by FQN, or by bare name in bags
+    recorded before the graph was namespaced)."""
+    for key, value in params.items():
+        if key.rsplit("/", 1)[-1] == node_name:
+            return value["ros__parameters"]
+    raise KeyError(node_name)
+
+
+# --- files made from the graph ----------------------------------------------------------------
+PARAMS_IN_IMAGE = "/soft_arm/params/graph_params.yaml"
+
+
+def compose() -> str:
+    """docker/compose.yaml: one service per node on the image of docker/Dockerfile, host network,
+    the recorder writing to ./runs/bag."""
+    lines = [
+        "# Generated by `python -m soft_arm_bringup.graph compose` from the graph definition",
+        "# (soft_arm_bringup/graph.py); a test checks that it is current. One service per node, the",
+        "# recorder included, sharing one domain; bags land in ./runs/bag. Usage:",
+        "#   docker compose -f docker/compose.yaml up --abort-on-container-exit",
+        "x-node: &node",
+        "  image: soft_arm:jazzy",
+        "  build: {context: .., dockerfile: docker/Dockerfile}",
+        "  network_mode: host",
+        "  ipc: host",
+        "  environment:",
+        "    ROS_DOMAIN_ID: \"${ROS_DOMAIN_ID:-42}\"",
+        "    ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST",
+        "services:",
+    ]
+    others = [n for n in NODES if n is not SIM_NODE]
+    for n in NODES:
+        service = n.name.removeprefix("soft_arm_")
+        args = f"--ros-args -r __ns:={names.NAMESPACE} --params-file {PARAMS_IN_IMAGE}"
+        if n is RECORDER_NODE:
+            args += " -p output:=/runs/bag"
+        lines += [f"  {service}:", "    <<: *node"]
+        if n is SIM_NODE:
+            lines.append(f"    depends_on: [{', '.join(o.name.removeprefix('soft_arm_') for o in others)}]")
+        lines.append(f"    command: ros2 run {n.package} {n.executable} {args}")
+        if n is RECORDER_NODE:
+            lines.append('    volumes: ["../runs:/runs"]')
+    return "\n".join(lines) + "\n"
+
+
+def parameters_doc() -> str:
+    """docs/parameters.md: every node's parameters, from the schema."""
+    out = ["# Parameters", "",
+           "Generated by `python -m soft_arm_bringup.graph docs` from the schema (soft_arm_common.schema); a",
+           "test checks that it is current. The same names are the sections of a scenario YAML (`rod:`,",
+           "`sim:`, `controller: {outer, inner, filter}`, `target:`, `allocation:`) and the ROS parameters of",
+           "the nodes. read-only: set in the parameter file (or the scenario); dynamic: `ros2 param set`",
+           "applies it from the next step. Units are SI.", ""]
+    seen = set()
+    for node in (SIM_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, RECORDER_NODE):
+        out += [f"## {node.name} (`ros2 run {node.package} {node.executable}`)", ""]
+        for s in node.sections:
+            if id(s) in seen:
+                out += [f"{s.doc}: as above (`{s.label(s.names()[0])}`, ...).", ""]
+                continue
+            seen.add(id(s))
+            out += [f"{s.doc}:", "", markdown_table(s), ""]
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["compose"]:
+        print(compose(), end="")
+        return 0
+    if args[:1] == ["docs"]:
+        print(parameters_doc(), end="")
+        return 0
+    if args[:1] == ["params"] and len(args) >= 2:
+        from soft_arm_sim.scenario import load_scenario
+        try:
+            print(dump(parameters(load_scenario(args[1]), record="--record" in args)), end="")
+        except ParameterError as e:
+            print(f"graph: {e}", file=sys.stderr)
+            return 2
+        return 0
+    print(__doc__.split("\n\n")[-1], file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,112 @@
+"""The base class of every soft_arm node: parameters from the schema, validated in the on-set
+callback and applied in the post-set one; counted publishers; events for rejected input.
+
+A subclass passes its schema sections and implements two plain methods:
+    configure(overrides) -> config   build and validate everything from the parameters (with the
+                                     values being set in `overrides`); raise ParameterError
+    apply(config)                    make the node use it (called after a successful set)
+Read-only parameters are refused by rclpy itself (the descriptor says read_only).
+"""
+from __future__ import annotations
+
+import json
+from collections import Counter
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from soft_arm_msgs.msg import SimEvent
+
+from . import names
+from .convert import set_time
+from .counting import CountingPublisher
+from .errors import ParameterError
+from .qos import RELIABLE
+from .schema import Section, ros_value
+
+
+def descriptor(section: Section, key: str) -> ParameterDescriptor:
+    p = section[key]
+    unit = f" [{p.unit}]" if p.unit not in ("", "-") else ""
+    return ParameterDescriptor(description=f"{p.doc}{unit}", read_only=not p.dynamic,
+                               additional_constraints=p.rule, dynamic_typing=p.any_type)
+
+
+def declare_section(node: Node, section: Section) -> None:
+    for p in section:
+        node.declare_parameter(section.label(p.name), ros_value(p.default), descriptor(section, p.name))
+
+
+def read_section(node: Node, section: Section, overrides: dict | None = None) -> dict:
+    """The section's current values (or the ones being set, in overrides), as plain Python values."""
+    out = {}
+    for p in section:
+        name = section.label(p.name)
+        v = (overrides or {}).get(name, node.get_parameter(name).value)
+        if isinstance(v, (list, tuple)) or type(v).__name__ == "array":
+            v = [x if isinstance(x, str) else float(x) for x in v]
+        out[p.name] = v
+    return out
+
+
+def message_class(msgtype: str):
+    """The Python class of 'pkg/msg/Type' (a raw subscription or publisher still needs the type)."""
+    pkg, _, name = msgtype.split("/")
+    module = __import__(f"{pkg}.msg", fromlist=[name])
+    return getattr(module, name)
+
+
+class SoftArmNode(Node):
+    def __init__(self, name: str, sections=(), **kwargs):
+        """kwargs go to rclpy's Node; the namespace defaults to names.NAMESPACE (a launcher's
+        `-r __ns:=...` still moves the node), so relative topics resolve to /soft_arm/..."""
+        kwargs.setdefault("namespace", names.NAMESPACE)
+        super().__init__(name, **kwargs)
+        self.published: Counter = Counter()
+        self.rejected = 0
+        self.sections = tuple(sections)
+        for section in self.sections:
+            declare_section(self, section)
+        self.pub_events = self.publisher(SimEvent, names.EVENTS)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+
+    # --- parameters -----------------------------------------------------------------------------
+    def values(self, section: Section, overrides: dict | None = None) -> dict:
+        return read_section(self, section, overrides)
+
+    def configure(self, overrides: dict):
+        """Build the node's configuration from its parameters (overrides: the values being set)."""
+        return None
+
+    def apply(self, config) -> None:
+        """Use a configuration that configure() accepted."""
+
+    def _on_set(self, params):
+        try:
+            self.configure({p.name: p.value for p in params})
+        except (ParameterError, TypeError, ValueError) as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, _params) -> None:
+        self.apply(self.configure({}))
+
+    # --- publishing -----------------------------------------------------------------------------
+    def publisher(self, msg_type, topic: str, qos=RELIABLE) -> CountingPublisher:
+        """A publisher whose messages are counted per topic (reported when the node stops)."""
+        return CountingPublisher(self.create_publisher(msg_type, topic, qos), self.published)
+
+    def event(self, level: int, code: str, text: str, stamp_ns: int) -> None:
+        ev = SimEvent(level=level, source=self.get_name(), code=code, text=text)
+        set_time(ev.header.stamp, stamp_ns)
+        self.pub_events.publish(ev)
+
+    def reject(self, text: str, stamp_ns: int = 0) -> None:
+        """Log and record rejected input; the node goes on."""
+        self.rejected += 1
+        self.get_logger().error(f"rejected input: {text}")
+        self.event(SimEvent.WARN, "invalid_input", text, stamp_ns)
+
+    def close(self) -> None:
+        """Called by spin.run_node when the node stops: report what it published."""
+        self.get_logger().info(f"published counts: {json.dumps(dict(self.published))}")

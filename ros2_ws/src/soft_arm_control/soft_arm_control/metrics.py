@@ -1,0 +1,36 @@
+"""Run metrics, one definition for the in-process closed loop and the bag analysis. ROS-free.
+
+Norms are L2 over s with the grid's node weights (soft_arm_sim.grid.Grid.node_weights):
+||x(., t)||_L2 = sqrt(sum_j w_j |x_j(t)|^2), in m^1.5 for positions and m^1.5/s for velocities.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def l2(weights: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """||x(., t)||_L2 over s (T,) for node fields x (T, N, 2); weights (N,) [m]."""
+    return np.sqrt(np.einsum("n,tnk->t", weights, x**2))
+
+
+def tracking(weights, p, p_star, v, v_star) -> dict:
+    """||p~||_L2 at the start and the end, their ratio, and the peak and final ||p~_t||_L2."""
+    pe, ve = l2(weights, p - p_star), l2(weights, v - v_star)
+    return {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": float(pe[-1] / pe[0]),
+            "v_err_peak": float(ve.max()), "v_err_final": float(ve[-1])}
+
+
+def outer_loop(residual_rel, solve_time, status) -> dict:
+    """Design-equation residual (relative) and solve time [s], median and p99; steps not OK."""
+    return {"residual_median": float(np.median(residual_rel)),
+            "residual_p99": float(np.percentile(residual_rel, 99)),
+            "solve_time_median": float(np.median(solve_time)), "solve_time_p99": float(np.percentile(solve_time, 99)),
+            "outer_not_ok": int(np.count_nonzero(status))}
+
+
+def allocation(pressures, saturated, residual_rel) -> dict:
+    """Pressure range [Pa] and RMS, the share of saturated chamber-steps, median allocation residual."""
+    return {"pressure_min": float(pressures.min()), "pressure_max": float(pressures.max()),
+            "pressure_rms": float(np.sqrt(np.mean(pressures**2))),
+            "saturated_share": float(saturated.astype(bool).mean()),
+            "alloc_residual_median": float(np.median(residual_rel))}

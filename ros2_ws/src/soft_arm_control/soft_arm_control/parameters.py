@@ -1,0 +1,16 @@
+"""The schema sections each controller-side node declares (ROS-free, so that the graph's
+parameter file and docs/parameters.md are made without importing a node)."""
+from __future__ import annotations
+
+from soft_arm_common.schema import Section
+from soft_arm_sim.config import CONTROL_PERIOD, ROD
+from soft_arm_sim.lockstep import MARKER_EVERY
+
+from .allocation import ALLOCATION
+from .gains import FILTER, INNER, OUTER
+from .targets import TARGET
+
+TARGET_MARKERS = Section("", (MARKER_EVERY,), "The target node's marker rate (as the simulator's)")
+TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS)
+OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, OUTER, FILTER)
+INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, INNER, ALLOCATION)
