@@ -51,7 +51,7 @@ def test_sweep_output_satisfies_the_discretised_design_equation(recorded):
     """Independently of the sweep: with the element forces recomputed from theta* (vectorised),
     N_j - N_{j-1} over the node mass + g - p*_tt - [(K_q p~_s)_s] + K_v p~_t + K_p p~ must equal
     the residual the solver reports, and K_v must stay within [k_v_min, k_v_max]."""
-    from soft_arm_control.outer_loop import element_forces
+    from soft_arm_sim.rod import element_forces
     ol, cases = recorded
     g = ol.gains
     worst, saturated = 0.0, 0
@@ -59,7 +59,7 @@ def test_sweep_output_satisfies_the_discretised_design_equation(recorded):
         r = ol.solve(p, v, tg)
         a = (p[1:] - p[:-1]) / ol.grid.ds
         forces = np.zeros((p.shape[0], 2))
-        forces[:-1] = element_forces(r.theta_star, a, *ol.params.k1)
+        forces[:-1] = element_forces(r.theta_star, a, np.asarray(ol.params.k1))
         _, pt, lap, kp = ol.design_terms(p, v, tg)
         lhs = (forces[1:] - forces[:-1]) / ol.mass[1:, None] + ol.gravity - tg.p_tt[1:]
         rhs = lap[1:] - r.k_v[1:] * pt[1:] - kp[1:]

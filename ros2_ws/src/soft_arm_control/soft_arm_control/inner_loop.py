@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from soft_arm_sim.grid import Grid, curvature, hinge_divergence
 from soft_arm_sim.params import RodParams
-from soft_arm_sim.rod import Q_BAR
+from soft_arm_sim.rod import elastic_force, local_strain, shear_torque
 
 from .gains import InnerLoopGains
 
@@ -39,12 +39,12 @@ class InnerLoop:
         self.k1 = np.asarray(params.k1)
 
     def shear_torque(self, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """ds (q_e x n_e) [N m] on the elements, as the simulator computes it (K_1 of the torque)."""
+        """ds (q_e x n_e) [N m] (N-1,) on the elements, as the simulator computes it (rod.py, with
+        the torque's K_1)."""
         a = (p[1:] - p[:-1]) / self.ds
         c, s = np.cos(theta), np.sin(theta)
-        q0, q1 = c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1]
-        n0, n1 = self.k1_t[0] * (q0 - Q_BAR[0]), self.k1_t[1] * (q1 - Q_BAR[1])
-        return self.ds * (q0 * n1 - q1 * n0)
+        q = local_strain(a, c, s)
+        return shear_torque(q, elastic_force(q, self.k1_t), self.ds)
 
     def desired_acceleration(self, theta, omega, theta_star, theta_star_t, theta_star_tt) -> np.ndarray:
         """a_e [rad/s^2] (N-1,): theta*_tt + (k_u theta~_s)_s - k_w theta~_t - k_theta theta~."""

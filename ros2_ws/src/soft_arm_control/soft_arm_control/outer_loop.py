@@ -51,14 +51,6 @@ def laplacian(p_tilde: np.ndarray, k_q, grid: Grid, weights: np.ndarray) -> np.n
     return out / weights[:, None]
 
 
-def element_forces(theta: np.ndarray, a: np.ndarray, ks: float, ka: float) -> np.ndarray:
-    """N_e(theta_e) (N-1, 2) for all elements at once; a (N-1, 2) = p_s (global)."""
-    c, s = np.cos(theta), np.sin(theta)
-    al1, al2 = c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1]
-    n1, n2 = ks * al1, ka * (al2 - 1.0)
-    return np.stack([c * n1 - s * n2, s * n1 + c * n2], axis=1)
-
-
 class OuterLoop:
     def __init__(self, params: RodParams, gains: OuterLoopGains = OuterLoopGains(), max_iter: int = 20):
         self.params, self.gains, self.max_iter = params, gains, max_iter

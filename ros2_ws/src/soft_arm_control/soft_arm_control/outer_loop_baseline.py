@@ -13,9 +13,10 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
 from soft_arm_sim.params import RodParams
+from soft_arm_sim.rod import element_forces
 
 from .gains import OuterLoopGains
-from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult, element_forces
+from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult
 from .targets import TargetSample
 
 
@@ -35,7 +36,7 @@ class BaselineOuterLoop(OuterLoop):
 
     def _forces(self, theta, a):
         """Element forces with a zero row beyond the tip, (N, 2)."""
-        return np.vstack([element_forces(theta, a, *self.params.k1), np.zeros((1, 2))])
+        return np.vstack([element_forces(theta, a, np.asarray(self.params.k1)), np.zeros((1, 2))])
 
     def solve(self, p, v, target: TargetSample, theta=None) -> OuterLoopResult:
         t0 = time.perf_counter()
