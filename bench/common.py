@@ -12,6 +12,25 @@ from pathlib import Path
 CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_bringup/config"
 RESULTS_JSON = Path(__file__).with_name("results.json")
 RESULTS_MD = Path(__file__).with_name("results.md")
+DOCS_MD = Path(__file__).resolve().parents[1] / "docs/benchmarks.md"
+DOCS_INTRO = """# Benchmarks
+
+Generated from [bench/results.md](../bench/results.md) by the benchmark itself (bench/common.py);
+a test checks that the two agree. `make bench` (PyElastica goes into a venv of its own,
+`.venv-bench`, via `make bench-env`) writes `bench/results.json`, `bench/results.md` and this page;
+`make bench ARGS="--only sim,graph"` runs a subset. All sections take about 40 minutes, most of it
+the least-squares baseline inside the closed loop. The figures are from the machine and date
+given, each a median over repeated runs with its min-max spread; these virtual machines drift by
++-15 % between hours, so compare rows of one run. The closed-loop comparison ran beside the soak
+test, so its wall and solve-time columns are inflated (its errors are deterministic and exact), and
+its sweep rows' timing columns predate the compiled sweep.
+
+"""
+
+
+def benchmarks_doc(results_md: str) -> str:
+    """docs/benchmarks.md: the introduction, then bench/results.md as it is."""
+    return DOCS_INTRO + results_md
 
 
 def machine() -> dict:
@@ -61,6 +80,7 @@ def save(section: str, rows: list[dict], columns: list[tuple[str, str]], notes: 
             out.append("| " + " | ".join(_fmt(row.get(key)) for key, _ in sec["columns"]) + " |")
         out.append("")
     RESULTS_MD.write_text("\n".join(out))
+    DOCS_MD.write_text(benchmarks_doc(RESULTS_MD.read_text()))
 
 
 def _fmt(v) -> str:

@@ -25,7 +25,10 @@ def test_main_job_short_run(graph_run):
     m = json.loads((out / "metrics.json").read_text())
     assert set(m["counts"]) == EXPECTED
     assert m["counts"] == {t: m["published"][t] for t in EXPECTED}  # nothing lost
-    assert m["counts"]["/soft_arm/state"] == 201 and m["steps"] == 201
+    # One state per step, plus state 0 once more per start-up retry (the simulator re-offers it
+    # until the first actuation is back: lockstep.py).
+    retries = sum(1 for e in m["events"] if e["code"] == "start_retry")
+    assert m["counts"]["/soft_arm/state"] == 201 + retries and m["steps"] == 201
     # Metrics recomputed from the bag itself, with the trapezoidal weights of its own s grid, agree
     # with the job's.
     from soft_arm_bringup.bag.read import read_bag

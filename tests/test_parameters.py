@@ -1,6 +1,7 @@
 """Every parameter of every node comes from the schema and behaves as the schema says: a dynamic
 one is accepted when set (and applied), a read-only one is refused by name. The files made from
-the graph definition (docs/parameters.md, docker/compose.yaml) are current."""
+the graph definition (docs/parameters.md, docker/compose.yaml) and from the benchmark results
+(docs/benchmarks.md) are current."""
 from pathlib import Path
 
 import pytest
@@ -86,3 +87,11 @@ def test_compose_parses_and_has_one_service_per_node():
     for n in NODES:
         cmd = compose["services"][n.name.removeprefix("soft_arm_")]["command"]
         assert cmd.startswith(f"ros2 run {n.package} {n.executable} --ros-args -r __ns:=/soft_arm")
+
+
+def test_benchmarks_page_is_made_from_the_results():
+    import sys
+    sys.path.insert(0, str(ROOT))
+    from bench.common import DOCS_MD, RESULTS_MD, benchmarks_doc
+
+    assert DOCS_MD.read_text() == benchmarks_doc(RESULTS_MD.read_text())

@@ -43,9 +43,13 @@ def test_republish_with_rate_factor(graph_run, ros_context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rosgraph_msgs.msg import Clock
+    from soft_arm_bringup.bag.read import read_bag
     from soft_arm_msgs.msg import RodState
 
     out, _ = graph_run
+    # The bag holds state 0 once more per start-up retry of the run (lockstep.py).
+    retries = sum(1 for e in read_bag(out / "bag").events if e[3] == "start_retry")
+    expected = [0] * retries + list(range(201))
     node = rclpy.create_node("replay_probe", context=ros_context)
     got, clocks = [], []
     node.create_subscription(RodState, "/soft_arm/state", lambda m: got.append((time.monotonic(), m.step)), 100)
@@ -58,14 +62,14 @@ def test_republish_with_rate_factor(graph_run, ros_context):
     while proc.poll() is None and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.02)
     t_end = time.monotonic() + 5.0
-    while len(got) < 201 and time.monotonic() < t_end:
+    while len(got) < len(expected) and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.02)
     ex.shutdown()
     node.destroy_node()
     assert proc.returncode == 0
     steps = [s for _, s in got]
-    assert steps == list(range(201))  # every state, in order
+    assert steps == expected  # every state, in order
     span = got[-1][0] - got[0][0]
     print(f"\nreplayed 1.0 s of sim time at rate 2 in {span:.3f} s wall; {len(clocks)} /clock messages")
     assert 0.4 < span < 0.75
-    assert len(clocks) == 201
+    assert len(clocks) == len(expected)

@@ -21,6 +21,7 @@ setup(
     maintainer_email="maintainers@soft-arm.dev",
     description="Scenarios, launcher, bag recorder, replay and analysis for soft_arm.",
     license="Apache-2.0",
+    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "recorder_node = soft_arm_bringup.recorder_node:main",

@@ -21,6 +21,7 @@ setup(
     maintainer_email="maintainers@soft-arm.dev",
     description="Inner-outer loop task-space controller core and its ROS 2 nodes.",
     license="Apache-2.0",
+    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "outer_loop_node = soft_arm_control.outer_loop_node:main",

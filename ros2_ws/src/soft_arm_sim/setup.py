@@ -21,6 +21,7 @@ setup(
     maintainer_email="maintainers@soft-arm.dev",
     description="Planar Cosserat-rod simulator core and its ROS 2 node.",
     license="Apache-2.0",
+    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "sim_node = soft_arm_sim.sim_node:main",

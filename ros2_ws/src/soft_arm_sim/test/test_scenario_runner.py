@@ -7,7 +7,7 @@ from soft_arm_common.errors import ParameterError
 from soft_arm_sim.runner import main as run_main
 from soft_arm_sim.scenario import load_scenario
 
-CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_sim/config"
+CONFIG = Path(__file__).resolve().parents[1] / "config"
 
 
 def test_runner_writes_a_complete_trajectory(tmp_path):

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_bringup/config"
+CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_bringup/config"
 
 
 @pytest.fixture(scope="module")
