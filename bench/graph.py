@@ -39,8 +39,8 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), SOFT_ARM_EXECUTOR=executor)
         links = wait_for(record, 1 if probe else 0)
         if probe:
-            links = [w.replace("/soft_arm/outer_command:2:", "/soft_arm/outer_command:3:")
-                      .replace("/soft_arm/actuation:2:", "/soft_arm/actuation:3:") for w in links]
+            links = [w.replace("outer_command:2:", "outer_command:3:").replace("actuation:2:", "actuation:3:")
+                     for w in links]
         nodes = Launcher.nodes if record else tuple(n for n in Launcher.nodes if n != "soft_arm_recorder")
         launcher = Launcher(sc, out, nodes=nodes, env=env, echo=False,
                             extra_params={"soft_arm_sim": {"wait_for": links}, **(node_params or {})})

@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import argparse
 
-from . import allocation, controller, graph, sim_core, vs_pyelastica
+from . import allocation, controller, graph, physical, sim_core, vs_pyelastica
 
 SECTIONS = {"sim": sim_core.run, "controller": controller.run, "inprocess": controller.run_inprocess,
             "closed_loop": controller.run_closed_loop_comparison,
-            "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run}
+            "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run,
+            "physical": physical.run}
 
 
 def main(argv=None) -> int:

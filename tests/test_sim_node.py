@@ -65,7 +65,7 @@ def test_lockstep_node_reproduces_the_core(ros_context):
     states, rejected = _run_graph(ros_context, steps, bad_every=50)
     assert [m.step for m in states] == list(range(steps + 1))
     assert rejected == 4  # one NaN command every 50 steps, each named and skipped
-    core = Simulator(RodParams.paper(), 0.005)
+    core = Simulator(RodParams.paper(), 0.005, actuator_tau=0.03)  # the node's default actuator lag
     worst = 0.0
     for k, msg in enumerate(states):
         if k > 0:

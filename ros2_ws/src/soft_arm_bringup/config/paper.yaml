@@ -14,6 +14,7 @@ rod:
   k5_reading: proportional  # K_5 = (sigma/J) K_3 = diag[1, 1.5]; see RodParams.paper
   gravity: [0.0, 0.1]
 sim:
+  actuator_tau: 0.0        # [s] ideal actuation (the paper's m_c acts as designed)
   control_period: 0.005    # dt
   substeps: auto
   duration: 10.0

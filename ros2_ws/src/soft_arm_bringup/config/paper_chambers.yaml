@@ -9,7 +9,7 @@ rod:
   length: 0.5
   gravity: [0.0, 0.1]
   kelvin_voigt: 0.1
-sim: {control_period: 0.005, duration: 10.0}
+sim: {control_period: 0.005, duration: 10.0, actuator_tau: 0.0}  # ideal chambers, as the paper's study
 initial: {type: straight}
 target: {type: static_shape, curvature: 2.0}
 controller:

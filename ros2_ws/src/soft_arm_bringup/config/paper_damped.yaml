@@ -16,6 +16,7 @@ rod:
   gravity: [0.0, 0.1]
   kelvin_voigt: 0.1        # [s] the documented change
 sim:
+  actuator_tau: 0.0        # [s] ideal actuation (the paper's m_c acts as designed)
   control_period: 0.005    # dt
   substeps: auto
   duration: 10.0

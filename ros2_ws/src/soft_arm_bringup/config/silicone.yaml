@@ -14,7 +14,7 @@ rod:
   gravity: [0.0, 9.81]
   viscous_linear: 0.5
   viscous_angular: 0.5
-sim: {control_period: 0.005, duration: 10.0}
+sim: {control_period: 0.005, duration: 10.0, actuator_tau: 0.0}  # ideal actuation: the paper's law as published
 initial: {type: static}
 target: {type: static_shape, curvature: 2.0}
 controller:

@@ -9,7 +9,7 @@ rod:
   length: 0.5
   gravity: [0.0, 0.0]
   kelvin_voigt: 0.1
-sim: {control_period: 0.005, duration: 10.0}
+sim: {control_period: 0.005, duration: 10.0, actuator_tau: 0.0}  # ideal m_c, as the paper
 initial: {type: straight}
 target: {type: arc_sweep, u0: 2.0, u1: 1.0, frequency: 0.2}
 controller:

@@ -21,8 +21,10 @@ from soft_arm_common import names
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section, markdown_table
 from soft_arm_control.allocation import ALLOCATION
-from soft_arm_control.gains import FILTER, INNER, OUTER
+from soft_arm_control.controller import controller_rod
+from soft_arm_control.gains import FILTER, INNER, LAWS, OUTER
 from soft_arm_control.parameters import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
+from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import TARGET
 from soft_arm_sim.config import ROD, SIM
 from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
@@ -91,7 +93,9 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     ctl = d.get("controller") or {}
     alloc = d.get("allocation") or {}
     given = {ROD: d.get("rod"), SIM: d.get("sim"), TARGET: d.get("target"), OUTER: ctl.get("outer"),
-             FILTER: ctl.get("filter"), INNER: ctl.get("inner"), ALLOCATION: {"enabled": bool(alloc), **alloc}}
+             FILTER: ctl.get("filter"), INNER: ctl.get("inner"), ALLOCATION: {"enabled": bool(alloc), **alloc},
+             LAWS: {"law": ctl.get("law", "paper")}, PHYSICAL: ctl.get("physical")}
+    model = controller_rod(d.get("rod"), ctl)  # the controllers' own rod (model mismatch)
     node_own = {
         SIM_NODE.name: {"initial": sc.initial, "wait_for": wait_for(record, extra_state_subscribers)},
         TARGET_NODE.name: {}, OUTER_NODE.name: {}, INNER_NODE.name: {},
@@ -102,7 +106,8 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     out = {}
     for node in NODES if record else NODES[1:]:
         own = node_own[node.name]
-        flat = [(s.name, s.to_ros({k: v for k, v in own.items() if k in s.names()} if s.name == "" else given.get(s)))
+        mine = {**given, ROD: model} if node in (OUTER_NODE, INNER_NODE) else given
+        flat = [(s.name, s.to_ros({k: v for k, v in own.items() if k in s.names()} if s.name == "" else mine.get(s)))
                 for s in node.sections]
         out[node.fqn] = {"ros__parameters": _nest(flat)}
     return out

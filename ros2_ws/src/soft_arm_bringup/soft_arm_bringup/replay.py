@@ -41,8 +41,8 @@ FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "m_c_design", "m
 def regression(bag: Path, tol: float = 0.0) -> dict:
     """Recompute every outer command and actuation from the recorded states and targets with the
     same two stages the nodes run (soft_arm_control.controller); max |difference| per field."""
-    from soft_arm_common.convert import array, command_fields, command_k_v, state_fields, target_fields
-    from soft_arm_control.allocation import geometry_from_section
+    from soft_arm_common.convert import array, command_fields, command_k_v, stamp_to_ns, state_fields, target_fields
+    from soft_arm_control.allocation import allocation_geometry
     from soft_arm_control.controller import Controller, controller_settings
     from soft_arm_control.targets import TargetSample
     from soft_arm_sim.config import rod_from_dict
@@ -57,7 +57,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
     rod = rod_from_dict(outer_p["rod"])
     settings = controller_settings({**outer_p["controller"], **inner_p["controller"]})
     ctl = Controller(rod, outer_p["control_period"], settings,
-                     geometry_from_section(dict(inner_p.get("allocation", {"enabled": False})), rod.length))
+                     allocation_geometry(inner_p.get("allocation"), rod.length))
     n = rod.n_nodes
     ts = typestore()
     msgs: dict[str, dict[int, object]] = {}
@@ -72,7 +72,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         worst[name] = max(worst[name], float(np.abs(mine - recorded).max()))
     steps = sorted(set(msgs.get(STATE, {})) & set(msgs.get(COMMAND, {})))
     for k in steps:
-        state = RodKinematics(*state_fields(msgs[STATE][k], n))
+        state = RodKinematics(*state_fields(msgs[STATE][k], n), stamp_to_ns(msgs[STATE][k].header.stamp) * 1e-9)
         cmd = ctl.outer.step(state, TargetSample(*target_fields(msgs[TARGET][k], n)))
         rec = msgs[COMMAND][k]
         for name, recorded in zip(FIELDS[:3], command_fields(rec, n), strict=True):

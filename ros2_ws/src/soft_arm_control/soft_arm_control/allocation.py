@@ -10,9 +10,11 @@ and pressure-only chambers (P >= 0, n_c != 0) are two configurations of the same
 
 Allocation (per control step). In the L2 norm over s the best piecewise-constant moment is the
 segment mean of the designed m_c, so each segment solves the small bounded least-squares problem
-    min_P (M P - mbar)^2 + w_n (N P)^2 + eps |P - P_prev|^2,   P_min <= P <= P_max,
+    min_P (M P - mbar)^2 + w_n (N P)^2 + w_p |P|^2 + eps |P - P_prev|^2,   P_min <= P <= P_max,
 with w_n = cancel_weight when n_c is to be cancelled (else 0: n_c is accounted for, the simulator
-applies it) and a tiny eps that picks, among equally good pressures, the ones nearest the last
+applies it), w_p = pressure_weight (default 0) times the scale |M|^2, which prefers the lowest
+pressures (no co-contraction of pressure-only chambers, whose n_c would stretch the arm), and a
+tiny eps that picks, among equally good pressures, the ones nearest the last
 step's (the warm start). The QP is solved exactly by enumerating the active sets (3^alpha), all
 segments at once.
 """
@@ -43,6 +45,7 @@ class ChamberGeometry:
     boundaries: tuple | None = None   # [m] n_segments + 1 increasing values from 0 to length
     n_c_mode: str = "cancel"   # "cancel" or "account"
     cancel_weight: float = 1e4  # weight of n_c^2 against m_c^2 in "cancel" mode [1/m^2]
+    pressure_weight: float = 0.0  # weight of |P|^2, relative to |M|^2 [-]: > 0 avoids co-contraction
 
     def __post_init__(self):
         def bad(name, value, rule):
@@ -72,6 +75,8 @@ class ChamberGeometry:
             bad("p_min", self.p_min, f"must be < p_max = {self.p_max!r}")
         if self.p_min < -ATM:
             bad("p_min", self.p_min, f"vacuum is bounded by -1 atm = {-ATM} Pa (gauge)")
+        if not (math.isfinite(self.pressure_weight) and self.pressure_weight >= 0):
+            bad("pressure_weight", self.pressure_weight, "must be a finite number >= 0")
         if self.n_c_mode not in ("cancel", "account"):
             bad("n_c_mode", self.n_c_mode, "must be 'cancel' or 'account'")
         if self.boundaries is None:
@@ -138,7 +143,8 @@ class Allocator:
         a = np.stack([g.moment_arm, math.sqrt(w_n) * g.force_area])           # (2, alpha)
         scale = float(np.abs(g.moment_arm).max()) ** 2
         self.eps = 1e-10 * scale
-        self.hess = a.T @ a + self.eps * np.eye(alpha)                          # (alpha, alpha)
+        self.w_p = g.pressure_weight * scale
+        self.hess = a.T @ a + (self.w_p + self.eps) * np.eye(alpha)             # (alpha, alpha)
         self.a_rows = a
         self.combos = np.array(list(itertools.product((0, 1, 2), repeat=alpha)))  # 0 free, 1 at min, 2 at max
 
@@ -180,6 +186,8 @@ class Allocator:
         n_c = p @ g.force_area
         w_n = g.cancel_weight if g.n_c_mode == "cancel" else 0.0
         cost = (m - m_bar[:, None]) ** 2 + w_n * n_c**2 + self.eps * np.sum((p - self.p_prev[:, None]) ** 2, axis=2)
+        if self.w_p:
+            cost = cost + self.w_p * np.sum(p**2, axis=2)
         cost = np.where(feasible, cost, np.inf)
         best = np.argmin(cost, axis=1)
         return np.clip(p[np.arange(n_seg), best], g.p_min, g.p_max)
@@ -215,19 +223,33 @@ ALLOCATION = Section("allocation", (
     Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c",
           choices=("cancel", "account"), dynamic=True),
     Param("cancel_weight", 1e4, "1/m^2", "cancel mode: weight of n_c^2 against m_c^2", dynamic=True),
+    Param("pressure_weight", 0.0, "-", "weight of |P|^2 relative to |M|^2: > 0 prefers the lowest pressures (no "
+          "co-contraction)", dynamic=True, low=0.0),
 ), "Fluidic chamber allocation (eq. actuator model)")
 
 
-def geometry_from_section(section: dict, length: float) -> ChamberGeometry | None:
-    """A scenario's `allocation:` section (or the allocation.* parameters) for a rod of this
-    length; None when allocation is off (`enabled: false`; a scenario section turns it on). The
-    geometry is validated either way; only an allocation that is on must fit the rod's grid."""
-    v = ALLOCATION.merge({"enabled": True, **section})
+def geometry_from_section(section: dict, length: float) -> ChamberGeometry:
+    """The chambers of a scenario's `allocation:` section (or of the allocation.* parameters) for
+    a rod of this length, validated whether or not allocation is on (allocation_on)."""
+    v = ALLOCATION.merge(section)
     boundaries = None if v["boundaries"] in ((), (-1.0,)) else v["boundaries"]
-    geometry = ChamberGeometry(length=length, n_segments=v["n_segments"], offsets=v["offsets"], areas=v["areas"],
-                               p_min=v["p_min"], p_max=v["p_max"], boundaries=boundaries, n_c_mode=v["n_c_mode"],
-                               cancel_weight=v["cancel_weight"])
-    return geometry if v["enabled"] else None
+    return ChamberGeometry(length=length, n_segments=v["n_segments"], offsets=v["offsets"], areas=v["areas"],
+                           p_min=v["p_min"], p_max=v["p_max"], boundaries=boundaries, n_c_mode=v["n_c_mode"],
+                           cancel_weight=v["cancel_weight"], pressure_weight=v["pressure_weight"])
+
+
+def allocation_on(section: dict | None) -> bool:
+    """Whether the controller allocates m_c to the chambers: a scenario's allocation: section turns
+    it on unless it says `enabled: false`; the allocation.* parameters say it with `enabled`."""
+    return bool(section) and bool(ALLOCATION.merge({"enabled": True, **section})["enabled"])
+
+
+def allocation_geometry(section: dict | None, length: float) -> ChamberGeometry | None:
+    """The chambers the controller allocates to, or None (ideal m_c) when allocation is off."""
+    if not section:
+        return None
+    geometry = geometry_from_section(section, length)
+    return geometry if allocation_on(section) else None
 
 
 @dataclass

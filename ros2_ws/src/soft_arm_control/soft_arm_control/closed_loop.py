@@ -6,13 +6,14 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from soft_arm_sim.config import rod_from_dict
 from soft_arm_sim.scenario import Scenario
 from soft_arm_sim.statics import solve_static
 from soft_arm_sim.stepper import BlowUpError, Simulator
 
 from . import metrics
-from .allocation import geometry_from_section
-from .controller import Controller, controller_settings
+from .allocation import allocation_geometry, geometry_from_section
+from .controller import Controller, controller_rod, controller_settings
 from .targets import build_target
 
 
@@ -50,7 +51,7 @@ class ClosedLoopLog:
 
     def summary(self) -> dict:
         """metrics.tracking and metrics.outer_loop (over the applied steps: the last is not)."""
-        return {**metrics.tracking(self.weights, self.p, self.p_star, self.v, self.v_star),
+        return {**metrics.tracking(self.weights, self.p, self.p_star, self.v, self.v_star, self.t),
                 **metrics.outer_loop(self.residual_rel[:-1], self.solve_time[:-1], self.status[:-1]),
                 "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
 
@@ -59,13 +60,16 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     cfg = scenario.sim
     params = cfg.rod
     dt = cfg.control_period
-    sim = Simulator(params, dt, cfg.substeps, cfg.cfl)
+    sim = Simulator(params, dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
     if scenario.initial == "static":
         sim.state = solve_static(params)
-    target = build_target(scenario.sections.get("target"), params)
     alloc_section = scenario.sections.get("allocation")
-    geometry = None if not alloc_section else geometry_from_section(alloc_section, params.length)
-    ctl = Controller(params, dt, controller_settings(scenario.sections.get("controller")), geometry)
+    chambers = None if not alloc_section else geometry_from_section(alloc_section, params.length)
+    target = build_target(scenario.sections.get("target"), params, chambers)   # the true arm's shapes
+    geometry = allocation_geometry(alloc_section, params.length)
+    ctl_section = scenario.sections.get("controller")
+    model = rod_from_dict(controller_rod(scenario.sections.get("rod"), ctl_section))  # the controller's rod
+    ctl = Controller(model, dt, controller_settings(ctl_section), geometry)
     n_steps = round((cfg.duration if duration is None else duration) / dt)
     n = params.n_nodes
     T = n_steps + 1

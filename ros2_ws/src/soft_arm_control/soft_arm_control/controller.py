@@ -17,10 +17,11 @@ from soft_arm_sim.params import RodParams
 
 from .allocation import AllocationResult, Allocator, ChamberGeometry, allocate
 from .derivative_filter import DerivativeFilter
-from .gains import FILTER, INNER, OUTER, FilterParams, InnerLoopGains, OuterLoopGains
+from .gains import FILTER, INNER, LAWS, OUTER, FilterParams, InnerLoopGains, OuterLoopGains
 from .inner_loop import InnerLoop
-from .outer_loop import STATUS_HELD, OuterLoop, OuterLoopResult
+from .outer_loop import STATUS_HELD, STATUS_OK, OuterLoop, OuterLoopResult
 from .outer_loop_baseline import BaselineOuterLoop
+from .physical import PHYSICAL, PhysicalGains, PhysicalInnerLoop, PhysicalOuterLoop
 from .targets import TargetSample
 
 # Actuation status (soft_arm_msgs/Actuation STATUS_*).
@@ -35,22 +36,39 @@ class ControllerSettings:
     solver: str = "sweep"
     baseline_max_nfev: int = 30
     midpoint: bool = True
+    law: str = "paper"                      # "paper" (eq. (m_c) and the design equation) or "physical"
+    physical: PhysicalGains = PhysicalGains()
+
+
+SECTION_KEYS = ("law", "outer", "inner", "filter", "physical", "model")
 
 
 def controller_settings(section: dict | None) -> ControllerSettings:
-    """A scenario's `controller:` section ({outer, inner, filter}, each as gains.py's schema)."""
+    """A scenario's `controller:` section: law, and {outer, inner, filter, physical} as the schema
+    sections of gains.py and physical.py (`model` is the controller's own rod: controller_rod)."""
     section = {} if section is None else section
     if not isinstance(section, dict):
-        raise ParameterError(f"controller: must be a mapping with outer, inner and filter, got {section!r}")
-    unknown = set(section) - {"outer", "inner", "filter"}
+        raise ParameterError(f"controller: must be a mapping with {', '.join(SECTION_KEYS)}, got {section!r}")
+    unknown = set(section) - set(SECTION_KEYS)
     if unknown:
-        raise ParameterError(f"controller: unknown field(s) {sorted(unknown)}; known: ['filter', 'inner', 'outer']")
+        raise ParameterError(f"controller: unknown field(s) {sorted(unknown)}; known: {sorted(SECTION_KEYS)}")
+    law = LAWS.check(LAWS.merge({"law": section.get("law", "paper")}))["law"]
     outer = OUTER.check(OUTER.merge(section.get("outer"), "controller.outer"))
     inner = INNER.check(INNER.merge(section.get("inner"), "controller.inner"))
     filt = FILTER.merge(section.get("filter"), "controller.filter")
+    physical = PHYSICAL.check(PHYSICAL.merge(section.get("physical"), "controller.physical"))
     solver, nfev, midpoint = outer.pop("solver"), outer.pop("baseline_max_nfev"), inner.pop("midpoint")
     return ControllerSettings(OuterLoopGains(**outer), InnerLoopGains(**inner), FilterParams(**filt), solver, nfev,
-                              midpoint)
+                              midpoint, law, PhysicalGains(**physical))
+
+
+def controller_rod(rod_section: dict | None, controller_section: dict | None) -> dict:
+    """The controller's rod model: the scenario's rod with the controller's `model:` overrides
+    (e.g. a Young's modulus 20 % low), so that model mismatch can be studied."""
+    model = (controller_section or {}).get("model") or {}
+    if not isinstance(model, dict):
+        raise ParameterError(f"controller.model: must be a mapping of rod fields, got {model!r}")
+    return {**(rod_section or {}), **model}
 
 
 @dataclass
@@ -68,8 +86,11 @@ class OuterStage:
     """Outer-loop solve plus the theta* derivative filter (the outer-loop node's core)."""
 
     def __init__(self, params: RodParams, dt: float, gains=OuterLoopGains(), filt=FilterParams(),
-                 solver: str = "sweep", baseline_max_nfev: int = 30):
+                 solver: str = "sweep", baseline_max_nfev: int = 30, law: str = "paper",
+                 physical: PhysicalGains = PhysicalGains()):
         OUTER["solver"].check(solver, "controller.outer.solver")
+        self.law = law
+        self.physical = PhysicalOuterLoop(params, physical.ramp) if law in ("physical", "pcc") else None
         if solver == "sweep":
             self.solver = OuterLoop(params, gains)
         else:
@@ -79,10 +100,13 @@ class OuterStage:
 
     @classmethod
     def from_settings(cls, params: RodParams, dt: float, settings: ControllerSettings) -> OuterStage:
-        return cls(params, dt, settings.outer, settings.filter, settings.solver, settings.baseline_max_nfev)
+        return cls(params, dt, settings.outer, settings.filter, settings.solver, settings.baseline_max_nfev,
+                   settings.law, settings.physical)
 
     def step(self, state, target: TargetSample) -> OuterCommand:
         """state: p, v (N, 2), theta (N-1,) (a RodKinematics); target at the same time."""
+        if self.physical is not None:
+            return self._physical_step(state, target)
         try:
             res = self.solver.solve(state.p, state.v, target, theta=state.theta)
             ok = np.all(np.isfinite(res.theta_star)) and np.all(np.isfinite(res.k_v))
@@ -98,6 +122,15 @@ class OuterStage:
                                   message=f"solver failed ({err if res is None else 'non-finite output'}); held")
         th, th_t, th_tt = self.filter.update(res.theta_star)
         self._last = OuterCommand(res, res.theta_star, th_t, th_tt)
+        return self._last
+
+    def _physical_step(self, state, target: TargetSample) -> OuterCommand:
+        t0 = time.perf_counter()
+        th, th_t, th_tt = self.physical.command(state, target)
+        n = th.size + 1
+        res = OuterLoopResult(th, np.zeros((n, 2)), np.zeros((n, 2)), 0.0, 0.0, 0, time.perf_counter() - t0,
+                              STATUS_OK, "physical", "K_v is not used by the physical law")
+        self._last = OuterCommand(res, th, th_t, th_tt)
         return self._last
 
 
@@ -119,14 +152,20 @@ class InnerStage:
     node's core)."""
 
     def __init__(self, params: RodParams, dt: float, gains=InnerLoopGains(), midpoint: bool = True,
-                 geometry: ChamberGeometry | None = None):
-        self.inner = InnerLoop(params, gains, dt, midpoint)
+                 geometry: ChamberGeometry | None = None, law: str = "paper",
+                 physical: PhysicalGains = PhysicalGains()):
+        if law in ("physical", "pcc"):
+            if geometry is not None and physical.segments != geometry.n_segments:
+                physical = PhysicalGains(**{**physical.__dict__, "segments": geometry.n_segments})
+            self.inner = PhysicalInnerLoop(params, physical, dt, pcc=law == "pcc")
+        else:
+            self.inner = InnerLoop(params, gains, dt, midpoint)
         self.allocator = None if geometry is None else Allocator(geometry, self.inner.grid)
 
     @classmethod
     def from_settings(cls, params: RodParams, dt: float, settings: ControllerSettings,
                       geometry: ChamberGeometry | None = None) -> InnerStage:
-        return cls(params, dt, settings.inner, settings.midpoint, geometry)
+        return cls(params, dt, settings.inner, settings.midpoint, geometry, settings.law, settings.physical)
 
     def step(self, state, cmd) -> Actuation:
         """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""

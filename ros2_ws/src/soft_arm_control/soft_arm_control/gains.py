@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from soft_arm_common.errors import ParameterError
-from soft_arm_common.schema import Param, check_fields, from_dataclass, spec
+from soft_arm_common.schema import Param, Section, check_fields, from_dataclass, spec
 
 POSITIVE = {"low": 0.0, "low_open": True}
 
@@ -80,6 +80,11 @@ class FilterParams:
 
 
 SOLVERS = ("sweep", "least_squares_baseline")
+LAWS = Section("controller", (
+    Param("law", "paper", doc="paper: eq. (m_c) and the design equation, as published; physical: the law "
+          "for physical arms (physical.py, docs/physical_control.md); pcc: the PD baseline on segment curvature",
+          choices=("paper", "physical", "pcc")),
+), "The control law")
 OUTER = from_dataclass(OuterLoopGains, "controller.outer", extra=(
     Param("solver", "sweep", doc="the outer-loop solve", choices=SOLVERS),
     Param("baseline_max_nfev", 30, doc="least_squares_baseline: function evaluations per step", integer=True,

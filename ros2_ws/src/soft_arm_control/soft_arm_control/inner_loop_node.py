@@ -16,11 +16,12 @@ from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 
-from .allocation import ALLOCATION, geometry_from_section
+from .allocation import ALLOCATION, allocation_geometry
 from .controller import InnerStage, OuterCommand, controller_settings
 from .controller_node import ControllerNode
-from .gains import INNER
+from .gains import INNER, LAWS
 from .parameters import INNER_NODE_SECTIONS
+from .physical import PHYSICAL
 
 
 class InnerLoopNode(ControllerNode):
@@ -32,11 +33,15 @@ class InnerLoopNode(ControllerNode):
         self.create_subscription(OuterLoopCommand, names.OUTER_COMMAND, self._on_command, RELIABLE)
 
     def configure(self, overrides):
-        settings = controller_settings({"inner": self.values(INNER, overrides)})
-        geometry = geometry_from_section(self.values(ALLOCATION, overrides), self.rod.length)
+        settings = controller_settings({**self.values(LAWS, overrides), "inner": self.values(INNER, overrides),
+                                        "physical": self.values(PHYSICAL, overrides)})
+        geometry = allocation_geometry(self.values(ALLOCATION, overrides), self.rod.length)
         return InnerStage.from_settings(self.rod, self.control_period, settings, geometry)
 
     def apply(self, stage: InnerStage):
+        old = getattr(self, "stage", None)
+        if old is not None and hasattr(old.inner, "integral") and hasattr(stage.inner, "integral"):
+            stage.inner.integral = old.inner.integral  # a change of gains keeps what the integral learnt
         self.stage = stage
 
     def _on_state(self, msg: RodState):

@@ -13,11 +13,18 @@ def l2(weights: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("n,tnk->t", weights, x**2))
 
 
-def tracking(weights, p, p_star, v, v_star) -> dict:
-    """||p~||_L2 at the start and the end, their ratio, and the peak and final ||p~_t||_L2."""
+def tracking(weights, p, p_star, v, v_star, t=None) -> dict:
+    """||p~||_L2 at the start and the end, their ratio, and the peak and final ||p~_t||_L2. With the
+    times t (T,) [s]: also the ratio at 10 s and the largest ratio over the last 10 s of the run
+    (the acceptance figures of docs/physical_control.md)."""
     pe, ve = l2(weights, p - p_star), l2(weights, v - v_star)
-    return {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": float(pe[-1] / pe[0]),
-            "v_err_peak": float(ve.max()), "v_err_final": float(ve[-1])}
+    out = {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": float(pe[-1] / pe[0]),
+           "v_err_peak": float(ve.max()), "v_err_final": float(ve[-1])}
+    if t is not None and t[-1] - t[0] >= 10.0 - 1e-9:
+        k10 = int(np.searchsorted(t, t[0] + 10.0 - 1e-9))
+        out["p_err_ratio_10s"] = float(pe[k10] / pe[0])
+        out["p_err_ratio_max_last_10s"] = float(pe[t >= t[-1] - 10.0 - 1e-9].max() / pe[0])
+    return out
 
 
 def outer_loop(residual_rel, solve_time, status) -> dict:

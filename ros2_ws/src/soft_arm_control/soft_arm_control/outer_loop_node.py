@@ -17,8 +17,9 @@ from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
 
 from .controller import OuterStage, controller_settings
 from .controller_node import ControllerNode
-from .gains import FILTER, OUTER
+from .gains import FILTER, LAWS, OUTER
 from .parameters import OUTER_NODE_SECTIONS
+from .physical import PHYSICAL
 
 
 class OuterLoopNode(ControllerNode):
@@ -31,7 +32,9 @@ class OuterLoopNode(ControllerNode):
         self.get_logger().info(f"outer loop '{type(self.stage.solver).__name__}' for N={self.rod.n_nodes}")
 
     def configure(self, overrides):
-        return controller_settings({"outer": self.values(OUTER, overrides), "filter": self.values(FILTER, overrides)})
+        return controller_settings({**self.values(LAWS, overrides), "outer": self.values(OUTER, overrides),
+                                    "filter": self.values(FILTER, overrides),
+                                    "physical": self.values(PHYSICAL, overrides)})
 
     def apply(self, settings):
         self.stage.solver.gains = settings.outer  # the dynamic ones: gains apply from the next step

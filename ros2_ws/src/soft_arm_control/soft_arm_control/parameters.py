@@ -7,10 +7,13 @@ from soft_arm_sim.config import CONTROL_PERIOD, ROD
 from soft_arm_sim.lockstep import MARKER_EVERY
 
 from .allocation import ALLOCATION
-from .gains import FILTER, INNER, OUTER
+from .gains import FILTER, INNER, LAWS, OUTER
+from .physical import PHYSICAL
 from .targets import TARGET
 
 TARGET_MARKERS = Section("", (MARKER_EVERY,), "The target node's marker rate (as the simulator's)")
-TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS)
-OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, OUTER, FILTER)
-INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, INNER, ALLOCATION)
+# The target node takes the true arm (the scenario's rod) and its chambers (pressure_* targets);
+# the controllers take the controller's own rod model (the scenario's rod with controller.model).
+TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS, ALLOCATION)
+OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL)
+INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL, ALLOCATION)

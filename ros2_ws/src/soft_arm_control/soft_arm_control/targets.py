@@ -21,15 +21,24 @@ from soft_arm_sim.params import RodParams
 from soft_arm_sim.statics import solve_static
 
 TARGET = Section("target", (
-    Param("type", "static_shape", doc="static_shape or arc_sweep", choices=("static_shape", "arc_sweep"),
-          dynamic=True),
+    Param("type", "static_shape", doc="static_shape, arc_sweep, pressure_shape (the arm's equilibrium under a "
+          "chamber pressure pattern) or pressure_sweep (between two such shapes)",
+          choices=("static_shape", "arc_sweep", "pressure_shape", "pressure_sweep"), dynamic=True),
     Param("curvature", 2.0, "1/m", "static_shape: equilibrium of the model rod under m_c = K_2 * curvature",
           dynamic=True),
     Param("u0", 2.0, "1/m", "arc_sweep: mean curvature", dynamic=True),
     Param("u1", 1.0, "1/m", "arc_sweep: curvature amplitude", dynamic=True),
-    Param("frequency", 0.2, "Hz", "arc_sweep: u(t) = u0 + u1 sin(2 pi frequency t)", dynamic=True),
+    Param("frequency", 0.2, "Hz", "arc_sweep: u(t) = u0 + u1 sin(2 pi frequency t); pressure_sweep: the sweep's",
+          dynamic=True),
+    Param("fraction", 0.5, "-", "pressure_*: chamber pressure as a fraction of allocation.p_max", dynamic=True,
+          low=0.0, high=1.0),
+    Param("chamber", 0, "-", "pressure_*: the pressurised chamber of every segment (shape A)", dynamic=True,
+          integer=True, low=0),
+    Param("chamber_b", 1, "-", "pressure_sweep: the chamber of shape B", dynamic=True, integer=True, low=0),
 ), "The task-space target p*(s, t)")
-TARGET_FIELDS = {"static_shape": ("type", "curvature"), "arc_sweep": ("type", "u0", "u1", "frequency")}
+TARGET_FIELDS = {"static_shape": ("type", "curvature"), "arc_sweep": ("type", "u0", "u1", "frequency"),
+                 "pressure_shape": ("type", "fraction", "chamber"),
+                 "pressure_sweep": ("type", "fraction", "chamber", "chamber_b", "frequency")}
 
 
 @dataclass(frozen=True)
@@ -77,8 +86,42 @@ class ArcSweepTarget:
         return TargetSample(p, dp * u_t, d2p * u_t**2 + dp * u_tt)
 
 
-def build_target(section: dict | None, params: RodParams):
-    """A scenario's `target:` section (the fields of its type only) as a target p*(t)."""
+def pressure_shape(params: RodParams, geometry, fraction: float, chamber: int) -> np.ndarray:
+    """p (N, 2) [m]: the arm's static equilibrium with `chamber` of every segment at fraction *
+    p_max (the others vented), the realised m_c and n_c applied as the simulator applies them."""
+    from .allocation import Allocator
+
+    if geometry is None:
+        raise ParameterError("target.type = pressure_*: needs the chambers (an allocation: section)")
+    alpha = len(geometry.offsets)
+    if not 0 <= chamber < alpha:
+        raise ParameterError(f"target.chamber = {chamber!r}: must be a chamber index < {alpha}")
+    grid = Grid(params.length, params.n_nodes)
+    pressures = np.zeros((geometry.n_segments, alpha))
+    pressures[:, chamber] = fraction * geometry.p_max
+    a = Allocator(geometry, grid)
+    m_seg, n_seg = geometry.segment_values(pressures)
+    n_c = np.zeros((params.n_nodes - 1, 2))
+    if geometry.n_c_mode == "account":
+        n_c[:, 1] = a.w_elem @ n_seg
+    return solve_static(params, m_c=a.w_hinge @ m_seg, n_c=n_c if n_c.any() else None).p
+
+
+class BlendTarget:
+    """p*(t) = p_a + (p_b - p_a) (1 - cos(2 pi f t)) / 2: a smooth sweep between two shapes."""
+
+    def __init__(self, p_a: np.ndarray, p_b: np.ndarray, frequency: float):
+        self.p_a, self.d, self.w = np.asarray(p_a, float), np.asarray(p_b, float) - p_a, 2.0 * math.pi * frequency
+
+    def __call__(self, t: float) -> TargetSample:
+        c, s = math.cos(self.w * t), math.sin(self.w * t)
+        return TargetSample(self.p_a + 0.5 * (1.0 - c) * self.d, 0.5 * self.w * s * self.d,
+                            0.5 * self.w**2 * c * self.d)
+
+
+def build_target(section: dict | None, params: RodParams, geometry=None):
+    """A scenario's `target:` section (the fields of its type only) as a target p*(t); the
+    pressure_* types need the chamber geometry (allocation.geometry_from_section)."""
     d = dict(section or {"type": "static_shape", "curvature": 2.0})
     kind = d.get("type", "static_shape")
     TARGET["type"].check(kind, "target.type")
@@ -86,10 +129,15 @@ def build_target(section: dict | None, params: RodParams):
     if unknown:
         raise ParameterError(f"target: unknown field(s) {sorted(unknown)} for type {kind}; "
                              f"known: {sorted(TARGET_FIELDS[kind])}")
-    v = TARGET.merge(d)
+    v = TARGET.check(TARGET.merge(d))
     if kind == "static_shape":
         shape = solve_static(params, m_c=np.full(params.n_nodes - 1, params.k2 * v["curvature"]))
         return StaticShapeTarget(shape.p)
+    if kind == "pressure_shape":
+        return StaticShapeTarget(pressure_shape(params, geometry, v["fraction"], v["chamber"]))
+    if kind == "pressure_sweep":
+        return BlendTarget(pressure_shape(params, geometry, v["fraction"], v["chamber"]),
+                           pressure_shape(params, geometry, v["fraction"], v["chamber_b"]), v["frequency"])
     return ArcSweepTarget(Grid(params.length, params.n_nodes).s_nodes, v["u0"], v["u1"], v["frequency"])
 
 

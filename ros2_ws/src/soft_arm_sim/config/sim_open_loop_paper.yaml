@@ -7,6 +7,7 @@ rod:
   length: 0.5
   gravity: [0.0, 0.0]
 sim:
+  actuator_tau: 0.0        # [s] ideal actuation (the paper's m_c acts as designed)
   control_period: 0.005
   substeps: auto
   duration: 10.0

@@ -15,6 +15,7 @@ rod:
   viscous_linear: 0.2
   viscous_angular: 0.2
 sim:
+  actuator_tau: 0.0        # [s] open loop: the prescribed m_c acts as given
   control_period: 0.005
   substeps: auto
   duration: 5.0

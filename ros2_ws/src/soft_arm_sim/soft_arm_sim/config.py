@@ -41,6 +41,8 @@ SIM = Section("sim", (
           choices=("lockstep", "realtime")),
     Param("rate_factor", 1.0, "-", "realtime mode: sim seconds per wall second", low=0.0, low_open=True),
     Param("duration", 10.0, "s", "sim time of the run; <= 0 runs until stopped", dynamic=True),
+    Param("actuator_tau", 0.03, "s", "first-order lag of every chamber's pressure (actuator.py); 0: ideal",
+          low=0.0),
     Param("command_timeout", 5.0, "s", "wall time without the actuation for the current state",
           low=0.0, low_open=True, dynamic=True),
     Param("timeout_policy", "pause", doc="after command_timeout: pause (re-offer the state), hold or zero",
@@ -59,6 +61,7 @@ class SimConfig:
     mode: str = "lockstep"
     rate_factor: float = 1.0
     duration: float = 10.0
+    actuator_tau: float = 0.03
     command_timeout: float = 5.0
     timeout_policy: str = "pause"
     raw: dict = field(default_factory=dict, compare=False)
@@ -91,5 +94,6 @@ def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:
             raise ParameterError(f"sim.substeps = {substeps!r}: {SIM['substeps'].rule}") from None
     return SimConfig(rod=rod_from_dict(rod), control_period=v["control_period"], substeps=substeps,
                      cfl=v["cfl"], mode=v["mode"], rate_factor=v["rate_factor"], duration=v["duration"],
-                     command_timeout=v["command_timeout"], timeout_policy=v["timeout_policy"],
+                     actuator_tau=v["actuator_tau"], command_timeout=v["command_timeout"],
+                     timeout_policy=v["timeout_policy"],
                      raw={"rod": dict(rod), "sim": dict(sim)})

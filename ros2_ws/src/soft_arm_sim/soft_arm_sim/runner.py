@@ -53,7 +53,7 @@ class Trajectory:
 
 def run(scenario, progress=print) -> tuple[Trajectory, Simulator]:
     cfg = scenario.sim
-    sim = Simulator(cfg.rod, cfg.control_period, cfg.substeps, cfg.cfl)
+    sim = Simulator(cfg.rod, cfg.control_period, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
     if scenario.initial == "static":
         sim.state = solve_static(cfg.rod)
     n_steps = round(cfg.duration / cfg.control_period)

@@ -36,7 +36,8 @@ class SimNode(SoftArmNode):
     def __init__(self, **kwargs):
         super().__init__(names.SIM, SIM_NODE_SECTIONS, **kwargs)
         config, timing, node = self.configure({})
-        sim = Simulator(config.rod, config.control_period, config.substeps, config.cfl)
+        sim = Simulator(config.rod, config.control_period, config.substeps, config.cfl,
+                        actuator_tau=config.actuator_tau)
         if node["initial"] == "static":
             from .statics import solve_static
             sim.state = solve_static(config.rod)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import kernels
+from .actuator import FirstOrderLag
 from .config import SIM
 from .params import RodParams
 from .rod import Rod, RodKinematics, clamp_base
@@ -29,7 +30,9 @@ class Simulator:
     """
 
     def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
-                 state: RodKinematics | None = None, compiled: bool = True):
+                 state: RodKinematics | None = None, compiled: bool = True, actuator_tau: float = 0.0):
+        """actuator_tau [s]: first-order lag of the actuation (actuator.py); 0: ideal, the inputs
+        act as given over the control period."""
         SIM["control_period"].check(control_dt, "control_dt")
         SIM["cfl"].check(cfl, "cfl")
         self.params = params
@@ -41,6 +44,8 @@ class Simulator:
         self.dt = self.control_dt / self.substeps
         self.state = state.copy() if state is not None else RodKinematics.straight(self.rod.grid)
         self.step_count = 0
+        SIM["actuator_tau"].check(actuator_tau, "actuator_tau")
+        self.actuator = FirstOrderLag(actuator_tau, params.n_nodes - 1) if actuator_tau > 0 else None
         self._acc = None
         self._inputs = (None, None, None)
         # compiled: kernels.py (bitwise equal to the numpy path).
@@ -57,6 +62,8 @@ class Simulator:
     def step(self, m_c=None, n_c=None, loads=None) -> RodKinematics:
         """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads
         (forcing.ExternalLoads) held constant. Returns the state (owned by the simulator)."""
+        if self.actuator is not None:
+            return self._step_lagged(m_c, n_c, loads)
         rod, st, dt = self.rod, self.state, self.dt
         inputs = (m_c, n_c, loads)
         fast = self.compiled
@@ -84,6 +91,41 @@ class Simulator:
         st.t = self.step_count * self.control_dt
         self._check(st)
         return st
+
+    def _step_lagged(self, m_c, n_c, loads) -> RodKinematics:
+        """One control period through the actuator lag: the applied inputs change every sub-step
+        (their value at the end of the sub-step enters its second half-kick, as Verlet takes them)."""
+        st = self.state
+        lag = self.actuator
+        if self._acc is None:
+            self._acc = self._loads_at(st, lag.m_c, lag.n_c, loads)
+        acc_p, acc_th = self._acc
+        for _ in range(self.substeps):
+            applied = lag.advance(m_c, n_c, self.dt)
+            if self.compiled:
+                acc_p, acc_th = kernels.verlet(st.p, st.v, st.theta, st.omega, acc_p, acc_th, 1, self.dt,
+                                               *self._input_arrays(*applied, loads), *self._consts)
+            else:
+                half = 0.5 * self.dt
+                st.v += half * acc_p
+                st.omega += half * acc_th
+                st.p += self.dt * st.v
+                st.theta += self.dt * st.omega
+                acc_p, acc_th = self.rod.accelerations(st, *applied, loads)
+                st.v += half * acc_p
+                st.omega += half * acc_th
+                clamp_base(st.v)
+        self._acc = (acc_p, acc_th)
+        self._inputs = (None, None, None)
+        self.step_count += 1
+        st.t = self.step_count * self.control_dt
+        self._check(st)
+        return st
+
+    def _loads_at(self, st, m_c, n_c, loads):
+        if self.compiled:
+            return self._accelerations(st, self._input_arrays(m_c, n_c, loads))
+        return self.rod.accelerations(st, m_c, n_c, loads)
 
     def _input_arrays(self, m_c, n_c, loads) -> tuple:
         """(m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads) as the kernels take them

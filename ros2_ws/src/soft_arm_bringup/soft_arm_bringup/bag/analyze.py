@@ -19,7 +19,7 @@ def metrics(d: BagData) -> dict:
     out = {"bag": str(d.path), "counts": d.counts, "steps": len(d.t), "t_final": float(d.t[-1])}
     w = d.weights
     if d.p_star is not None:
-        out.update(run_metrics.tracking(w, d.p, d.p_star, d.v, d.v_star))
+        out.update(run_metrics.tracking(w, d.p, d.p_star, d.v, d.v_star, d.t))
     if d.theta_star is not None:
         n = len(d.theta_star)
         ds = float(d.s[-1]) / (len(d.s) - 1)
@@ -71,6 +71,9 @@ def summary_table(m: dict) -> str:
         rows += [("||p~||_L2 at t = 0", f"{m['p_err_0']:.4e}"), ("||p~||_L2 at the end", f"{m['p_err_final']:.4e}"),
                  ("end / start", f"{100 * m['p_err_ratio']:.3g} %"), ("peak ||p~_t||_L2", f"{m['v_err_peak']:.4e}"),
                  ("final ||p~_t||_L2", f"{m['v_err_final']:.4e}")]
+    if "p_err_ratio_10s" in m:
+        rows += [("||p~|| at 10 s / at 0", f"{100 * m['p_err_ratio_10s']:.3g} %"),
+                 ("max ||p~|| over the last 10 s / at 0", f"{100 * m['p_err_ratio_max_last_10s']:.3g} %")]
     if "residual_median" in m:
         rows += [("outer residual (median)", f"{m['residual_median']:.2e}"),
                  ("outer solve time median / p99 [ms]",

@@ -1,0 +1,226 @@
+"""The controller for physical arms (`controller.law: physical`), in the paper's inner-outer
+structure, designed to work through a zero-order hold at 50 to 200 Hz and a lagging actuator.
+Derivation, stability argument and what failed: docs/physical_control.md.
+
+Outer loop: theta*(s, t) is the target's own rotation, the angle of its tangent p*_s
+(theta* = atan2(-p*_s,y, p*_s,z) on every element), with theta*_t and theta*_tt from p*_t and
+p*_tt. It is continuous in the state (it does not depend on it), unlike the paper's design
+equation, whose theta* jumps when p~_t changes sign. K_v is not used by this law (reported as 0).
+
+Inner loop, quasi-static and in the rod's own units:
+    m_c = K_2 u* - M_g(p) - K_2 W [k_p e + k_d e_t + k_i int e dt],   e = P (u - u*)
+  - K_2 u* - M_g holds the shape theta* at rest against gravity. M_g,i = sum_{e >= i} ds (a_e x N_e)
+    is the moment of the weight distal to hinge i: the internal force N_e = sum_{j > e} m_j g comes
+    from the momentum balance integrated from the free tip (singular perturbation: shear and
+    extension are fast and stiff, so their forces are taken quasi-static, never from the measured
+    strains times K_1), and a_e = p_s from the measured positions (geometry only).
+  - The feedback acts on the segment means of the curvature error (P: the L2 projection onto
+    piecewise-constant segments, W: back to the hinges), so it stiffens and damps the slow,
+    segment-scale modes and leaves the fast ones, which no 5 to 20 ms hold can act on, to the rod's
+    own elasticity and damping. Gains are multiples of K_2: k_p [-] adds stiffness, k_d [s]
+    damping (a Kelvin-Voigt time), k_i [1/s] removes the steady error that a wrong model leaves.
+Nothing cancels the rod's passive stiffness; the law adds to it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from soft_arm_common.schema import check_fields, from_dataclass, spec
+from soft_arm_sim.grid import Grid, curvature
+from soft_arm_sim.params import RodParams
+
+from .targets import TargetSample
+
+
+@dataclass(frozen=True)
+class PhysicalGains:
+    """Gains of the physical law, as multiples of the rod's bending stiffness K_2."""
+
+    k_i: float = field(default=0.5, metadata=spec("1/s", "rate of the quasi-static integral: the segment curvature "
+                                                  "error it removes per second, as a fraction", dynamic=True, low=0.0))
+    k_p: float = field(default=0.0, metadata=spec("-", "added curvature stiffness / K_2 on the smoothed error "
+                                                  "(0: see docs/physical_control.md)", dynamic=True, low=0.0))
+    k_d: float = field(default=0.0, metadata=spec("s", "curvature damping / K_2 on the smoothed error (0: see "
+                                                  "docs/physical_control.md)", dynamic=True, low=0.0))
+    segments: int = field(default=8, metadata=spec("-", "segments the feedback acts on (the chambers' when "
+                                                   "allocation is on)", integer=True, low=1))
+    ramp: float = field(default=2.0, metadata=spec("s", "theta* moves from the arm's first measured shape to the "
+                                                   "target along a minimum-jerk ramp of this length (0: a step)",
+                                                   low=0.0))
+    modes: int = field(default=3, metadata=spec("-", "polynomial degree + 1 of the smoothed curvature error "
+                                                "(a spatial low-pass: the feedback sees the slow bending modes)",
+                                                integer=True, low=1))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+PHYSICAL = from_dataclass(PhysicalGains, "controller.physical", doc="The physical law (physical.py)")
+
+
+def tangent_rotation(p: np.ndarray, p_t: np.ndarray, p_tt: np.ndarray | None, ds: float):
+    """The rotation phi (N-1,) [rad] of the centreline's tangent on each element, b_3 = (-sin phi,
+    cos phi) along p_s, with phi_t [rad/s] and (if p_tt is given) phi_tt [rad/s^2]. On a rod phi
+    differs from theta by the shear angle, which carries the fast shear-rotation mode; phi follows
+    the slow bending of the centreline."""
+    d = (p[1:] - p[:-1]) / ds
+    dt = (p_t[1:] - p_t[:-1]) / ds
+    y, z, y_t, z_t = -d[:, 0], d[:, 1], -dt[:, 0], dt[:, 1]
+    r2 = y * y + z * z
+    num = z * y_t - y * z_t          # d/dt atan2(y, z) = (z y_t - y z_t) / r^2
+    phi, phi_t = np.arctan2(y, z), num / r2
+    if p_tt is None:
+        return phi, phi_t, None
+    dtt = (p_tt[1:] - p_tt[:-1]) / ds
+    num_t = z * -dtt[:, 0] - y * dtt[:, 1]
+    r2_t = 2.0 * (y * y_t + z * z_t)
+    return phi, phi_t, (num_t * r2 - num * r2_t) / (r2 * r2)
+
+
+def target_rotation(target: TargetSample, ds: float):
+    """theta* (N-1,) [rad], theta*_t, theta*_tt: the rotation of the target's tangent."""
+    return tangent_rotation(target.p, target.p_t, target.p_tt, ds)
+
+
+class SegmentProjection:
+    """The L2 projection of a hinge field onto piecewise-constant values on equal segments
+    (`mean`, (n_seg, N-1)) and back (`spread`, (N-1, n_seg)); the same cells as the allocator's.
+    With `modes`, the segment values are smoothed first: least squares onto polynomials of degree
+    < modes in s (a spatial low-pass), so that the feedback does not act on short-wavelength,
+    fast modes, which a 5 to 20 ms hold cannot control."""
+
+    def __init__(self, grid: Grid, n_segments: int, modes: int | None = None):
+        from .allocation import Allocator, ChamberGeometry
+
+        geometry = ChamberGeometry(length=grid.length, n_segments=n_segments, offsets=(1.0,), areas=(1.0,))
+        a = Allocator(geometry, grid)
+        self.mean, self.spread = a.proj, a.w_hinge
+        if modes is not None and modes < n_segments:
+            b = np.asarray(geometry.boundaries)
+            x = (b[:-1] + b[1:]) / grid.length - 1.0      # segment centres in [-1, 1]
+            v = np.polynomial.legendre.legvander(x, modes - 1)
+            self.mean = v @ np.linalg.pinv(v) @ self.mean
+
+
+class PhysicalOuterLoop:
+    """theta* (N-1,) [rad] with its first two time derivatives: the target's rotation, reached from
+    the arm's first measured shape along a minimum-jerk ramp of `ramp` [s], so that the start does
+    not ring the lightly damped slow modes. Continuous in the state and in time."""
+
+    def __init__(self, params: RodParams, ramp: float = 2.0):
+        self.params, self.ramp = params, ramp
+        self.grid = Grid(params.length, params.n_nodes)
+        self.start = None   # (t0 [s], theta (N-1,)) of the first state
+
+    def command(self, state, target: TargetSample):
+        th, th_t, th_tt = target_rotation(target, self.grid.ds)
+        if self.start is None:
+            self.start = (state.t, tangent_rotation(state.p, state.v, None, self.grid.ds)[0])
+        t0, th0 = self.start
+        if self.ramp <= 0 or state.t - t0 >= self.ramp:
+            return th, th_t, th_tt
+        x = (state.t - t0) / self.ramp
+        s, s_t, s_tt = (10 * x**3 - 15 * x**4 + 6 * x**5, (30 * x**2 - 60 * x**3 + 30 * x**4) / self.ramp,
+                        (60 * x - 180 * x**2 + 120 * x**3) / self.ramp**2)
+        d = th - th0
+        return th0 + s * d, s_t * d + s * th_t, s_tt * d + 2 * s_t * th_t + s * th_tt
+
+
+class PhysicalInnerLoop:
+    """m_c [N m] on the hinges (N-1,) from the state and theta*; keeps the integral of the error.
+
+    pcc=True is the baseline a user would try first (piecewise constant curvature): feedforward of
+    the target's curvature K_2 u* and a PD (k_p, k_d) on the raw segment curvatures, no gravity
+    compensation, no integral."""
+
+    def __init__(self, params: RodParams, gains: PhysicalGains = PhysicalGains(), dt: float = 0.005,
+                 pcc: bool = False):
+        if pcc:
+            gains = PhysicalGains(k_i=0.0, k_p=gains.k_p, k_d=gains.k_d, segments=gains.segments,
+                                  modes=gains.segments)
+        self.params, self.gains, self.dt, self.pcc = params, gains, dt, pcc
+        self.grid = Grid(params.length, params.n_nodes)
+        self.ds = self.grid.ds
+        node_mass = params.rho_sigma * self.grid.node_weights
+        # N_e = sum_{j > e} m_j g: the distal weight carried by element e (global) [N], (N-1, 2).
+        self.n_gravity = np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
+        self.proj = SegmentProjection(self.grid, gains.segments, gains.modes)
+        self.raw = SegmentProjection(self.grid, gains.segments)
+        self.integral = np.zeros(gains.segments)   # [N m s] int G e dt on the segments
+        self.gain = None if pcc else task_gain(params, gains.segments)   # G (n_seg, 2N) [N m / m]
+
+    def shape_of(self, theta_star: np.ndarray) -> np.ndarray:
+        """Node positions (N, 2) [m] of an unstretched, unsheared rod with rotations theta*."""
+        a = np.stack([-np.sin(theta_star), np.cos(theta_star)], axis=1)
+        return np.concatenate([np.zeros((1, 2)), np.cumsum(self.ds * a, axis=0)])
+
+    def gravity_moment(self, p: np.ndarray) -> np.ndarray:
+        """M_g (N-1,) [N m]: the internal moment at each hinge that holds the distal weight."""
+        a = (p[1:] - p[:-1]) / self.ds
+        tau = self.ds * (a[:, 0] * self.n_gravity[:, 1] - a[:, 1] * self.n_gravity[:, 0])
+        return np.cumsum(tau[::-1])[::-1]
+
+    def m_c(self, p, theta, omega, theta_star, theta_star_t, theta_star_tt=None, v=None) -> np.ndarray:
+        """m_c (N-1,) [N m] for the measured p, v (N, 2) and the theta* triple (N-1,). The rotations
+        theta, omega are not used: the feedback measures the bending of the centreline (the tangent
+        rotation of p and v), which the fast shear-rotation mode hardly moves."""
+        g, k2, hl = self.gains, self.params.k2, self.grid.hinge_lengths
+        phi, phi_t, _ = tangent_rotation(p, np.zeros_like(p) if v is None else v, None, self.ds)
+        u_star = curvature(theta_star, hl)
+        error = curvature(phi, hl) - u_star
+        feedback = np.zeros(g.segments)
+        if g.k_i:
+            # Quasi-static integral: the segment moments that would remove the shape error at rest
+            # (G e, least squares), accumulated at the rate k_i.
+            shape_error = self.shape_of(phi) - self.shape_of(theta_star)
+            self.integral = self.integral + self.dt * (self.gain @ shape_error.ravel())
+            feedback = g.k_i * self.integral
+        if g.k_p or g.k_d:
+            e_t = curvature(phi_t, hl) - curvature(theta_star_t, hl)
+            feedback = feedback + k2 * (self.proj.mean @ (g.k_p * error + g.k_d * e_t))
+        m_c = k2 * u_star - self.proj.spread @ feedback
+        return m_c if self.pcc else m_c - self.gravity_moment(self.shape_of(theta_star))
+
+
+@lru_cache(maxsize=16)
+def task_gain(params: RodParams, n_segments: int) -> np.ndarray:
+    """G (n_seg, 2N): the segment moments [N m] that best remove (least squares in L2 over s) a
+    small task-space error of the centreline's shape at rest, linearised about the model rod's
+    equilibrium under gravity (a quasi-static inverse: tension stiffens a hanging arm far beyond
+    K_2, and only n_seg moments are actuated). The error is that of the unstretched shapes of
+    the tangent rotations (shape_of), so that stretch and shear do not enter it."""
+    from soft_arm_sim.rod import Rod
+    from soft_arm_sim.statics import solve_static
+
+    rod, n = Rod(params), params.n_nodes
+    eq = solve_static(params)
+    grid = Grid(params.length, n)
+    spread = SegmentProjection(grid, n_segments).spread
+
+    def residual(x, m_seg):
+        st = eq.copy()
+        st.p[1:] += x[:2 * (n - 1)].reshape(n - 1, 2)
+        st.theta = st.theta + x[2 * (n - 1):]
+        ap, at = rod.accelerations(st, spread @ m_seg)
+        return np.concatenate([ap[1:].ravel() * rod.node_mass[1:].repeat(2), at * rod.element_inertia])
+
+    nx, nseg = 3 * (n - 1), spread.shape[1]
+    x0, m0 = np.zeros(nx), np.zeros(nseg)
+    r0 = residual(x0, m0)
+    h = 1e-7 * params.length
+    jx = np.stack([(residual(x0 + h * e, m0) - r0) / h for e in np.eye(nx)], axis=1)
+    hm = 1e-3 * params.k2
+    jm = np.stack([(residual(x0, m0 + hm * e) - r0) / hm for e in np.eye(nseg)], axis=1)
+    dx = -np.linalg.solve(jx, jm)                      # d(state) / d(m_seg)
+    dp = np.concatenate([np.zeros((1, 2, nseg)), dx[:2 * (n - 1)].reshape(n - 1, 2, nseg)])
+    a = (eq.p[1:] - eq.p[:-1]) / grid.ds               # phi = atan2(-a_y, a_z), linearised
+    da = (dp[1:] - dp[:-1]) / grid.ds
+    dphi = (-da[:, 0] * a[:, 1, None] + da[:, 1] * a[:, 0, None]) / (a[:, 0, None] ** 2 + a[:, 1, None] ** 2)
+    phi = np.arctan2(-a[:, 0], a[:, 1])
+    # d shape_of(phi) = cumsum ds (-cos phi, -sin phi) dphi, node 0 fixed.
+    dshape = np.concatenate([np.zeros((1, 2, nseg)), np.cumsum(
+        grid.ds * np.stack([-np.cos(phi)[:, None] * dphi, -np.sin(phi)[:, None] * dphi], axis=1), axis=0)])
+    w = np.sqrt(np.repeat(grid.node_weights, 2))[:, None]
+    return np.linalg.pinv(w * dshape.reshape(2 * n, nseg)) * w.T
