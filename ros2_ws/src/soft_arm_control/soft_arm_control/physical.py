@@ -1,25 +1,27 @@
 """The controller for physical arms (`controller.law: physical`), in the paper's inner-outer
 structure, designed to work through a zero-order hold at 50 to 200 Hz and a lagging actuator.
-Derivation, stability argument and what failed: docs/physical_control.md.
+Derivation, stability argument, the study and what failed: docs/physical_control.md.
 
 Outer loop: theta*(s, t) is the target's own rotation, the angle of its tangent p*_s
 (theta* = atan2(-p*_s,y, p*_s,z) on every element), with theta*_t and theta*_tt from p*_t and
-p*_tt. It is continuous in the state (it does not depend on it), unlike the paper's design
-equation, whose theta* jumps when p~_t changes sign. K_v is not used by this law (reported as 0).
+p*_tt, reached from the arm's first measured shape along a minimum-jerk ramp. It is continuous in
+the state (it does not depend on it), unlike the paper's design equation, whose theta* jumps when
+p~_t changes sign. K_v is not used by this law (reported as 0).
 
-Inner loop, quasi-static and in the rod's own units:
-    m_c = K_2 u* - M_g(p) - K_2 W [k_p e + k_d e_t + k_i int e dt],   e = P (u - u*)
+Inner loop, quasi-static:
+    m_c = K_2 u(theta*) - M_g(theta*) - W k_i I,     dI/dt = G e,   e = shape(phi) - shape(theta*)
   - K_2 u* - M_g holds the shape theta* at rest against gravity. M_g,i = sum_{e >= i} ds (a_e x N_e)
     is the moment of the weight distal to hinge i: the internal force N_e = sum_{j > e} m_j g comes
     from the momentum balance integrated from the free tip (singular perturbation: shear and
-    extension are fast and stiff, so their forces are taken quasi-static, never from the measured
-    strains times K_1), and a_e = p_s from the measured positions (geometry only).
-  - The feedback acts on the segment means of the curvature error (P: the L2 projection onto
-    piecewise-constant segments, W: back to the hinges), so it stiffens and damps the slow,
-    segment-scale modes and leaves the fast ones, which no 5 to 20 ms hold can act on, to the rod's
-    own elasticity and damping. Gains are multiples of K_2: k_p [-] adds stiffness, k_d [s]
-    damping (a Kelvin-Voigt time), k_i [1/s] removes the steady error that a wrong model leaves.
-Nothing cancels the rod's passive stiffness; the law adds to it.
+    extension are fast and stiff, so their forces are taken quasi-static, never from measured
+    strains times K_1); a_e are the unit tangents of theta*.
+  - The integral removes what a wrong model leaves: G (task_gain) is the least-squares inverse of
+    the model's linearised static compliance from segment moments to the centreline's shape, and
+    phi the measured tangent rotation, which the fast shear-rotation mode hardly moves. W spreads
+    the n_seg segment values onto the hinges, as the chambers act.
+Nothing cancels the rod's passive stiffness or gravity: the law adds a slow loop to a passive arm.
+Optional k_p, k_d (a PD on the smoothed segment curvature, in units of K_2) are kept for the
+study; they destabilise the arm through the hold (docs/physical_control.md) and default to 0.
 """
 from __future__ import annotations
 
@@ -147,7 +149,6 @@ class PhysicalInnerLoop:
         # N_e = sum_{j > e} m_j g: the distal weight carried by element e (global) [N], (N-1, 2).
         self.n_gravity = np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
         self.proj = SegmentProjection(self.grid, gains.segments, gains.modes)
-        self.raw = SegmentProjection(self.grid, gains.segments)
         self.integral = np.zeros(gains.segments)   # [N m s] int G e dt on the segments
         self.gain = None if pcc else task_gain(params, gains.segments)   # G (n_seg, 2N) [N m / m]
 
