@@ -91,8 +91,8 @@ class OuterStage:
         OUTER["solver"].check(solver, "controller.outer.solver")
         self.law = law
         self.physical = PhysicalOuterLoop(params, physical.ramp) if law in ("physical", "pcc") else None
-        if solver == "sweep":
-            self.solver = OuterLoop(params, gains)
+        if solver in ("sweep", "global"):
+            self.solver = OuterLoop(params, gains, global_solve=solver == "global")
         else:
             self.solver = BaselineOuterLoop(params, gains, max_nfev=baseline_max_nfev)
         self.filter = DerivativeFilter(params.n_nodes - 1, dt, filt.bandwidth)

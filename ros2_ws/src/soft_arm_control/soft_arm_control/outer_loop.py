@@ -21,6 +21,7 @@ import numpy as np
 from soft_arm_sim.grid import Grid
 from soft_arm_sim.params import RodParams
 
+from . import global_kernel
 from .gains import OuterLoopGains
 from .sweep_kernel import sweep, warm_up
 from .targets import TargetSample
@@ -52,8 +53,15 @@ def laplacian(p_tilde: np.ndarray, k_q, grid: Grid, weights: np.ndarray) -> np.n
 
 
 class OuterLoop:
-    def __init__(self, params: RodParams, gains: OuterLoopGains = OuterLoopGains(), max_iter: int = 20):
+    """The sweep from the tip (solver "sweep"); with global_solve=True (solver "global") its answer
+    starts a Levenberg-Marquardt solve over all nodes at once (global_kernel.py)."""
+
+    def __init__(self, params: RodParams, gains: OuterLoopGains = OuterLoopGains(), max_iter: int = 20,
+                 global_solve: bool = False, global_iter: int = 30):
         self.params, self.gains, self.max_iter = params, gains, max_iter
+        self.global_solve, self.global_iter = global_solve, global_iter
+        if global_solve:
+            global_kernel.warm_up()
         self.grid = Grid(params.length, params.n_nodes)
         self.weights = self.grid.node_weights
         self.mass = params.rho_sigma * self.weights
@@ -98,10 +106,36 @@ class OuterLoop:
         theta_star, k_v, res, forces, iters, ok = sweep(
             a, b, pt, self.mass, np.ascontiguousarray(warm, dtype=float), float(ks), float(ka), kr0, kr1,
             float(g.k_v_min), float(g.k_v_max), float(g.ref_weight), float(g.smoothing), self.max_iter)
+        solver = "sweep"
+        if self.global_solve:
+            theta_star, k_v, r_glob, forces, it_g, ok = global_kernel.solve(
+                theta_star, k_v, a, b, pt, self.mass, self.weights, float(ks), float(ka), kr0, kr1, float(g.k_v_min),
+                float(g.k_v_max), 1e-20, self.global_iter, 1e-12)
+            res = -r_glob  # the sweep's sign: right-hand side minus left-hand side
+            iters += it_g
+            solver = "global"
         r_abs, r_rel = self.residual_norms(res, forces, target, lap, k_v * pt, kp)
         self.theta_prev = theta_star.copy()
         self.k_v_prev = k_v.copy()
         status = STATUS_OK if ok and r_rel <= g.tolerance else STATUS_NOT_CONVERGED
-        msg = "" if ok else "a node's angle iteration did not converge"
+        msg = "" if status == STATUS_OK else self.why_not(res, k_v, pt, ok, r_rel)
         return OuterLoopResult(theta_star, k_v, res, r_abs, r_rel, iters, time.perf_counter() - t0, status,
-                               message=msg)
+                               solver=solver, message=msg)
+
+    def why_not(self, res, k_v, pt, converged: bool, r_rel: float) -> str:
+        """Why the equation does not hold: the nodes where a gain sits at its bound (p~_t has the
+        wrong sign, or no grip, for a K_v within bounds), or that the iteration did not converge."""
+        g = self.gains
+        scale = np.abs(res).max()
+        parts = []
+        for j in range(1, res.shape[0]):
+            comps = [c for c in range(2) if abs(res[j, c]) > 1e-6 * scale and (
+                k_v[j, c] <= g.k_v_min * (1 + 1e-6) or k_v[j, c] >= g.k_v_max * (1 - 1e-6))]
+            if comps:
+                names = " and ".join("yz"[c] for c in comps)
+                parts.append(f"node {j}: p~_t has the wrong sign for K_v > 0 in {names}")
+        if not parts:
+            what = "the iteration did not converge" if not converged else "no gain at a bound"
+            return f"relative residual {r_rel:.2e} above the tolerance ({what})"
+        more = f" (+{len(parts) - 3} more nodes)" if len(parts) > 3 else ""
+        return "; ".join(parts[:3]) + more + f"; least-squares point returned (relative residual {r_rel:.2e})"
