@@ -38,6 +38,7 @@ def solver_rows(nodes=(11, 51, 101)) -> list[dict]:
     for n in nodes:
         params, log, samples = recorded_states(n)
         cases = [("sweep (ours)", OuterLoop(params, OuterLoopGains()), 1),
+                 ("global (sweep + projected LM, ours)", OuterLoop(params, OuterLoopGains(), global_solve=True), 1),
                  ("least_squares, max_nfev=30", BaselineOuterLoop(params, OuterLoopGains(), max_nfev=30), 1)]
         if n == 11:
             cases.append(("least_squares, tight (tol 1e-10)", BaselineOuterLoop(params, OuterLoopGains(),
@@ -53,6 +54,7 @@ def solver_rows(nodes=(11, 51, 101)) -> list[dict]:
                   f"{rows[-1]['p99_ms']:8.3f} ms, residual median {rows[-1]['residual_median']:.2e}")
         for row in rows[-len(cases):]:
             row["time_ratio_vs_ours"] = medians[row["solver"]] / medians["sweep (ours)"]
+            row["time_ratio_vs_baseline"] = medians[row["solver"]] / medians["least_squares, max_nfev=30"]
     return rows
 
 
@@ -60,7 +62,8 @@ def run(repeats: int = 5) -> None:
     rows = solver_rows()
     save("Outer loop: solve time and residual on the same recorded states", rows, [
         ("N", "N"), ("solver", "solver"), ("states", "states"), ("median_ms", "median [ms]"), ("p99_ms", "p99 [ms]"),
-        ("time_ratio_vs_ours", "time / ours"), ("residual_median", "residual median [-]"),
+        ("time_ratio_vs_ours", "time / sweep"), ("time_ratio_vs_baseline", "time / baseline"),
+        ("residual_median", "residual median [-]"),
         ("residual_p99", "residual p99 [-]")],
         notes="States, targets and warm starts from a 2 s closed-loop run of paper_damped.yaml at N nodes; "
               "every solver replays the same sequence. Residual: design-equation residual relative to its terms.")

@@ -57,7 +57,7 @@ class OuterLoop:
     starts a Levenberg-Marquardt solve over all nodes at once (global_kernel.py)."""
 
     def __init__(self, params: RodParams, gains: OuterLoopGains = OuterLoopGains(), max_iter: int = 20,
-                 global_solve: bool = False, global_iter: int = 30):
+                 global_solve: bool = False, global_iter: int = 60):
         self.params, self.gains, self.max_iter = params, gains, max_iter
         self.global_solve, self.global_iter = global_solve, global_iter
         if global_solve:
@@ -124,18 +124,22 @@ class OuterLoop:
 
     def why_not(self, res, k_v, pt, converged: bool, r_rel: float) -> str:
         """Why the equation does not hold: the nodes where a gain sits at its bound (p~_t has the
-        wrong sign, or no grip, for a K_v within bounds), or that the iteration did not converge."""
+        wrong sign for a K_v within bounds) or where p~_t = 0 (no gain has any grip), else that the
+        iteration did not converge."""
         g = self.gains
-        scale = np.abs(res).max()
+        scale, grip = np.abs(res).max(), 1e-12 * max(np.abs(pt).max(), 1e-300)
         parts = []
         for j in range(1, res.shape[0]):
-            comps = [c for c in range(2) if abs(res[j, c]) > 1e-6 * scale and (
+            left = [c for c in range(2) if abs(res[j, c]) > 1e-6 * scale]
+            still = [c for c in left if abs(pt[j, c]) <= grip]
+            bound = [c for c in left if c not in still and (
                 k_v[j, c] <= g.k_v_min * (1 + 1e-6) or k_v[j, c] >= g.k_v_max * (1 - 1e-6))]
-            if comps:
-                names = " and ".join("yz"[c] for c in comps)
-                parts.append(f"node {j}: p~_t has the wrong sign for K_v > 0 in {names}")
+            if bound:
+                parts.append(f"node {j}: p~_t has the wrong sign for K_v > 0 in {' and '.join('yz'[c] for c in bound)}")
+            if still:
+                parts.append(f"node {j}: p~_t = 0 in {' and '.join('yz'[c] for c in still)} (K_v has no grip)")
         if not parts:
             what = "the iteration did not converge" if not converged else "no gain at a bound"
             return f"relative residual {r_rel:.2e} above the tolerance ({what})"
-        more = f" (+{len(parts) - 3} more nodes)" if len(parts) > 3 else ""
+        more = f" (+{len(parts) - 3} more)" if len(parts) > 3 else ""
         return "; ".join(parts[:3]) + more + f"; least-squares point returned (relative residual {r_rel:.2e})"

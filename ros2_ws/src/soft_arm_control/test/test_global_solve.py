@@ -35,7 +35,7 @@ def test_meets_a_manufactured_problem_to_1e_10():
         scale = np.abs(args[2]).max()
         print(f"\nseed {seed}: {it} iterations, max |r| / max |b| = {np.abs(r).max() / scale:.1e}")
         assert ok and np.abs(r).max() <= 1e-10 * scale
-        assert np.all(k_v[1:] > 1e-3) and np.all(k_v[1:] < 1e3)
+        assert np.all(k_v[1:] >= 1e-3) and np.all(k_v[1:] <= 1e3)
 
 
 def test_compiled_equals_its_python_reference_bit_for_bit():
@@ -52,10 +52,10 @@ def test_returns_the_least_squares_point_of_a_problem_made_infeasible():
     start, a, b, pt, mass, w = manufactured(n=11, seed=2)
     pt[:] = 0.0
     theta, k_v, r, f, it, ok = run(gk.solve, start, a, b, pt, mass, w)
-    z0 = np.zeros((11, 2))
+    kv0 = np.full((11, 2), 4.0)
 
     def weighted(th):
-        res = gk.residuals.py_func(th, z0, a, b, pt, mass, 1.0, 1.5, 1e-3, 1e3)[0]
+        res = gk.residuals.py_func(th, kv0, a, b, pt, mass, 1.0, 1.5)[0]
         return (np.sqrt(w)[1:, None] * res[1:]).ravel()
     ref = least_squares(weighted, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
     mine = float(np.sum(weighted(theta) ** 2))
