@@ -171,18 +171,19 @@ class PhysicalInnerLoop:
         phi, phi_t, _ = tangent_rotation(p, np.zeros_like(p) if v is None else v, None, self.ds)
         u_star = curvature(theta_star, hl)
         error = curvature(phi, hl) - u_star
+        shape_star = None if self.pcc else self.shape_of(theta_star)
         feedback = np.zeros(g.segments)
         if g.k_i:
             # Quasi-static integral: the segment moments that would remove the shape error at rest
             # (G e, least squares), accumulated at the rate k_i.
-            shape_error = self.shape_of(phi) - self.shape_of(theta_star)
+            shape_error = self.shape_of(phi) - shape_star
             self.integral = self.integral + self.dt * (self.gain @ shape_error.ravel())
             feedback = g.k_i * self.integral
         if g.k_p or g.k_d:
             e_t = curvature(phi_t, hl) - curvature(theta_star_t, hl)
             feedback = feedback + k2 * (self.proj.mean @ (g.k_p * error + g.k_d * e_t))
         m_c = k2 * u_star - self.proj.spread @ feedback
-        return m_c if self.pcc else m_c - self.gravity_moment(self.shape_of(theta_star))
+        return m_c if self.pcc else m_c - self.gravity_moment(shape_star)
 
 
 @lru_cache(maxsize=16)
