@@ -93,6 +93,55 @@ with open(r"{bag / 'bag.mcap'}", "rb") as f:
     assert d.p.shape == (200, 11, 2) and d.p[7, 0, 0] == 7.0
 
 
+def test_foreign_stamps_neither_kill_the_recorder_nor_lose_a_message(tmp_path):
+    """A stranger on the domain publishes events stamped -1 s and 1e9 s among the run's states:
+    every message is recorded (the out-of-range ones at the newest sim time) and the bag stays
+    readable by our tools."""
+    bag = tmp_path / "bag"
+    rec = _recorder(bag, take=0.0)
+    script = tmp_path / "stranger.py"
+    script.write_text('''
+import time, numpy as np, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from soft_arm_msgs.msg import RodState, SimEvent
+rclpy.init()
+node = rclpy.create_node("stranger")
+q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+state = node.create_publisher(RodState, "/soft_arm/state", q)
+events = node.create_publisher(SimEvent, "/soft_arm/events", q)
+while state.get_subscription_count() < 1 or events.get_subscription_count() < 1:
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(0.5)
+s = np.linspace(0, 0.5, 11)
+for k in range(40):
+    m = RodState(step=k, s=s, p_y=np.zeros(11), p_z=s.copy(), v_y=np.zeros(11), v_z=np.zeros(11),
+                 theta=np.zeros(10), omega=np.zeros(10))
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 5_000_000, 10**9)
+    state.publish(m)
+    if k in (10, 20):
+        ev = SimEvent(level=1, source="stranger", code="x", text="negative" if k == 10 else "far future")
+        ev.header.stamp.sec = -1 if k == 10 else 1_000_000_000
+        events.publish(ev)
+    time.sleep(0.01)
+time.sleep(1.0)
+''')
+    pub = subprocess.run([sys.executable, str(script)], capture_output=True, timeout=120)
+    assert pub.returncode == 0, pub.stderr[-2000:]
+    assert rec.poll() is None  # still alive
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=30) == 0
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert counts == {"/soft_arm/state": 40, "/soft_arm/events": 2}
+    assert meta["duration"]["nanoseconds"] <= 40 * 5_000_000  # not 31 years
+    from soft_arm_bringup.bag.read import read_bag
+    d = read_bag(bag)
+    assert len(d.t) == 40 and [e[4] for e in d.events] == ["negative", "far future"]
+    info = subprocess.run([sys.executable, "-m", "soft_arm_bringup.bag.cli", "info", str(bag)], capture_output=True,
+                          text=True, timeout=60)
+    assert info.returncode == 0 and "40 states" in info.stdout, info.stdout + info.stderr
+
+
 @pytest.mark.parametrize("field, value", [("take_period", "-0.1"), ("flush_period", "0.0"),
                                           ("discovery_period", "'often'")])
 def test_recorder_rejects_a_bad_period_by_name(tmp_path, field, value):

@@ -21,6 +21,13 @@ def _events(bag):
     return [(code, text) for _, _, _, code, text in read_bag(bag).events]
 
 
+def _processes_of(run_dir) -> list[str]:
+    """Command lines of the processes whose arguments name the run directory. `ps -ww`: without
+    it ps cuts lines at the terminal width (80 under pytest), and a match could never be found."""
+    ps = subprocess.run(["ps", "-ww", "-eo", "args"], capture_output=True, text=True).stdout
+    return [line for line in ps.splitlines() if str(run_dir) in line]
+
+
 def _wait_running(launcher, timeout=60.0):
     """Until the simulator has logged progress (the run is under way)."""
     log = launcher.out_dir / "logs" / "soft_arm_sim.log"
@@ -157,8 +164,7 @@ def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
     text = console.read_text()
     assert rc == 128 + signal.SIGINT, text[-3000:]
     assert "stopped by signal 2" in text, text[-3000:]
-    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-    assert not [line for line in ps.splitlines() if str(out) in line]  # no orphaned node
+    assert not _processes_of(out)  # no orphaned node
     meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     n_states = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert n_states["/soft_arm/state"] > 50
@@ -173,6 +179,31 @@ def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
     print(f"\nSIGINT: sim published {published}, bag holds {n_states}")
     for topic in ("/soft_arm/state", "/clock"):
         assert n_states[topic] == published[topic], topic  # complete: nothing published was lost
+
+
+def test_sigkill_of_the_launcher_leaves_no_node_behind_and_closes_the_bag(tmp_path):
+    """The nodes die with their launcher (PR_SET_PDEATHSIG: SIGTERM), even when it is SIGKILLed,
+    so no orphan keeps the bag open or talks to the next run on the same domain."""
+    out = tmp_path / "run"
+    with open(tmp_path / "console.txt", "w") as f:
+        proc = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "60", "--out", str(out)],
+                                stdout=f, stderr=subprocess.STDOUT)
+    log = out / "logs" / "soft_arm_sim.log"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 60 and not (log.exists() and "real-time factor" in log.read_text()):
+        time.sleep(0.2)
+    ours = [line for line in _processes_of(out) if "--ros-args" in line]
+    assert len(ours) == 5, ours  # the five nodes were running
+    proc.kill()
+    proc.wait()
+    end, left = time.monotonic() + 5.0, ours
+    while time.monotonic() < end and left:
+        time.sleep(0.1)
+        left = _processes_of(out)
+    print(f"\nSIGKILL of the launcher: {len(ours)} nodes running before, {len(left)} left after 5 s")
+    assert not left, left
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["message_count"] > 100  # the recorder closed a complete bag on its SIGTERM
 
 
 def test_two_concurrent_runs_do_not_cross_talk(tmp_path):

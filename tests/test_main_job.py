@@ -14,7 +14,7 @@ EXPECTED = {"/clock", "/soft_arm/state", "/soft_arm/target", "/soft_arm/outer_co
 
 
 def _node_processes(out: Path):
-    ps = subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True).stdout
+    ps = subprocess.run(["ps", "-ww", "-eo", "pid,args"], capture_output=True, text=True).stdout  # -ww: full lines
     return [line for line in ps.splitlines() if str(out) in line and "--params-file" in line]
 
 

@@ -28,6 +28,19 @@ def executable(package: str, name: str) -> Path:
     return path
 
 
+def die_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the launcher dies, even by SIGKILL (Linux
+    PR_SET_PDEATHSIG; kept across exec). Our nodes stop cleanly on SIGTERM: the recorder closes
+    its bag, and no node is left talking to the next run on the same domain."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(1, signal.SIGTERM, 0, 0, 0) != 0:   # PR_SET_PDEATHSIG = 1
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    if os.getppid() == 1:   # the launcher died before prctl took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
 @dataclass
 class Proc:
     name: str
@@ -81,7 +94,8 @@ class Launcher:
             cmd = [str(exe), "--ros-args", "-r", f"__ns:={names.NAMESPACE}", "--params-file", str(pfile)]
             # Each node leads its own process group, so a terminal's Ctrl-C reaches only us and
             # we stop the nodes in order.
-            p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+            p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                 preexec_fn=die_with_parent)
             self.procs.append(Proc(name, p, log))
 
     def alive(self) -> dict:

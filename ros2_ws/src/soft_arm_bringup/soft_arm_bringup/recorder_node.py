@@ -26,6 +26,10 @@ from .bag.errors import BagError
 from .bag.writer import BagWriter, qos_from_rclpy, stamp_of
 from .graph import RECORDER
 
+# A message stamped further than this ahead of the newest sim time seen is not taken at its word:
+# lockstep nodes stamp at most one control period ahead (the target node).
+STAMP_HORIZON_NS = 10 * 1_000_000_000
+
 
 def wanted(topic: str, topics: list[str], namespace: str) -> bool:
     """Whether to record `topic`: ["all"] is every topic in the graph's namespace and /clock."""
@@ -51,6 +55,7 @@ class RecorderNode(Node):
             self.bag.set_custom_data("soft_arm.graph_params", Path(p["params_file"]).read_text())
         self.subs = {}
         self.last_stamp = 0
+        self.out_of_envelope = 0
         # take_period > 0: the subscriptions live on a second node that no executor serves, and a
         # timer takes everything queued every take_period. That halves the recorder's CPU, but in
         # 2 of 17 SIGINT runs the bag then missed the last messages the stopping nodes sent (0 of
@@ -84,13 +89,26 @@ class RecorderNode(Node):
 
     def _callback(self, topic, stamp):
         def on_message(data):
-            ts = stamp(data)
-            if ts is None:
-                ts = self.last_stamp  # no stamp in the message: the newest sim time seen
-            else:
-                self.last_stamp = max(self.last_stamp, ts)
-            self.bag.write(topic, ts, data)
+            self.bag.write(topic, self.log_time(stamp(data), topic), data)
         return on_message
+
+    def log_time(self, ts: int | None, topic: str) -> int:
+        """The bag timestamp [ns] of a message with header stamp ts (None: it has none). Every
+        message is recorded, whatever its stamp: one with no stamp, a negative one, or one more
+        than STAMP_HORIZON ahead of the newest sim time seen (a stranger on the domain, a clock
+        jump) gets the newest sim time instead, and the recorder says so in its log."""
+        if ts is None:
+            return self.last_stamp
+        if ts < 0 or ts > self.last_stamp + STAMP_HORIZON_NS:
+            self.out_of_envelope += 1
+            if self.out_of_envelope <= 10 or self.out_of_envelope % 1000 == 0:
+                self.get_logger().warning(
+                    f"{topic}: header stamp {ts} ns is outside [0, {self.last_stamp + STAMP_HORIZON_NS}] ns (the "
+                    f"newest sim time seen + {STAMP_HORIZON_NS / 1e9:g} s): recorded at {self.last_stamp} ns "
+                    f"({self.out_of_envelope} so far)")
+            return self.last_stamp
+        self.last_stamp = max(self.last_stamp, ts)
+        return ts
 
     def take_all(self) -> int:
         """Take every message queued on every subscription (in the order DDS delivered each topic)."""
