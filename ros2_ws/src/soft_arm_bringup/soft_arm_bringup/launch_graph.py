@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import faulthandler
 import json
+import math
 import os
 import re
 import signal
@@ -67,10 +68,31 @@ class Interrupted(Exception):
         self.signum = signum
 
 
-def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None = None) -> dict:
-    sc = load_scenario(scenario_path, overrides)
+def check_duration(duration: float) -> None:
+    """A run through the graph needs an end: a finite duration > 0 (sim.duration <= 0 runs until
+    stopped, which only the simulator node alone offers)."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"sim.duration = {duration!r}: launch_graph needs a finite duration > 0 [s] "
+                             "(a run until stopped: start the nodes yourself, or stop this one with Ctrl-C)")
+
+
+def make_run_dir(out: Path) -> None:
+    """Create the run directory now, before any node starts, so that an unwritable --out is named."""
     if out.exists():
         raise ParameterError(f"--out {out}: exists; bags are written to new directories")
+    try:
+        out.mkdir(parents=True)
+        probe = out / ".write_check"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ParameterError(f"--out {out}: cannot write there ({e.strerror or e})") from None
+
+
+def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None = None) -> dict:
+    sc = load_scenario(scenario_path, overrides)
+    check_duration(sc.sim.duration)
+    make_run_dir(out)
     import domain_coordinator
 
     with domain_coordinator.domain_id() as domain:
