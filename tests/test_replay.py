@@ -73,3 +73,20 @@ def test_republish_with_rate_factor(graph_run, ros_context):
     print(f"\nreplayed 1.0 s of sim time at rate 2 in {span:.3f} s wall; {len(clocks)} /clock messages")
     assert 0.4 < span < 0.75
     assert len(clocks) == len(expected)
+
+
+def test_compare_keeps_both_runs_apart(graph_run, tmp_path):
+    """Two bags both called 'bag' (runs/a/bag, runs/b/bag): both curves and columns, by run name."""
+    import json
+
+    out, _ = graph_run
+    for name in ("a", "b"):
+        shutil.copytree(out / "bag", tmp_path / name / "bag")
+    res = subprocess.run([sys.executable, "-m", "soft_arm_bringup.bag.cli", "compare", str(tmp_path / "a/bag"),
+                          str(tmp_path / "b/bag"), "--out", str(tmp_path / "cmp")], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.splitlines()[0].split()[1:] == ["a", "b"], res.stdout
+    both = json.loads((tmp_path / "cmp/compare.json").read_text())
+    assert (both["a"]["label"], both["b"]["label"]) == ("a", "b")
+    assert both["a"]["p_err_final"] == both["b"]["p_err_final"]

@@ -156,7 +156,8 @@ def main(argv=None) -> int:
     lost = {t: n - recorded.get(t, 0) for t, n in m["published"].items() if n != recorded.get(t, 0)}
     print("[main] summary")
     print(summary_table(m))
-    print(f"  real-time factor (graph)            {m['real_time_factor']}")
+    rtf = m["real_time_factor"]
+    print(f"  real-time factor (graph)            {'n/a (the simulator logged none)' if rtf is None else rtf}")
     print(f"  wall time [s]                       {m['wall_time']:.1f}")
     print(f"  messages published / recorded       {sum(m['published'].values())} / {sum(recorded.values())}"
           + ("" if not lost else f"  MISSING {lost}"))

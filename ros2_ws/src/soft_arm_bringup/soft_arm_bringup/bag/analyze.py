@@ -78,7 +78,8 @@ def summary_table(m: dict) -> str:
         rows += [("outer residual (median)", f"{m['residual_median']:.2e}"),
                  ("outer solve time median / p99 [ms]",
                   f"{1e3 * m['solve_time_median']:.3f} / {1e3 * m['solve_time_p99']:.3f}"),
-                 ("final ||theta~||_L2", f"{m['theta_err_final']:.3e}")]
+                 ("final ||theta~||_L2", f"{m['theta_err_final']:.3e}"),
+                 ("outer steps not OK (NOT_CONVERGED or HELD)", f"{m['outer_not_ok']} of {m['steps']}")]
     if "pressure_max" in m:
         rows += [("pressures min / max [kPa]", f"{m['pressure_min'] / 1e3:.1f} / {m['pressure_max'] / 1e3:.1f}"),
                  ("saturated chamber-steps", f"{100 * m['saturated_share']:.1f} %")]
@@ -86,20 +87,32 @@ def summary_table(m: dict) -> str:
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
 
 
+def run_labels(a: Path, b: Path) -> tuple[str, str]:
+    """Names that tell two bags apart: the bag folders' names, or, when those are the same (both
+    runs/<run>/bag), the run folders' names; the paths when even those agree."""
+    for la, lb in ((a.name, b.name), (a.parent.name, b.parent.name), (str(a), str(b))):
+        if la != lb:
+            return la, lb
+    return f"{a} (a)", f"{b} (b)"
+
+
 def compare(a: Path, b: Path, out: Path) -> str:
     """Two runs side by side: a figure, compare.json and a table."""
     da, db = _states(a), _states(b)
     out.mkdir(parents=True, exist_ok=True)
     ma, mb = metrics(da), metrics(db)
-    plots.errors(out / "fig_error_compare.png", {a.name: series(da), b.name: series(db)},
-                 title=f"Fig. error: {a.name} vs {b.name}")
+    la, lb = run_labels(a, b)
+    plots.errors(out / "fig_error_compare.png", {la: series(da), lb: series(db)}, title=f"Fig. error: {la} vs {lb}")
     keys = [k for k in ("p_err_0", "p_err_final", "v_err_peak", "v_err_final", "residual_median",
                         "solve_time_median", "saturated_share", "alloc_residual_median") if k in ma or k in mb]
-    lines = [f"  {'metric':<22} {a.name:>16} {b.name:>16}"]
+    width = max(16, len(la), len(lb))
+    lines = [f"  {'metric':<22} {la:>{width}} {lb:>{width}}"]
     for k in keys:
         fa, fb = ma.get(k), mb.get(k)
-        lines.append(f"  {k:<22} {'-' if fa is None else f'{fa:.4e}':>16} {'-' if fb is None else f'{fb:.4e}':>16}")
-    (out / "compare.json").write_text(json.dumps({"a": ma, "b": mb}, indent=2) + "\n")
+        lines.append(f"  {k:<22} {'-' if fa is None else f'{fa:.4e}':>{width}} "
+                     f"{'-' if fb is None else f'{fb:.4e}':>{width}}")
+    (out / "compare.json").write_text(json.dumps({"a": {"label": la, **ma}, "b": {"label": lb, **mb}}, indent=2)
+                                      + "\n")
     return "\n".join(lines)
 
 
