@@ -3,9 +3,10 @@ the undamped paper.yaml, the status counts, and where the design equation cannot
 
     python -m studies.outer_global
 
-Writes docs/outer_global.json and docs/figures/outer_infeasible.png: the nodes and times where a
-gain of the global solve sits at its bound (p~_t has the wrong sign, or no grip, for K_v inside
-[k_v_min, k_v_max]), over the relative residual of each step.
+Writes docs/outer_global.json, docs/figures/outer_closed_loop.png (item 4: ||p~|| of paper_damped
+with each solver) and docs/figures/outer_infeasible.png (item 5: the nodes and times of paper.yaml
+where the design equation is not met by the global solve, and the sign of the unmet part's power
+r . p~_t; below it ||p~|| with the shipped loop, a perfect inner loop and pure feedforward).
 """
 from __future__ import annotations
 
@@ -38,49 +39,179 @@ def run(name: str, solver: str):
     return sc, row, log
 
 
-def infeasible_map(log, sc):
-    """(t, s, mask): where, in a run with the global solve, a gain sits at its bound. The
-    equation can fail only at such nodes (elsewhere a gain absorbs any residual); whether it does
-    at a given step is the relative residual of the log."""
-    from soft_arm_control.gains import OuterLoopGains
+def run_variant(sc, mode: str, duration: float = 10.0) -> dict:
+    """One closed loop of paper.yaml with the global solve, for the undamped diagnostics of Step 11:
 
-    g = OuterLoopGains()
-    at_bound = (log.k_v[:, 1:] <= g.k_v_min * (1 + 1e-6)) | (log.k_v[:, 1:] >= g.k_v_max * (1 - 1e-6))
-    s = np.linspace(0, sc.sim.rod.length, sc.sim.rod.n_nodes)[1:]
-    return log.t, s, at_bound.any(axis=2)
+    - "global": as shipped; logs per node the residual r (N, 2) and p~_t of every step;
+    - "perfect_inner": theta := theta*, omega := theta*_t before every step (a perfect inner loop);
+    - "feedforward": theta* held at the target shape's own theta (no outer loop).
+    """
+    from soft_arm_control.controller import Controller, OuterCommand, controller_settings
+    from soft_arm_control.targets import build_target
+    from soft_arm_sim.statics import solve_static
+    from soft_arm_sim.stepper import BlowUpError, Simulator
+
+    cfg, params = sc.sim, sc.sim.rod
+    dt = cfg.control_period
+    sim = Simulator(params, dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
+    target = build_target(sc.sections.get("target"), params, None)
+    ctl = Controller(params, dt, controller_settings(sc.sections.get("controller")))
+    curvature = (sc.sections.get("target") or {}).get("curvature", 2.0)
+    theta_target = solve_static(params, m_c=np.full(params.n_nodes - 1, params.k2 * curvature)).theta
+    zero = np.zeros_like(theta_target)
+    weights = sim.rod.grid.node_weights
+    t_log, p_err, res, pt, kv, scale = [], [], [], [], [], []
+    error = None
+    for k in range(round(duration / dt) + 1):
+        st, tg = sim.state, target(k * dt)
+        t_log.append(k * dt)
+        p_err.append(float(np.sqrt(weights @ ((st.p - tg.p) ** 2).sum(axis=1))))
+        if mode == "feedforward":
+            cmd = OuterCommand(None, theta_target, zero, zero)
+        else:
+            cmd = ctl.outer.step(st, tg)
+            res.append(cmd.result.residual.copy())
+            pt.append(st.v - tg.p_t)
+            kv.append(cmd.result.k_v.copy())
+            scale.append(cmd.result.residual_abs / max(cmd.result.residual_rel, 1e-300))
+        if mode == "perfect_inner":
+            st.theta[:], st.omega[:] = cmd.theta_star, cmd.theta_star_t
+            sim._acc = None   # the cached accelerations belong to the old theta
+        act = ctl.inner.step(st, cmd)
+        try:
+            sim.step(act.m_c, act.n_c)
+        except BlowUpError as e:
+            error = str(e)
+            break
+    out = {"t": np.array(t_log), "p_err": np.array(p_err), "error": error}
+    if res:
+        out.update(residual=np.array(res), p_t=np.array(pt), k_v=np.array(kv), term_scale=np.array(scale),
+                   length=params.length)
+    return out
+
+
+def discontinuity(sc, run: dict, size: float = 1e-6, every: int = 100, seed: int = 0) -> dict:
+    """How far theta* moves when the measured velocity moves by `size` [m/s] with a random sign
+    pattern (the independent implementation's test), on the states of `run`'s times."""
+    from soft_arm_control.controller import controller_settings
+    from soft_arm_control.outer_loop import OuterLoop
+    from soft_arm_control.targets import build_target
+    from soft_arm_sim.stepper import Simulator
+
+    params, dt = sc.sim.rod, sc.sim.control_period
+    settings = controller_settings(sc.sections.get("controller"))
+    sim = Simulator(params, dt, sc.sim.substeps, sc.sim.cfl, actuator_tau=sc.sim.actuator_tau)
+    target = build_target(sc.sections.get("target"), params, None)
+    from soft_arm_control.controller import Controller
+    ctl = Controller(params, dt, settings)
+    rng = np.random.default_rng(seed)
+    jumps, vel = [], []
+    for k in range(len(run["t"]) - 1):
+        st, tg = sim.state, target(k * dt)
+        cmd = ctl.outer.step(st, tg)
+        if k % every == 0 and k > 0:
+            probe = OuterLoop(params, settings.outer, global_solve=True)
+            probe.theta_prev = ctl.outer.solver.theta_prev
+            ref = probe.solve(st.p, st.v, tg).theta_star
+            probe.theta_prev = ctl.outer.solver.theta_prev
+            moved = probe.solve(st.p, st.v + size * rng.choice([-1.0, 1.0], size=st.v.shape), tg).theta_star
+            jumps.append(float(np.abs(moved - ref).max()))
+            vel.append(float(np.abs(st.v - tg.p_t).max()))
+        sim.step(ctl.inner.step(st, cmd).m_c)
+    j = np.array(jumps)
+    return {"size": size, "states": len(j), "median_rad": float(np.median(j)), "max_rad": float(j.max()),
+            "share_over_1e-3_rad": float(np.mean(j > 1e-3)), "median_gain_rad_per_m_s": float(np.median(j) / size)}
+
+
+def energy_sign(run: dict, rel: float = 1e-6) -> dict:
+    """At the global solve's points, the sign of r_j,c p~_t,j,c where the equation is not met:
+    |r_j,c| above rel (the outer loop's tolerance) of the step's term scale (the sum of the L2 norms
+    of the equation's terms, outer_loop.residual_norms) over sqrt(l). With the sweep's sign (r = right-hand side
+    minus left-hand side, outer_loop.py) the closed loop is p~_tt = ... - K_v p~_t - r, so the part
+    not achieved feeds the error's energy at the rate -r . p~_t: energy in where r p~_t < 0."""
+    r, pt = run["residual"], run["p_t"]
+    scale = run["term_scale"][:, None, None] / np.sqrt(run["length"])
+    left = np.abs(r) > rel * scale
+    left[:, 0] = False
+    prod = (r * pt)[left]
+    return {"entries_not_met": int(left.sum()), "energy_in": int(np.count_nonzero(prod < 0)),
+            "energy_out": int(np.count_nonzero(prod > 0)), "mask": left}
 
 
 def main() -> int:
-    rows, undamped = [], None
+    rows, logs = [], {}
     for name in ("paper_damped", "paper"):
-        for solver in ("sweep", "global"):
+        for solver in ("sweep", "global") + (("least_squares_baseline",) if name == "paper_damped" else ()):
             sc, row, log = run(name, solver)
+            last = log.t >= log.t[-1] - 1.0
+            row["p_err_last_1s_max"], row["p_err_last_1s_mean"] = float(log.p_err[last].max()), float(
+                log.p_err[last].mean())
             rows.append(row)
-            if (name, solver) == ("paper", "global"):
-                undamped = (log, sc)
+            logs[name, solver] = log
             print(f"[outer_global] {name} {solver}: ||p~||(end) = {row['p_err_10s']:.3e} ({100 * row['ratio']:.3g} %), "
+                  f"last second max {row['p_err_last_1s_max']:.3e} mean {row['p_err_last_1s_mean']:.3e}, "
                   f"OK {row['ok']}, NOT_CONVERGED {row['not_converged']}, HELD {row['held']}, "
                   f"solve median {row['solve_median_ms']:.3f} ms{'; ' + row['error'] if row['error'] else ''}",
                   flush=True)
-    log = undamped[0]
-    t, s, mask = infeasible_map(*undamped)
+    fig, ax = plt.subplots(figsize=(6.4, 3.4))
+    for solver in ("sweep", "global", "least_squares_baseline"):
+        log = logs["paper_damped", solver]
+        ax.semilogy(log.t, log.p_err, lw=0.9, label=solver)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("||p~||_L2 [m^1.5]")
+    ax.set_title("paper_damped: closed loop with each outer-loop solver", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(ROOT / "docs/figures/outer_closed_loop.png", dpi=110)
+
+    sc = load_scenario(CONFIG / "paper.yaml", {"controller.outer.solver": "global"})
+    shipped = run_variant(sc, "global")
+    diag = {mode: run_variant(sc, mode) for mode in ("perfect_inner", "feedforward")}
+    sign = energy_sign(shipped)
+    jump = discontinuity(sc, shipped)
+    summary = {}
+    for mode, r in (("global", shipped), *diag.items()):
+        summary[mode] = {"p_err_0": float(r["p_err"][0]), "p_err_peak": float(r["p_err"].max()),
+                         "p_err_end": float(r["p_err"][-1]), "t_end": float(r["t"][-1]), "error": r["error"],
+                         "p_err_max_last_5s": float(r["p_err"][r["t"] >= r["t"][-1] - 5.0].max())}
+        m = summary[mode]
+        print(f"[outer_global] undamped {mode}: ||p~|| {m['p_err_0']:.3e} -> peak {m['p_err_peak']:.3e}, max over "
+              f"the last 5 s {m['p_err_max_last_5s']:.3e}, end {m['p_err_end']:.3e} at {m['t_end']:.2f} s"
+              f"{'; ' + r['error'] if r['error'] else ''}", flush=True)
+    print(f"[outer_global] undamped: equation not met in {sign['entries_not_met']} node-components: energy in "
+          f"{sign['energy_in']}, out {sign['energy_out']}", flush=True)
+    print(f"[outer_global] undamped: a {jump['size']:.0e} m/s random-sign velocity change moves theta* by median "
+          f"{jump['median_rad']:.3e} rad, max {jump['max_rad']:.3e} rad over {jump['states']} states", flush=True)
+
+    mask = sign["mask"]
+    r, pt = shipped["residual"], shipped["p_t"]
+    code = np.zeros(mask.shape[:2])
+    code[(mask & (r * pt < 0)).any(axis=2)] = 1.0          # energy in (either component)
+    code[(mask & (r * pt > 0)).any(axis=2) & (code == 0)] = -1.0
+    s = np.linspace(0, sc.sim.rod.length, sc.sim.rod.n_nodes)
+    t = shipped["t"][: len(code)]
     fig, ax = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
-    ax[0].pcolormesh(t, s, mask.T.astype(float), cmap="Greys", shading="nearest", vmin=0, vmax=1)
+    ax[0].pcolormesh(t, s[1:], code[:, 1:].T, cmap="bwr", shading="nearest", vmin=-1, vmax=1)
     ax[0].set_ylabel("s [m] (node)")
-    ax[0].set_title("paper.yaml (undamped), global solve: nodes with a gain at its bound (black)", fontsize=9)
-    ax[1].semilogy(log.t, np.maximum(log.p_err, 1e-12), label="||p~||_L2")
-    ax[1].semilogy(log.t, np.maximum(log.residual_rel, 1e-16), label="relative residual")
+    ax[0].set_title("paper.yaml (undamped), global solve: where the design equation cannot hold\n"
+                    "red: the unmet part feeds energy in (r p~_t < 0), blue: out, white: met", fontsize=8)
+    ax[1].semilogy(shipped["t"], shipped["p_err"], label="||p~||, global solve")
+    ax[1].semilogy(diag["perfect_inner"]["t"], diag["perfect_inner"]["p_err"], label="theta := theta* (perfect inner)")
+    ax[1].semilogy(diag["feedforward"]["t"], diag["feedforward"]["p_err"], label="theta* = target theta")
     ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("||p~||_L2")
     ax[1].legend(fontsize=7)
     for a in ax:
         a.grid(alpha=0.3)
     fig.tight_layout()
     out = ROOT / "docs/figures/outer_infeasible.png"
     fig.savefig(out, dpi=110)
-    share = float(mask.mean())
-    (ROOT / "docs/outer_global.json").write_text(json.dumps({"rows": rows, "infeasible_share_undamped": share},
-                                                            indent=2) + "\n")
-    print(f"[outer_global] undamped: a gain at its bound in {100 * share:.1f} % of node-steps; figure {out}")
+    share = float(mask[:, 1:].any(axis=2).mean())
+    (ROOT / "docs/outer_global.json").write_text(json.dumps(
+        {"rows": rows, "undamped": summary, "infeasible_share_undamped": share,
+         "energy_sign": {k: v for k, v in sign.items() if k != "mask"}, "discontinuity": jump}, indent=2) + "\n")
+    print(f"[outer_global] undamped: equation not met in {100 * share:.1f} % of node-steps; figure {out}")
     return 0
 
 
