@@ -7,8 +7,12 @@ ENV := scripts/with_env.sh
 setup:            ## venv + pinned wheels + colcon build (idempotent, quick when nothing changed)
 	@bash scripts/setup.sh
 
-run: setup        ## the main job (see README)
-	@$(ENV) ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph $(ARGS)
+LAUNCH := ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph
+run: setup        ## the main job (see README); on failure it names launch_graph's own exit code
+	@$(ENV) $(LAUNCH) $(ARGS); rc=$$?; if [ $$rc -ne 0 ]; then \
+	  echo "make run: launch_graph exited with code $$rc: $$($(ENV) $(LAUNCH) --explain-exit $$rc)" >&2; \
+	  echo "make run: (make itself then exits with 2; scripts/with_env.sh $(LAUNCH) ... returns $$rc)" >&2; fi; \
+	  exit $$rc
 
 test: setup       ## the test suite (what .ci/run runs); "no tests collected" (pytest exit 5) fails
 	@$(ENV) python -m pytest tests ros2_ws/src/*/test $(PYTEST_ARGS); rc=$$?; \

@@ -23,6 +23,9 @@ def pytest_configure(config):
     os.environ["ROS_DOMAIN_ID"] = str(_domain_cm.__enter__())
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
+    # launch_graph's domain probe (soft_arm_bringup/domain.py) looks 0.5 s instead of 3.5 s: enough
+    # for most probes and ~3 s less per run; the probe's own test sets the default back.
+    os.environ.setdefault("SOFT_ARM_DOMAIN_PROBE", "0.5")
 
 
 def pytest_unconfigure(config):

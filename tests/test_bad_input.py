@@ -87,6 +87,15 @@ def test_bad_inputs_are_named_and_survived(ros_context):
         tick = Clock()
         tick.clock.sec, tick.clock.nanosec = 3, 1234
         cases.append(("clock", tick, "Clock.clock = 3000001234 ns is not a whole number of control periods"))
+        far = Target(step=4, s=np.linspace(0, 0.5, 11), p_y=np.full(11, 1e6), p_z=np.zeros(11), v_y=np.zeros(11),
+                     v_z=np.zeros(11), a_y=np.zeros(11), a_z=np.zeros(11))
+        far.header.stamp.nanosec = 20_000_000
+        cases.append(("target", far, "Target.p[0] = (1e+06, 0) m: outside the envelope"))   # Step 12 item 11
+        jump = Clock()
+        jump.clock.sec = 4000
+        cases.append(("clock", jump, "Clock.clock = 4000000000000 ns jumps"))
+        over = Actuation(step=0, m_c=np.zeros(10), pressures=np.array([0.0, 5e6]))
+        cases.append(("actuation", over, "Actuation.pressures[1] = 5e+06 Pa: outside the safety envelope"))
         cmd = OuterLoopCommand(s=np.linspace(0, 0.5, 11), theta_star=np.zeros(3))
         cases.append(("outer_command", cmd, "OuterLoopCommand.theta_star: length 3, expected 10"))
         ghost = Actuation(step=999_999, m_c=np.zeros(10))

@@ -177,3 +177,95 @@ def test_recorder_sigkill_is_recoverable_up_to_the_last_flush(tmp_path):
     # Everything up to the last flush (0.2 s = ~20 messages at 100 Hz before the kill) is back, in order.
     assert n >= killed_at - 60
     assert list(d.p[:, 0, 0]) == [float(k) for k in range(n)]
+
+
+def test_fuzz_the_recorder_with_random_stamps_sizes_and_types(tmp_path):
+    """Step 12: 1400 random messages of all seven of the graph's types on their topics: random
+    stamps (negative, far future, any nanosecond), random array sizes and values (NaN, inf). The
+    recorder survives, the bag holds every message, `soft_arm_bag info` reads it, and the mcap
+    library decodes every message of it with its CRCs checked."""
+    bag = tmp_path / "bag"
+    rec = _recorder(bag, flush=0.2, take=0.0)
+    script = tmp_path / "fuzz.py"
+    script.write_text('''
+import time, numpy as np, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState, SimEvent, Target
+from rosgraph_msgs.msg import Clock
+from visualization_msgs.msg import Marker, MarkerArray
+rclpy.init()
+node = rclpy.create_node("fuzzer")
+q = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+types = {"/soft_arm/state": RodState, "/soft_arm/target": Target, "/soft_arm/outer_command": OuterLoopCommand,
+         "/soft_arm/actuation": Actuation, "/soft_arm/events": SimEvent, "/clock": Clock,
+         "/soft_arm/markers": MarkerArray}
+pubs = {t: node.create_publisher(c, t, q) for t, c in types.items()}
+while any(p.get_subscription_count() < 1 for p in pubs.values()):
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(0.5)
+rng = np.random.default_rng(7)
+special = [np.nan, np.inf, -np.inf, 0.0, 1e300, -1e-300]
+
+def stamp(st):
+    st.sec = int(rng.choice([-1, -2**31, 0, 1, 2**31 - 1, int(rng.integers(-100, 100))]))
+    st.nanosec = int(rng.integers(0, 10**9))
+
+def fill(m):
+    for field, ftype in m.get_fields_and_field_types().items():
+        if ftype == "sequence<double>":
+            n = int(rng.choice([0, 1, 3, 11, 500]))
+            a = rng.normal(0, 10 ** rng.uniform(-3, 6), n)
+            if n and rng.random() < 0.3:
+                a[rng.integers(n)] = rng.choice(special)
+            setattr(m, field, a)
+        elif ftype == "double":
+            setattr(m, field, float(rng.choice(special + [1.0])))
+        elif ftype in ("uint64", "int64"):
+            setattr(m, field, int(rng.integers(0, 2**62)))
+        elif ftype == "uint32":
+            setattr(m, field, int(rng.integers(0, 2**32)))
+        elif ftype in ("uint8", "int8", "byte"):
+            setattr(m, field, int(rng.integers(0, 128)))
+        elif ftype == "string":
+            setattr(m, field, "".join(chr(int(c)) for c in rng.integers(32, 0x2FF, int(rng.integers(0, 40)))))
+        elif ftype == "sequence<uint8>":
+            setattr(m, field, bytes(rng.integers(0, 256, int(rng.integers(0, 50))).astype(np.uint8)))
+    return m
+
+sent = 0
+for k in range(200):
+    for topic, cls in types.items():
+        if cls is Clock:
+            m = Clock(); stamp(m.clock)
+        elif cls is MarkerArray:
+            m = MarkerArray(markers=[Marker(id=int(rng.integers(0, 100))) for _ in range(int(rng.integers(0, 4)))])
+            for mk in m.markers:
+                stamp(mk.header.stamp)
+        else:
+            m = fill(cls()); stamp(m.header.stamp)
+        pubs[topic].publish(m)
+        sent += 1
+    time.sleep(0.005)
+time.sleep(1.5)
+print("sent", sent, flush=True)
+''')
+    pub = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180)
+    assert pub.returncode == 0, pub.stderr[-3000:]
+    assert "sent 1400" in pub.stdout
+    assert rec.poll() is None  # the recorder survived all of it
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=30) == 0
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert counts == {t: 200 for t in ("/soft_arm/state", "/soft_arm/target", "/soft_arm/outer_command",
+                                       "/soft_arm/actuation", "/soft_arm/events", "/clock", "/soft_arm/markers")}
+    info = subprocess.run([sys.executable, "-m", "soft_arm_bringup.bag.cli", "info", str(bag)], capture_output=True,
+                          text=True, timeout=60)
+    assert info.returncode == 0 and "Traceback" not in info.stderr, info.stderr
+    print("\n" + info.stdout)
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    with open(bag / "bag.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        decoded = sum(1 for _ in reader.iter_decoded_messages())
+    assert decoded == 1400

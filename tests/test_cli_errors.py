@@ -28,3 +28,76 @@ def test_an_unwritable_output_folder_is_named(tmp_path):
     assert res.returncode == 2, res.stderr[-2000:]
     assert f"--out {blocker / 'run'}: cannot write there (Not a directory)" in res.stderr, res.stderr
     assert "Traceback" not in res.stderr and "generator didn't stop" not in res.stderr
+
+
+BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected on stderr)
+    ("controller: 5\n", [], "section 'controller' must be a mapping, got 5"),
+    ("target: [1, 2]\n", [], "section 'target' must be a mapping, got [1, 2]"),
+    ("controller: {outer: {k_p: fast}}\n", [], "controller.outer.k_p = 'fast': must be a number"),
+    ("controller: {outer: {k_p: .nan}}\n", [], "controller.outer.k_p[0] = nan: must be > 0"),
+    ("controller: {outer: {k_p: -4.0}}\n", [], "controller.outer.k_p[0] = -4.0: must be > 0"),
+    ("target: {type: static_shape, curvature: .nan}\n", [], "target.curvature = nan: must be finite"),
+    ("target: {type: static_shape, curvature: 1e6}\n", [], "target.curvature = 1000000.0: must be finite with"),
+    ("rod: {n_nodes: 5000}\n", [], "rod.n_nodes = 5000: must be <= 2001"),
+    (b"\xd4\x00\xff binary", [], "not a text file (byte 0 is not UTF-8)"),
+    ("rod: {n_nodes: 11}\n", ["rod.k3=[1,2"], "--set rod.k3=[1,2: not a YAML value"),
+    ("rod: {n_nodes: 11}\n", ["name.x=5"], "--set name.x: name is not a section"),
+]
+
+
+@pytest.mark.parametrize("text, sets, shown", BAD_SCENARIOS, ids=[b[2][:40] for b in BAD_SCENARIOS])
+def test_a_bad_scenario_is_named_before_any_node_starts(tmp_path, text, sets, shown):
+    path = tmp_path / "bad.yaml"
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text("name: bad\n" + text)
+    cmd = [str(LAUNCH), str(path), "--duration", "0.1", "--out", str(tmp_path / "run")]
+    for item in sets:
+        cmd += ["--set", item]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
+    assert shown in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert not (tmp_path / "run").exists()   # nothing started, nothing written
+
+
+@pytest.mark.parametrize("cmd", [["soft_arm_bag", "info"], ["soft_arm_bag", "recover"], ["replay"],
+                                 ["replay", "--regression"]])
+def test_a_missing_bag_is_named_in_one_line(tmp_path, cmd):
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup" / cmd[0]
+    res = subprocess.run([str(exe), *cmd[1:], str(tmp_path / "nothing")], capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 2, (res.returncode, res.stderr)
+    assert str(tmp_path / "nothing") in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+
+
+def test_without_out_a_run_goes_to_the_scenarios_output_dir():
+    """Step 12 item 8: output.dir is honoured (with the start time appended)."""
+    from soft_arm_bringup.launch_graph import default_out
+    from soft_arm_sim.scenario import load_scenario
+
+    sc = load_scenario({"name": "x", "output": {"dir": "somewhere/else/x_runs"}})
+    out = default_out(sc)
+    assert out.parent == Path("somewhere/else") and out.name.startswith("x_runs-20"), out
+
+
+def test_replay_names_a_topic_the_bag_does_not_hold(graph_run):
+    """Step 12 item 10: `--topics /nonexistent` used to replay only /clock, silently."""
+    out, _ = graph_run
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/replay"
+    res = subprocess.run([str(exe), str(out / "bag"), "--topics", "/nonexistent", "/soft_arm/state"],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "--topics /nonexistent: not in" in res.stderr, res.stderr
+    assert "/soft_arm/state" in res.stderr.split("it holds", 1)[1] and "Traceback" not in res.stderr
+
+
+def test_make_run_names_launch_graphs_own_exit_code():
+    """Step 12 item 17: GNU make exits with 2 whatever failed; the line before says what did."""
+    res = subprocess.run(["make", "-s", "run", "ARGS=paper_damped --duration nan"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 2
+    assert "make run: launch_graph exited with code 2: refused before any node started" in res.stderr, res.stderr
+    res = subprocess.run([str(LAUNCH), "--explain-exit", "3"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and res.stdout.startswith("the run ended early")

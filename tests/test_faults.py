@@ -7,6 +7,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -97,14 +98,16 @@ def test_zero_policy_keeps_the_simulation_running_without_the_inner_loop(tmp_pat
 
 def test_blow_up_stops_the_simulator_with_a_clear_message_and_a_closed_bag(tmp_path, ros_context):
     """A controller that commands absurd (finite) moments: the rod blows up; the simulator stops with
-    exit code 3 and says why; the bag up to that point is complete and closed."""
+    exit code 3 and says why; the bag up to that point is complete and closed. (With the safety
+    envelope off: its default clips such moments, test_safety.py.)"""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from soft_arm_bringup.launcher import Launcher
     from soft_arm_msgs.msg import Actuation, RodState
     from soft_arm_sim.scenario import load_scenario
 
-    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 100.0})
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 100.0, "safety.m_c_max": "unlimited",
+                                                      "safety.m_c_rate_max": "unlimited"})
     launcher = Launcher(sc, tmp_path / "run", nodes=("soft_arm_recorder", "soft_arm_sim"), echo=False,
                         extra_params={"soft_arm_sim": {"wait_for": ["/soft_arm/state:2:1", "/soft_arm/actuation:2:1",
                                                                     "/clock:1:1", "/soft_arm/events:1:1",
@@ -227,3 +230,67 @@ def test_two_concurrent_runs_do_not_cross_talk(tmp_path):
            if "ROS_DOMAIN_ID=" in line}
     assert len(ids) == 2
 
+
+
+def test_a_full_disk_is_named_and_what_was_flushed_is_recoverable_elsewhere(tmp_path):
+    """Step 12 item 4: --out on a 2 MB tmpfs. The launcher warns before the start, names the full
+    disk when the recorder stops (exit 3), `info` points to `recover`, `recover` on the same disk
+    fails in one line and leaves nothing, and `recover --out` elsewhere gets the flushed steps."""
+    import subprocess
+
+    disk = tmp_path / "small"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {mounted.stderr.decode().strip()}")
+    try:
+        bindir = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup"
+        res = subprocess.run([str(bindir / "launch_graph"), "paper_damped", "--out", str(disk / "run")],
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 3, (res.returncode, res.stderr[-3000:])
+        assert "launch_graph: warning: --out" in res.stderr and "MB free" in res.stderr
+        assert f"soft_arm_recorder exited with code 28: no space left on {disk / 'run'}" in res.stderr, res.stderr
+        assert "Traceback" not in res.stderr
+        bag = disk / "run" / "bag"
+        info = subprocess.run([str(bindir / "soft_arm_bag"), "info", str(bag)], capture_output=True, text=True)
+        assert info.returncode == 2 and f"soft_arm_bag recover {bag}" in info.stderr, info.stderr
+        same = subprocess.run([str(bindir / "soft_arm_bag"), "recover", str(bag)], capture_output=True, text=True)
+        assert same.returncode == 2 and "no space left on" in same.stderr and "Traceback" not in same.stderr
+        assert not (disk / "run" / "bag_recovered").exists()
+        elsewhere = subprocess.run([str(bindir / "soft_arm_bag"), "recover", str(bag), "--out",
+                                    str(tmp_path / "recovered")], capture_output=True, text=True)
+        assert elsewhere.returncode == 0, elsewhere.stderr
+        from soft_arm_bringup.bag.read import read_bag
+        d = read_bag(tmp_path / "recovered")
+        print(f"\nrecovered {len(d.t)} states up to t = {d.t[-1]:.3f} s from the full disk")
+        assert len(d.t) > 100 and np.all(np.diff(d.t) > 0)
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+def test_the_run_never_shares_a_domain_with_live_participants(tmp_path):
+    """Step 12 item 3 (second half): a node left alive in the domain the launcher would take next
+    (as an orphan of a killed run would be) makes it skip that domain, say so, and run clean."""
+    import sys
+
+    from soft_arm_bringup.domain import reserved
+
+    script = tmp_path / "orphan.py"
+    script.write_text("import rclpy, time\nrclpy.init()\nn = rclpy.create_node('soft_arm_sim', namespace='/soft_arm')\n"
+                      "print('up', flush=True)\ntime.sleep(120)\n")
+    first = next(d for d in range(1, 101) if not reserved(d))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(first), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    orphan = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        assert orphan.stdout.readline().strip() == "up"
+        exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+        res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(tmp_path / "run")],
+                             capture_output=True, text=True, timeout=300,
+                             env=dict(os.environ, SOFT_ARM_DOMAIN_PROBE="3.5"))   # the default probe time
+    finally:
+        orphan.kill()
+        orphan.wait()
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert f"ROS_DOMAIN_ID={first} skipped: 1 node(s) alive there (/soft_arm/soft_arm_sim)" in res.stderr
+    assert f"ROS_DOMAIN_ID={first}," not in res.stdout
+    assert "MISSING" not in res.stdout

@@ -3,11 +3,14 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_regression_recomputes_the_recorded_controller_outputs_exactly(graph_run):
@@ -90,3 +93,54 @@ def test_compare_keeps_both_runs_apart(graph_run, tmp_path):
     both = json.loads((tmp_path / "cmp/compare.json").read_text())
     assert (both["a"]["label"], both["b"]["label"]) == ("a", "b")
     assert both["a"]["p_err_final"] == both["b"]["p_err_final"]
+
+
+def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, tmp_path):
+    """Step 12 item 2: a foreign RodState and Target with N = 21 in the run's bag (one of them at a
+    step the run also has, written before the run's own): info, analyze and replay --regression
+    read the bag on the run's grid and report what they set aside."""
+    import subprocess
+
+    from rosbags.rosbag2 import Reader
+    from soft_arm_bringup.bag.read import read_bag
+    from soft_arm_bringup.bag.typestore import typestore
+    from soft_arm_bringup.bag.writer import BagWriter
+    from soft_arm_bringup.replay import regression
+
+    out, _ = graph_run
+    src, bag = out / "bag", tmp_path / "bag"
+    ts = typestore()
+    RodState, Target = ts.types["soft_arm_msgs/msg/RodState"], ts.types["soft_arm_msgs/msg/Target"]
+    s = np.linspace(0.0, 0.5, 21)
+    meta = yaml.safe_load((src / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    w = BagWriter(bag)
+    w.set_custom_data("soft_arm.graph_params", meta["custom_data"]["soft_arm.graph_params"])
+    with Reader(src) as reader:
+        for c in reader.connections:
+            w.add_topic(c.topic, c.msgtype)
+        for conn, stamp, raw in reader.messages():
+            if conn.topic in ("/soft_arm/state", "/soft_arm/target") and stamp == 25_000_000:
+                Header, Time = ts.types["std_msgs/msg/Header"], ts.types["builtin_interfaces/msg/Time"]
+                head = Header(stamp=Time(sec=0, nanosec=25_000_000), frame_id="base")
+                z = np.zeros(21)
+                if conn.topic == "/soft_arm/state":
+                    msg = RodState(header=head, step=5, s=s, s_theta=s[:-1], p_y=z, p_z=s, v_y=z, v_z=z,
+                                   theta=z[:-1], omega=z[:-1], energy=0.0)
+                else:
+                    msg = Target(header=head, step=5, s=s, p_y=z, p_z=s, v_y=z, v_z=z, a_y=z, a_z=z)
+                w.write(conn.topic, stamp, ts.serialize_cdr(msg, conn.msgtype))
+            w.write(conn.topic, stamp, raw)
+    w.close()
+
+    d = read_bag(bag)
+    assert d.p.shape == (201, 11, 2) and d.p_star.shape == (201, 11, 2)
+    assert sorted(t for t, _, _ in d.set_aside) == ["/soft_arm/state", "/soft_arm/target"], d.set_aside
+    assert all("21" in why for _, _, why in d.set_aside)
+    r = regression(bag)
+    assert r["steps"] == 201 and r["passed"], r
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/soft_arm_bag"
+    for verb in ("info", "analyze"):
+        res = subprocess.run([str(exe), verb, str(bag)], capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
+        if verb == "info":
+            assert "set aside: 2 message(s)" in res.stdout, res.stdout

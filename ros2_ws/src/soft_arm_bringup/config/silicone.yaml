@@ -21,3 +21,6 @@ controller:
   outer: {k_q: 1.0, k_p: 4.0}
   inner: {k_u: 0.5, k_theta: 4.0, k_w: 2.0}
 output: {dir: runs/silicone}
+# The paper's law as published: its transients exceed the default safety envelope (safety.py:
+# |m_c| <= 4 K_2 2 pi / l, change <= K_2 2 pi / l per period), and this study needs them unclipped.
+safety: {m_c_max: unlimited, m_c_rate_max: unlimited}

@@ -28,6 +28,7 @@ from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import TARGET
 from soft_arm_sim.config import ROD, SIM
 from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
+from soft_arm_sim.safety import SAFETY, Envelope
 
 RECORDER = Section("", (
     Param("output", "soft_arm_bag", doc="bag directory (must not exist)"),
@@ -47,6 +48,7 @@ class GraphNode:
     package: str
     executable: str
     sections: tuple
+    publishes: tuple = ()   # the topics it publishes (relative names), for the launcher's counts
 
     @property
     def fqn(self) -> str:
@@ -54,10 +56,14 @@ class GraphNode:
         return f"{names.NAMESPACE}/{self.name}"
 
 
-SIM_NODE = GraphNode(names.SIM, "soft_arm_sim", "sim_node", SIM_NODE_SECTIONS)
-TARGET_NODE = GraphNode(names.TARGET_NODE, "soft_arm_control", "target_node", TARGET_NODE_SECTIONS)
-OUTER_NODE = GraphNode(names.OUTER_LOOP, "soft_arm_control", "outer_loop_node", OUTER_NODE_SECTIONS)
-INNER_NODE = GraphNode(names.INNER_LOOP, "soft_arm_control", "inner_loop_node", INNER_NODE_SECTIONS)
+SIM_NODE = GraphNode(names.SIM, "soft_arm_sim", "sim_node", SIM_NODE_SECTIONS,
+                     (names.STATE, names.CLOCK, names.MARKERS, names.EVENTS))
+TARGET_NODE = GraphNode(names.TARGET_NODE, "soft_arm_control", "target_node", TARGET_NODE_SECTIONS,
+                        (names.TARGET, names.MARKERS, names.EVENTS))
+OUTER_NODE = GraphNode(names.OUTER_LOOP, "soft_arm_control", "outer_loop_node", OUTER_NODE_SECTIONS,
+                       (names.OUTER_COMMAND, names.EVENTS))
+INNER_NODE = GraphNode(names.INNER_LOOP, "soft_arm_control", "inner_loop_node", INNER_NODE_SECTIONS,
+                       (names.ACTUATION, names.EVENTS))
 RECORDER_NODE = GraphNode(names.RECORDER, "soft_arm_bringup", "recorder_node", (RECORDER,))
 # Start order: the recorder first, the simulator last (it waits for the rest anyway); the
 # launcher stops them in reverse, the recorder last.
@@ -86,15 +92,17 @@ def _nest(flat: list) -> dict:
     return out
 
 
-def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=None, params_file=None) -> dict:
+def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=None, params_file=None,
+               check: bool = False) -> dict:
     """The graph's parameter file for a loaded scenario (soft_arm_sim.scenario.Scenario): every
-    parameter of every node, typed as the node declares it. Keys: the nodes' fully qualified names."""
+    parameter of every node, typed as the node declares it. Keys: the nodes' fully qualified names.
+    check: every value against its rule too (ParameterError naming the first bad one)."""
     d = sc.sections
     ctl = d.get("controller") or {}
     alloc = d.get("allocation") or {}
     given = {ROD: d.get("rod"), SIM: d.get("sim"), TARGET: d.get("target"), OUTER: ctl.get("outer"),
              FILTER: ctl.get("filter"), INNER: ctl.get("inner"), ALLOCATION: {"enabled": bool(alloc), **alloc},
-             LAWS: {"law": ctl.get("law", "paper")}, PHYSICAL: ctl.get("physical")}
+             LAWS: {"law": ctl.get("law", "paper")}, PHYSICAL: ctl.get("physical"), SAFETY: d.get("safety")}
     model = controller_rod(d.get("rod"), ctl)  # the controllers' own rod (model mismatch)
     node_own = {
         SIM_NODE.name: {"initial": sc.initial, "wait_for": wait_for(record, extra_state_subscribers)},
@@ -107,10 +115,36 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     for node in NODES if record else NODES[1:]:
         own = node_own[node.name]
         mine = {**given, ROD: model} if node in (OUTER_NODE, INNER_NODE) else given
-        flat = [(s.name, s.to_ros({k: v for k, v in own.items() if k in s.names()} if s.name == "" else mine.get(s)))
-                for s in node.sections]
+        flat = []
+        for sec in node.sections:
+            given_here = {k: v for k, v in own.items() if k in sec.names()} if sec.name == "" else mine.get(sec)
+            if check:
+                sec.check(sec.merge(given_here))
+            flat.append((sec.name, sec.to_ros(given_here)))
         out[node.fqn] = {"ros__parameters": _nest(flat)}
     return out
+
+
+def check_scenario(sc) -> None:
+    """Everything a node would refuse, refused before any node starts (ParameterError naming the
+    field and the value): every node's parameters against their rules, then what the nodes build
+    from them, with the same functions: the simulator (stability limit), the target (its static
+    solve and envelope), the controllers on their model rod, and the chamber geometry."""
+    from soft_arm_control.allocation import allocation_geometry, geometry_from_section
+    from soft_arm_control.controller import Controller, controller_settings
+    from soft_arm_control.targets import build_target
+    from soft_arm_sim.config import rod_from_dict
+    from soft_arm_sim.stepper import Simulator
+
+    parameters(sc, record=True, check=True)
+    d, cfg = sc.sections, sc.sim
+    Envelope.of(SAFETY.merge(d.get("safety")), cfg.rod)
+    Simulator(cfg.rod, cfg.control_period, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
+    alloc = d.get("allocation")
+    build_target(d.get("target"), cfg.rod, geometry_from_section(alloc or {}, cfg.rod.length))
+    model = rod_from_dict(controller_rod(d.get("rod"), d.get("controller")))
+    Controller(model, cfg.control_period, controller_settings(d.get("controller")),
+               allocation_geometry(alloc, model.length))
 
 
 class _NoAliasDumper(yaml.SafeDumper):

@@ -27,8 +27,19 @@ from soft_arm_sim.runner import parse_overrides
 from soft_arm_sim.scenario import load_scenario
 
 from .bag.analyze import analyze, summary_table
-from .graph import NODES
+from .domain import empty_domain
+from .graph import NODES, check_scenario
 from .launcher import Launcher, forward_signals
+
+# What launch_graph's exit code says (README; `make run` prints the line, since GNU make itself
+# exits with 2 whenever a recipe fails).
+EXIT_CODES = {
+    0: "finished: every message published was recorded",
+    2: "refused before any node started (bad scenario, flag or --out; the line above names it)",
+    3: "the run ended early: the rod blew up, a node failed or the run timed out (the line above says which)",
+    4: "finished, but messages were published and not recorded (MISSING in the summary)",
+    130: "stopped by SIGINT (Ctrl-C); 143: by SIGTERM (128 + the signal)",
+}
 
 
 def scenario_dir() -> Path:
@@ -60,6 +71,22 @@ def log_counts(log: Path, key: str) -> dict:
     return json.loads(found[-1]) if found else {}
 
 
+def published_counts(logs: Path) -> tuple[dict, list[str]]:
+    """({topic: messages published}, [nodes that logged no counts]) from the nodes' logs. A topic
+    of a node that logged none (it was killed) is left out: its count is not known."""
+    published, silent, unknown = {}, [], set()
+    for node in NODES:
+        if not node.publishes:
+            continue
+        counts = log_counts(logs / f"{node.name}.log", "published counts")
+        if not counts:
+            silent.append(node.name)
+            unknown.update(names.resolved(t) for t in node.publishes)
+        for topic, n in counts.items():
+            published[topic] = published.get(topic, 0) + n
+    return {t: n for t, n in published.items() if t not in unknown}, silent
+
+
 class Interrupted(Exception):
     """The run was stopped by SIGINT/SIGTERM; the graph is down and the bag closed."""
 
@@ -89,13 +116,39 @@ def make_run_dir(out: Path) -> None:
         raise ParameterError(f"--out {out}: cannot write there ({e.strerror or e})") from None
 
 
-def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None = None) -> dict:
+def bag_size_estimate(sc) -> int:
+    """[bytes] the bag of a run, about: 1 kB per control step plus 130 B per node (measured: the
+    paper_damped bag, N = 11, filled 2 MB in 4.2 s, 840 steps), and 1 MB for the figures and logs."""
+    steps = round(sc.sim.duration / sc.sim.control_period) + 1
+    return int(steps * (1000 + 130 * sc.sim.rod.n_nodes)) + 1_000_000
+
+
+def check_free_space(out: Path, need: int) -> str | None:
+    """A warning when the disk of `out` has less than twice `need` bytes free, else None."""
+    import shutil
+
+    free = shutil.disk_usage(out).free
+    if free < 2 * need:
+        return (f"--out {out}: {free / 1e6:.1f} MB free, and this run writes about {need / 1e6:.1f} MB; "
+                f"if the disk fills, the recorder stops and `soft_arm_bag recover` rebuilds what was flushed")
+    return None
+
+
+def default_out(sc) -> Path:
+    """The run directory when --out is not given: the scenario's output.dir with the start time."""
+    return sc.output_dir.parent / f"{sc.output_dir.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None) -> dict:
     sc = load_scenario(scenario_path, overrides)
     check_duration(sc.sim.duration)
+    check_scenario(sc)   # what a node would refuse, before any node starts
+    out = out or default_out(sc)
     make_run_dir(out)
-    import domain_coordinator
-
-    with domain_coordinator.domain_id() as domain:
+    warning = check_free_space(out, bag_size_estimate(sc))
+    if warning:
+        print(f"launch_graph: warning: {warning}", file=sys.stderr, flush=True)
+    with empty_domain() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         launcher = Launcher(sc, out, env=env)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
@@ -114,12 +167,9 @@ def run(scenario_path: Path, out: Path, overrides: dict, timeout: float | None =
         raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'})")
     m = analyze(launcher.bag_path, out)  # also after a blow-up: the bag up to that point is complete
     m["run_status"] = reason
-    published = {}
-    for name in (n.name for n in NODES if n.name != names.RECORDER):
-        for topic, n in log_counts(out / "logs" / f"{name}.log", "published counts").items():
-            published[topic] = published.get(topic, 0) + n
+    published, silent = published_counts(out / "logs")
     rtf = re.findall(r"real-time factor ([0-9.]+)", (out / "logs" / f"{names.SIM}.log").read_text())
-    m.update(published=published, exit_codes=codes, wall_time=wall,
+    m.update(published=published, uncounted_nodes=silent, exit_codes=codes, wall_time=wall, out=str(out),
              real_time_factor=float(rtf[-1]) if rtf else None, scenario=str(scenario_path))
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     return m
@@ -129,17 +179,24 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="launch_graph", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", default="paper_damped", help="a YAML file or a bundled scenario name")
     ap.add_argument("--duration", type=float, help="override sim.duration [s]")
-    ap.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<time>)")
+    ap.add_argument("--out", type=Path, help="run directory (default: the scenario's output.dir, "
+                    "runs/<scenario>, with -<time> appended)")
     ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    ap.add_argument("--explain-exit", type=int, metavar="CODE", help="say what an exit code of launch_graph means")
     args = ap.parse_args(argv)
+    if args.explain_exit is not None:
+        code = args.explain_exit
+        print(EXIT_CODES.get(code, EXIT_CODES[130] if code > 128 else "not an exit code of launch_graph itself "
+                             "(a crash: its traceback is above)"))
+        return 0
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1 <pid>`: where is it stuck?
     try:
         path = resolve(args.scenario)
         overrides = parse_overrides(args.set)
         if args.duration is not None:
             overrides["sim.duration"] = args.duration
-        out = args.out or Path("runs") / f"{path.stem}-{time.strftime('%Y%m%d-%H%M%S')}"
-        m = run(path, out, overrides)
+        m = run(path, args.out, overrides)
+        out = Path(m["out"])
     except ParameterError as e:
         print(f"launch_graph: {e}", file=sys.stderr)
         return 2
@@ -153,14 +210,22 @@ def main(argv=None) -> int:
         errors = [e["text"] for e in m["events"] if e["level"] >= 2]
         print(f"launch_graph: the simulator stopped: {m['run_status']}; {'; '.join(errors)}", file=sys.stderr)
     recorded = m["counts"]
-    lost = {t: n - recorded.get(t, 0) for t, n in m["published"].items() if n != recorded.get(t, 0)}
+    lost = {t: n - recorded.get(t, 0) for t, n in m["published"].items() if n > recorded.get(t, 0)}
+    extra = {t: recorded.get(t, 0) - n for t, n in m["published"].items() if n < recorded.get(t, 0)}
     print("[main] summary")
     print(summary_table(m))
     rtf = m["real_time_factor"]
     print(f"  real-time factor (graph)            {'n/a (the simulator logged none)' if rtf is None else rtf}")
     print(f"  wall time [s]                       {m['wall_time']:.1f}")
-    print(f"  messages published / recorded       {sum(m['published'].values())} / {sum(recorded.values())}"
+    counted = {t: recorded.get(t, 0) for t in m["published"]}
+    print(f"  messages published / recorded       {sum(m['published'].values())} / {sum(counted.values())}"
           + ("" if not lost else f"  MISSING {lost}"))
+    if extra:
+        print(f"  recorded beyond what we published   {extra} (another publisher on the domain, or a "
+              f"re-offered step)")
+    if m["uncounted_nodes"]:
+        print(f"  not counted                         the topics of {', '.join(m['uncounted_nodes'])} (no published "
+              f"counts in the log: killed?); {sum(recorded.values())} messages recorded in all")
     print(f"  bag                                 {out / 'bag'}")
     for k, v in m["figures"].items():
         print(f"  figure {k:<28} {v}")

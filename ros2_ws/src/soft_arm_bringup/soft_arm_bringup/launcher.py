@@ -115,9 +115,25 @@ class Launcher:
                 rc = p.popen.poll()
                 if rc is not None:
                     self._echo(sim_log, echoed)
-                    return "finished" if p.name == main and rc == 0 else f"{p.name} exited with code {rc}"
+                    if p.name == main and rc == 0:
+                        return "finished"
+                    return f"{p.name} exited with code {rc}{self.why(p.name, rc)}"
             time.sleep(0.05)
         return "timeout"
+
+    def why(self, name: str, rc: int) -> str:
+        """What a node that exited with rc said last: ': no space left on <out>' for ENOSPC (its log
+        may be cut off on that disk), else its last error line, if any."""
+        import errno
+
+        if rc == errno.ENOSPC:
+            return f": no space left on {self.out_dir}"
+        try:
+            lines = (self.out_dir / "logs" / f"{name}.log").read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        errors = [ln for ln in lines if "ERROR" in ln or ln.startswith(("invalid parameters", name))]
+        return f": {errors[-1].split(']: ', 1)[-1].strip()}" if errors else ""
 
     def _echo(self, path: Path, offset: int) -> int:
         if not self.echo or not path.exists():

@@ -17,12 +17,13 @@ from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from soft_arm_common import names
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.node import declare_section, message_class, read_section
 from soft_arm_common.spin import run_node
 
-from .bag.errors import BagError
+from .bag.errors import BagError, write_error
 from .bag.writer import BagWriter, qos_from_rclpy, stamp_of
 from .graph import RECORDER
 
@@ -54,6 +55,8 @@ class RecorderNode(Node):
             # the bag alone says how the graph was configured (replay --regression uses it).
             self.bag.set_custom_data("soft_arm.graph_params", Path(p["params_file"]).read_text())
         self.subs = {}
+        self.done = Future()      # completes when the bag cannot be written any more
+        self.exit_code = 0
         self.last_stamp = 0
         self.out_of_envelope = 0
         # take_period > 0: the subscriptions live on a second node that no executor serves, and a
@@ -89,8 +92,25 @@ class RecorderNode(Node):
 
     def _callback(self, topic, stamp):
         def on_message(data):
-            self.bag.write(topic, self.log_time(stamp(data), topic), data)
+            if not self.done.done():
+                self.bag.write(topic, self.log_time(stamp(data), topic), data)
         return on_message
+
+    def failed(self, e: OSError) -> None:
+        """The bag cannot be written (e.g. the disk is full): say so in one line on stderr (the log
+        may sit on the same full disk), stop recording and exit with the OS error's code (28 for
+        ENOSPC), so that the launcher can name it. What was flushed before stays recoverable."""
+        err = write_error(self.bag.path, e)
+        self.exit_code = err.errno or 1
+        text = (f"{err}: recording stopped; the chunks flushed before are on disk: "
+                f"`soft_arm_bag recover {self.bag.path} --out <a folder on another disk>`")
+        print(f"soft_arm_recorder: {text}", file=sys.stderr, flush=True)
+        try:
+            self.get_logger().error(text)
+        except OSError:
+            pass
+        if not self.done.done():
+            self.done.set_result(err)
 
     def log_time(self, ts: int | None, topic: str) -> int:
         """The bag timestamp [ns] of a message with header stamp ts (None: it has none). Every
@@ -121,9 +141,14 @@ class RecorderNode(Node):
         return n
 
     def flush(self) -> None:
+        if self.done.done():
+            return
         if self.take_period > 0:
             self.take_all()  # what DDS delivered so far goes into this chunk
-        self.bag.flush()
+        try:
+            self.bag.flush()
+        except OSError as e:
+            self.failed(e)
 
     def destroy_node(self):
         reader = getattr(self, "reader", self)
@@ -138,9 +163,14 @@ class RecorderNode(Node):
 
     def close(self) -> dict:
         """Write everything and close the bag (after the executor is down)."""
-        if self.take_period > 0:
+        if self.take_period > 0 and not self.done.done():
             self.take_all()
-        counts = self.bag.close()
+        try:
+            counts = self.bag.close()
+        except OSError as e:
+            if not self.done.done():
+                self.failed(e)
+            return {}
         self.get_logger().info(f"bag closed: {self.bag.path}; recorded counts: {json.dumps(counts)}")
         return counts
 

@@ -11,6 +11,7 @@ divided by the rate factor, and /clock with them (taken from the bag, or synthes
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -20,14 +21,13 @@ import yaml
 from rosbags.rosbag2 import Reader
 from soft_arm_common import names
 
-from .bag.errors import BagError, BagNotFoundError, NotRecordedByLauncherError
+from .bag.errors import BagContentError, BagError, NotRecordedByLauncherError, require_bag
 
 
 def graph_params_of(bag: Path) -> dict:
     """The graph's parameter file the recorder stored in the bag (custom_data soft_arm.graph_params)."""
+    require_bag(bag)
     meta_path = Path(bag) / "metadata.yaml"
-    if not meta_path.is_file():
-        raise BagNotFoundError(f"{bag}: not a rosbag2 bag (no metadata.yaml)")
     meta = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
     text = (meta.get("custom_data") or {}).get("soft_arm.graph_params")
     if not text:
@@ -48,7 +48,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
     from soft_arm_sim.config import rod_from_dict
     from soft_arm_sim.rod import RodKinematics
 
-    from .bag.read import ACTUATION, COMMAND, STATE, TARGET
+    from .bag.read import ACTUATION, COMMAND, STATE, TARGET, graph_messages, read_messages
     from .bag.typestore import typestore
     from .graph import node_parameters
 
@@ -59,18 +59,14 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
     ctl = Controller(rod, outer_p["control_period"], settings,
                      allocation_geometry(inner_p.get("allocation"), rod.length))
     n = rod.n_nodes
-    ts = typestore()
-    msgs: dict[str, dict[int, object]] = {}
     with Reader(bag) as reader:
-        for conn, _, raw in reader.messages():
-            if conn.topic in (STATE, TARGET, COMMAND, ACTUATION):
-                m = ts.deserialize_cdr(raw, conn.msgtype)
-                msgs.setdefault(conn.topic, {})[int(m.step)] = m
+        _, picked = graph_messages(bag, read_messages(reader, typestore()))
+    msgs = {topic: {k: m for k, (m, _) in by_step.items()} for topic, by_step in picked.items()}
     worst = dict.fromkeys(FIELDS, 0.0)
 
     def gap(name, mine, recorded):
         worst[name] = max(worst[name], float(np.abs(mine - recorded).max()))
-    steps = sorted(set(msgs.get(STATE, {})) & set(msgs.get(COMMAND, {})))
+    steps = sorted(set(msgs[STATE]) & set(msgs[COMMAND]) & set(msgs[TARGET]))
     for k in steps:
         state = RodKinematics(*state_fields(msgs[STATE][k], n), stamp_to_ns(msgs[STATE][k].header.stamp) * 1e-9)
         cmd = ctl.outer.step(state, TargetSample(*target_fields(msgs[TARGET][k], n)))
@@ -78,13 +74,22 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         for name, recorded in zip(FIELDS[:3], command_fields(rec, n), strict=True):
             gap(name, getattr(cmd, name), recorded)
         gap("k_v", cmd.result.k_v, command_k_v(rec, n))
-        if k in msgs.get(ACTUATION, {}):
+        if k in msgs[ACTUATION]:
             act, recorded = ctl.inner.step(state, cmd), msgs[ACTUATION][k]
             gap("m_c_design", act.m_c_design, array(recorded, "m_c_design", n - 1))
             gap("m_c", act.m_c, array(recorded, "m_c", n - 1))
             if act.allocation is not None:
                 gap("pressures", act.allocation.pressures.ravel(), np.asarray(recorded.pressures, dtype=float))
     return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values())}
+
+
+def check_topics(bag: Path, topics: list[str]) -> None:
+    """BagContentError naming every topic of `topics` that the bag does not hold."""
+    with Reader(bag) as reader:
+        held = sorted({c.topic for c in reader.connections})
+    missing = [t for t in topics if t not in held]
+    if missing:
+        raise BagContentError(f"--topics {' '.join(missing)}: not in {bag}; it holds {' '.join(held)}")
 
 
 def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wait_subscribers: int = 0) -> dict:
@@ -150,14 +155,18 @@ def main(argv=None) -> int:
     ap.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                     help="wait (up to 10 s) until every topic has N subscribers before starting")
     args = ap.parse_args(argv)
-    if not args.rate > 0:  # nan included
-        ap.error(f"--rate {args.rate}: must be a number > 0")
-    if args.regression:
-        try:
+    if not args.rate > 0 or not math.isfinite(args.rate):  # nan included
+        ap.error(f"--rate {args.rate}: must be a finite number > 0")
+    try:
+        require_bag(args.bag)
+        if args.topics is not None:
+            check_topics(args.bag, args.topics)
+        if args.regression:
             r = regression(args.bag)
-        except BagError as e:
-            print(f"replay: {e}", file=sys.stderr)
-            return 2
+    except BagError as e:
+        print(f"replay: {e}", file=sys.stderr)
+        return 2
+    if args.regression:
         for k, v in r["max_abs_difference"].items():
             print(f"  {k:<14} max |recomputed - recorded| = {v:.3e}")
         print(f"regression over {r['steps']} steps: {'PASSED (bitwise equal)' if r['passed'] else 'FAILED'}")

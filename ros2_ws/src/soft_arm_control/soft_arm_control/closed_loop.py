@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from soft_arm_sim.config import rod_from_dict
+from soft_arm_sim.safety import SAFETY, Envelope
 from soft_arm_sim.scenario import Scenario
 from soft_arm_sim.statics import solve_static
 from soft_arm_sim.stepper import BlowUpError, Simulator
@@ -70,6 +71,8 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     ctl_section = scenario.sections.get("controller")
     model = rod_from_dict(controller_rod(scenario.sections.get("rod"), ctl_section))  # the controller's rod
     ctl = Controller(model, dt, controller_settings(ctl_section), geometry)
+    envelope = Envelope.of(SAFETY.merge(scenario.sections.get("safety")), params)   # as the sim node applies it
+    applied = None
     n_steps = round((cfg.duration if duration is None else duration) / dt)
     n = params.n_nodes
     T = n_steps + 1
@@ -99,7 +102,9 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
         if k == n_steps:
             break
         try:
-            sim.step(act.m_c, act.n_c)
+            m_c, n_c, _ = envelope.clip(act.m_c, act.n_c, applied)
+            sim.step(m_c, n_c)
+            applied = m_c
         except BlowUpError as e:
             log.error, k_last = str(e), k
             break

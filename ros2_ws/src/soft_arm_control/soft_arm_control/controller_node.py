@@ -9,7 +9,7 @@ from soft_arm_sim.grid import Grid
 from soft_arm_sim.rod import RodKinematics
 
 from .matching import StampMatcher
-from .targets import TargetSample
+from .targets import TargetSample, check_envelope
 
 
 class ControllerNode(SoftArmNode):
@@ -34,7 +34,9 @@ class ControllerNode(SoftArmNode):
         return int(msg.step), RodKinematics(p, v, theta, omega, stamp_to_ns(msg.header.stamp) * 1e-9)
 
     def target_of(self, msg) -> TargetSample:
-        return TargetSample(*target_fields(msg, self.rod.n_nodes))
+        sample = TargetSample(*target_fields(msg, self.rod.n_nodes))
+        check_envelope(sample, self.rod.length)
+        return sample
 
     def command_of(self, msg):
         return command_fields(msg, self.rod.n_nodes)

@@ -1,7 +1,9 @@
 """Target node: publishes p*, p*_t, p*_tt for every control step, so that the target is recorded,
 and the desired shape as a marker. It follows sim time on /clock and runs one step ahead (the
 target is a function of time only), which keeps it off the critical path of the loop: when the
-clock reaches step k, the targets of k (if not sent yet) and k+1 go out.
+clock reaches step k, the targets of k (if not sent yet) and k+1 go out. A clock that jumps ahead
+once the run is under way is refused with an event (the simulator's clock moves one period at a
+time), so a stranger's /clock cannot fill the bag with future targets.
 
   sub /clock   rosgraph_msgs/Clock              sim time, one tick per control period
   pub target   soft_arm_msgs/Target
@@ -59,14 +61,20 @@ class TargetNode(ControllerNode):
             return
         k = t_ns // self.dt_ns
         if k > self.next_step + 1:
-            # The run jumped ahead (e.g. this node restarted mid-run): serve the present, not the past.
+            if self.next_step > 0:
+                # The graph's clock moves one control period at a time: a jump ahead once the run is
+                # under way is not the simulator's (e.g. a stranger's /clock) and gets no targets.
+                self.reject(f"Clock.clock = {t_ns} ns jumps {k - self.next_step + 1} steps ahead of the run "
+                            f"(step {self.next_step - 1} served last); no targets sent for it", t_ns)
+                return
+            # This node started mid-run (e.g. restarted): serve the present, not the past.
             self.next_step = k
         if k < self.next_step - 1:
             # A step offered again (the simulator re-offers it when a controller was missing, e.g.
-            # restarted) or the clock went back: send its targets again and go on from there.
+            # restarted) or a clock that went back: send its targets again; the run goes on from
+            # the newest step served.
             self.publish_step(k)
             self.publish_step(k + 1)
-            self.next_step = k + 2
             return
         while self.next_step <= k + 1:  # this step (if not sent yet) and the next one
             self.publish_step(self.next_step)

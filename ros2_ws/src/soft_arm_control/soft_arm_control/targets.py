@@ -14,11 +14,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from soft_arm_common.errors import ParameterError
+from soft_arm_common.errors import InputError, ParameterError
 from soft_arm_common.schema import Param, Section
 from soft_arm_sim.grid import Grid
 from soft_arm_sim.params import RodParams
-from soft_arm_sim.statics import solve_static
+from soft_arm_sim.statics import StaticSolveError, solve_static
+
+# The plausible envelope of a target (what a target node may publish and a controller accepts):
+# every node within REACH rod lengths of the base (no arm of ours doubles its length), speeds within
+# SPEED lengths per second and accelerations within ACCELERATION lengths per second squared, and an
+# arc that turns by at most MAX_TURN over the rod (beyond one full turn a planar arm meets itself).
+REACH, SPEED, ACCELERATION, MAX_TURN = 2.0, 50.0, 1.0e4, 2.0 * math.pi
 
 TARGET = Section("target", (
     Param("type", "static_shape", doc="static_shape, arc_sweep, pressure_shape (the arm's equilibrium under a "
@@ -29,7 +35,7 @@ TARGET = Section("target", (
     Param("u0", 2.0, "1/m", "arc_sweep: mean curvature", dynamic=True),
     Param("u1", 1.0, "1/m", "arc_sweep: curvature amplitude", dynamic=True),
     Param("frequency", 0.2, "Hz", "arc_sweep: u(t) = u0 + u1 sin(2 pi frequency t); pressure_sweep: the sweep's",
-          dynamic=True),
+          dynamic=True, low=0.0),
     Param("fraction", 0.5, "-", "pressure_*: chamber pressure as a fraction of allocation.p_max", dynamic=True,
           low=0.0, high=1.0),
     Param("chamber", 0, "-", "pressure_*: the pressurised chamber of every segment (shape A)", dynamic=True,
@@ -119,6 +125,26 @@ class BlendTarget:
                             0.5 * self.w**2 * c * self.d)
 
 
+def check_envelope(sample: TargetSample, length: float, where: str = "Target") -> None:
+    """InputError naming the field and the value unless sample (p*, p*_t, p*_tt (N, 2)) lies in the
+    plausible envelope (REACH, SPEED, ACCELERATION) of a rod of this length [m]."""
+    for name, arr, bound, unit in (("p", sample.p, REACH * length, "m"), ("p_t", sample.p_t, SPEED * length, "m/s"),
+                                   ("p_tt", sample.p_tt, ACCELERATION * length, "m/s^2")):
+        size = np.hypot(arr[:, 0], arr[:, 1])
+        bad = np.flatnonzero(~(size <= bound))   # nan included
+        if bad.size:
+            j = int(bad[0])
+            raise InputError(f"{where}.{name}[{j}] = ({arr[j, 0]:.6g}, {arr[j, 1]:.6g}) {unit}: outside the envelope "
+                             f"(|{name}| <= {bound:.6g} {unit} for a rod of l = {length:g} m; targets.py)")
+
+
+def _check_turn(label: str, u: float, length: float) -> None:
+    """ParameterError unless the curvature u [1/m] turns an arc of this length by at most MAX_TURN."""
+    if not (abs(u) * length <= MAX_TURN):
+        raise ParameterError(f"{label} = {u!r}: must be finite with |{label}| <= {MAX_TURN / length:.6g} 1/m "
+                             f"(one full turn over l = {length:g} m)")
+
+
 def build_target(section: dict | None, params: RodParams, geometry=None):
     """A scenario's `target:` section (the fields of its type only) as a target p*(t); the
     pressure_* types need the chamber geometry (allocation.geometry_from_section)."""
@@ -130,14 +156,33 @@ def build_target(section: dict | None, params: RodParams, geometry=None):
         raise ParameterError(f"target: unknown field(s) {sorted(unknown)} for type {kind}; "
                              f"known: {sorted(TARGET_FIELDS[kind])}")
     v = TARGET.check(TARGET.merge(d))
+    target = _build(kind, v, params, geometry)
+    period = 1.0 / v["frequency"] if "frequency" in TARGET_FIELDS[kind] and v["frequency"] > 0 else 0.0
+    check = (0.0,) if period == 0.0 else period * np.arange(8) / 8   # a sweep: over one period
+    for t in check:
+        try:
+            check_envelope(target(t), params.length, f"target at t = {t:g} s: p*")
+        except InputError as e:
+            raise ParameterError(f"{e} ({', '.join(f'target.{k} = {v[k]!r}' for k in TARGET_FIELDS[kind][1:])})"
+                                 ) from None
+    return target
+
+
+def _build(kind: str, v: dict, params: RodParams, geometry):
     if kind == "static_shape":
-        shape = solve_static(params, m_c=np.full(params.n_nodes - 1, params.k2 * v["curvature"]))
+        _check_turn("target.curvature", v["curvature"], params.length)
+        try:
+            shape = solve_static(params, m_c=np.full(params.n_nodes - 1, params.k2 * v["curvature"]))
+        except StaticSolveError as e:
+            raise ParameterError(f"target.curvature = {v['curvature']!r}: no equilibrium of the rod under "
+                                 f"m_c = K_2 * curvature ({e})") from None
         return StaticShapeTarget(shape.p)
     if kind == "pressure_shape":
         return StaticShapeTarget(pressure_shape(params, geometry, v["fraction"], v["chamber"]))
     if kind == "pressure_sweep":
         return BlendTarget(pressure_shape(params, geometry, v["fraction"], v["chamber"]),
                            pressure_shape(params, geometry, v["fraction"], v["chamber_b"]), v["frequency"])
+    _check_turn("|target.u0| + |target.u1|", abs(v["u0"]) + abs(v["u1"]), params.length)
     return ArcSweepTarget(Grid(params.length, params.n_nodes).s_nodes, v["u0"], v["u1"], v["frequency"])
 
 

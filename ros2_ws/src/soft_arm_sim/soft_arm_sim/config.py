@@ -13,7 +13,8 @@ from .stability import substeps_for
 ROD = Section("rod", (
     Param("model", "paper", doc="'paper': the normalised K_3, K_4, K_5; 'physical': from material data",
           choices=("paper", "physical")),
-    Param("n_nodes", 11, doc="N: nodes of the grid (N - 1 elements)", note="an integer >= 3 (RodParams)"),
+    Param("n_nodes", 11, doc="N: nodes of the grid (N - 1 elements)",
+          note="an integer, 3 <= N <= 2001 (RodParams, params.MAX_NODES)"),
     Param("length", 0.5, "m", "l: undeformed length", note="> 0 (RodParams)"),
     Param("gravity", (0.0, 0.0), "m/s^2", "(g_y, g_z); +z along the straight arm"),
     Param("k3", (1.0, 1.5), "m^2/s^2", "paper model: K_3 = K_1 / (rho sigma), (shear, axial)", note="> 0 each"),
@@ -76,12 +77,15 @@ def rod_from_dict(d: dict) -> RodParams:
     v = ROD.check(ROD.merge(d))
     damping = Damping(viscous_linear=v["viscous_linear"], viscous_angular=v["viscous_angular"],
                       kelvin_voigt=v["kelvin_voigt"])
-    if v["model"] == "paper":
-        return RodParams.paper(n_nodes=v["n_nodes"], length=v["length"], k3=v["k3"], k4=v["k4"], k5=v["k5"],
-                               k5_reading=v["k5_reading"], gravity=v["gravity"], damping=damping)
-    return RodParams.physical(n_nodes=v["n_nodes"], length=v["length"], density=v["density"],
-                              youngs_modulus=v["youngs_modulus"], radius=v["radius"],
-                              poisson_ratio=v["poisson_ratio"], gravity=v["gravity"], damping=damping)
+    try:
+        if v["model"] == "paper":
+            return RodParams.paper(n_nodes=v["n_nodes"], length=v["length"], k3=v["k3"], k4=v["k4"], k5=v["k5"],
+                                   k5_reading=v["k5_reading"], gravity=v["gravity"], damping=damping)
+        return RodParams.physical(n_nodes=v["n_nodes"], length=v["length"], density=v["density"],
+                                  youngs_modulus=v["youngs_modulus"], radius=v["radius"],
+                                  poisson_ratio=v["poisson_ratio"], gravity=v["gravity"], damping=damping)
+    except ParameterError as e:   # RodParams names its own field: say which section it is in
+        raise ParameterError(f"rod.{e}") from None
 
 
 def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from soft_arm_common.schema import Param, Section
 
 from .config import ROD, SIM, SimConfig
+from .safety import SAFETY, Envelope
 from .stepper import BlowUpError, Simulator
 
 # Both sources of markers (the sim: the rod; the target node: the desired shape) take this one.
@@ -47,7 +48,7 @@ LOCKSTEP = Section("", (
     Param("initial", "straight", doc="straight (paper eq. (IC)) or static (equilibrium under gravity)",
           choices=("straight", "static")),
 ), "The simulator node's own: run policy (lockstep.py), markers, start condition, initial state")
-SIM_NODE_SECTIONS = (ROD, SIM, LOCKSTEP)
+SIM_NODE_SECTIONS = (ROD, SIM, LOCKSTEP, SAFETY)
 
 SLOW_STEP = 0.05  # [s] a lockstep round trip longer than this is counted as slow
 
@@ -66,8 +67,11 @@ class Timing:
 
 
 class LockstepDriver:
-    def __init__(self, sim: Simulator, config: SimConfig, out, timing: Timing | None = None, now=time.monotonic):
+    def __init__(self, sim: Simulator, config: SimConfig, out, timing: Timing | None = None, now=time.monotonic,
+                 envelope: Envelope | None = None):
         self.sim, self.config, self.out = sim, config, out
+        self.envelope = envelope or Envelope.of(SAFETY.defaults(), config.rod)
+        self.clipped_steps = 0
         self.timing = timing or Timing()
         self.now = now
         self.dt_ns = round(config.control_period * 1e9)
@@ -182,6 +186,10 @@ class LockstepDriver:
                                  f"stale={self.stale_commands}")
 
     def _advance(self, m_c, n_c) -> None:
+        m_c, n_c, clipped = self.envelope.clip(m_c, n_c, self._held[0])
+        if clipped:
+            self.clipped_steps += 1
+            self.out.record("warn", "safety_clip", f"step {self.step}: {clipped}")
         try:
             self.sim.step(m_c, n_c)
         except BlowUpError as e:

@@ -17,6 +17,12 @@ from dataclasses import dataclass, field, fields
 
 from soft_arm_common.errors import ParameterError
 
+# The largest grid the simulator takes. Its explicit step shrinks as 1/N (the stability limit,
+# stability.py), so one control period costs O(N^2): at N = 2001 a silicone arm (L = 0.25 m,
+# E = 1 MPa, r = 1 cm) needs 1529 sub-steps per 5 ms and runs 19x slower than real time; N = 5000
+# would be about 120x.
+MAX_NODES = 2001
+
 
 def _require(cond: bool, name: str, value, rule: str) -> None:
     if not cond:
@@ -72,6 +78,9 @@ class RodParams:
         _require(isinstance(self.n_nodes, int) and not isinstance(self.n_nodes, bool), "n_nodes", self.n_nodes,
                  "must be an integer")
         _require(self.n_nodes >= 3, "n_nodes", self.n_nodes, "must be >= 3 (two elements at least)")
+        _require(self.n_nodes <= MAX_NODES, "n_nodes", self.n_nodes,
+                 f"must be <= {MAX_NODES} (params.MAX_NODES: a control period costs O(N^2) sub-step work; "
+                 f"N = 2001 already runs 19x slower than real time)")
         for name in ("length", "rho_sigma", "rho_j", "k2"):
             v = getattr(self, name)
             _finite(name, v)

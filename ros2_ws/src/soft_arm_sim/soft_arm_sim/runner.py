@@ -86,7 +86,11 @@ def parse_overrides(items):
         key, sep, value = item.partition("=")
         if not sep or "." not in key:
             raise ScenarioError(f"--set {item!r}: expected section.key=value")
-        out[key] = yaml.safe_load(value)
+        try:
+            out[key] = yaml.safe_load(value)
+        except yaml.YAMLError as e:
+            why = getattr(e, "problem", None) or str(e).splitlines()[0]
+            raise ScenarioError(f"--set {key}={value}: not a YAML value ({why})") from None
     return out
 
 

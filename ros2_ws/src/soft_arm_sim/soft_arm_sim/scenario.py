@@ -8,6 +8,7 @@ Top-level sections (unknown ones are an error):
   actuation               open-loop input when there is no controller:
                           {type: none} | {type: constant, m_c: 0.01} | {type: function, m_c: "0.01*sin(t)*(1-s)"}
                           (expressions in s [m] and t [s], numpy functions sin, cos, exp, pi, ...)
+  safety                  the simulator's envelope on what it applies (safety.py)
   target, controller, allocation, graph   read by soft_arm_control / soft_arm_bringup
   output                  {dir: runs/<name>, trajectory: trajectory.npz}
 """
@@ -24,7 +25,7 @@ from soft_arm_common.errors import ParameterError
 from .config import SimConfig, sim_config_from_dicts
 
 SECTIONS = {"name", "description", "rod", "sim", "initial", "actuation", "target", "controller", "allocation",
-            "graph", "output"}
+            "graph", "output", "safety"}
 _EXPR_NAMES = {k: getattr(np, k) for k in ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "pi",
                                            "minimum", "maximum", "where", "ones_like", "zeros_like", "clip")}
 
@@ -81,8 +82,11 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
             data = yaml.safe_load(Path(path_or_dict).read_text()) or {}
         except OSError as e:
             raise ScenarioError(f"scenario {origin}: cannot read ({e.strerror})") from None
+        except UnicodeDecodeError as e:
+            raise ScenarioError(f"scenario {origin}: not a text file (byte {e.start} is not UTF-8)") from None
         except yaml.YAMLError as e:
-            raise ScenarioError(f"scenario {origin}: invalid YAML ({e})") from None
+            why = " ".join(str(e).split())
+            raise ScenarioError(f"scenario {origin}: invalid YAML ({why})") from None
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario {origin}: top level must be a mapping")
     for k, v in (overrides or {}).items():
@@ -96,19 +100,22 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     unknown = set(data) - SECTIONS
     if unknown:
         raise ScenarioError(f"scenario {origin}: unknown section(s) {sorted(unknown)}; known: {sorted(SECTIONS)}")
-    for sec in ("rod", "sim", "initial", "actuation", "output"):
-        if not isinstance(data.get(sec, {}), dict):
-            raise ScenarioError(f"scenario {origin}: section '{sec}' must be a mapping")
+    for sec in sorted(SECTIONS - {"name", "description"}):
+        if data.get(sec) is not None and not isinstance(data[sec], dict):
+            raise ScenarioError(f"scenario {origin}: section '{sec}' must be a mapping, got {data[sec]!r}")
+    for sec in ("name", "description"):
+        if sec in data and not isinstance(data[sec], (str, int, float)):
+            raise ScenarioError(f"scenario {origin}: '{sec}' must be a string, got {data[sec]!r}")
     name = str(data.get("name", Path(origin).stem))
-    sim = sim_config_from_dicts(data.get("rod", {}), data.get("sim", {}))
-    initial = data.get("initial", {}).get("type", "straight")
+    sim = sim_config_from_dicts(data.get("rod") or {}, data.get("sim") or {})
+    initial = (data.get("initial") or {}).get("type", "straight")
     if initial not in ("straight", "static"):
         raise ScenarioError(f"initial.type = {initial!r}: must be 'straight' or 'static'")
-    out = data.get("output", {})
+    out = data.get("output") or {}
     unknown_out = set(out) - {"dir", "trajectory"}
     if unknown_out:
         raise ScenarioError(f"output: unknown field(s) {sorted(unknown_out)}; known: ['dir', 'trajectory']")
-    sc = Scenario(name=name, sim=sim, initial=initial, actuation=data.get("actuation", {"type": "none"}),
+    sc = Scenario(name=name, sim=sim, initial=initial, actuation=data.get("actuation") or {"type": "none"},
                   sections=data, output_dir=Path(out.get("dir", f"runs/{name}")),
                   trajectory_file=out.get("trajectory", "trajectory.npz"))
     sc.moment_fn()  # validate the actuation now, not at step 1

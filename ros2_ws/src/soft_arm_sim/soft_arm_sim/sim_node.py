@@ -27,6 +27,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .config import ROD, SIM, sim_config_from_dicts
 from .lockstep import LOCKSTEP, SIM_NODE_SECTIONS, LockstepDriver, Timing
+from .safety import SAFETY, Envelope
 from .stepper import Simulator
 
 LEVELS = {"info": SimEvent.INFO, "warn": SimEvent.WARN, "error": SimEvent.ERROR}
@@ -35,14 +36,14 @@ LEVELS = {"info": SimEvent.INFO, "warn": SimEvent.WARN, "error": SimEvent.ERROR}
 class SimNode(SoftArmNode):
     def __init__(self, **kwargs):
         super().__init__(names.SIM, SIM_NODE_SECTIONS, **kwargs)
-        config, timing, node = self.configure({})
+        config, timing, node, envelope = self.configure({})
         sim = Simulator(config.rod, config.control_period, config.substeps, config.cfl,
                         actuator_tau=config.actuator_tau)
         if node["initial"] == "static":
             from .statics import solve_static
             sim.state = solve_static(config.rod)
-        self.driver = LockstepDriver(sim, config, self, timing)
-        self.apply((config, timing, node))
+        self.driver = LockstepDriver(sim, config, self, timing, envelope=envelope)
+        self.apply((config, timing, node, envelope))
         self.done = Future()  # completes when the run is over
         self._state_msg = RodState()
         self.pub_state = self.publisher(RodState, names.STATE)
@@ -59,10 +60,10 @@ class SimNode(SoftArmNode):
     def configure(self, overrides):
         config = sim_config_from_dicts(self.values(ROD, overrides), self.values(SIM, overrides))
         node = LOCKSTEP.check(self.values(LOCKSTEP, overrides))
-        return config, Timing.of(node), node
+        return config, Timing.of(node), node, Envelope.of(self.values(SAFETY, overrides), config.rod)
 
     def apply(self, configured):
-        self.driver.config, self.driver.timing, self.node_params = configured
+        self.driver.config, self.driver.timing, self.node_params, self.driver.envelope = configured
 
     def _try_start(self):
         ready = all(self.count_subscribers(topic) >= int(subs) and self.count_publishers(topic) >= int(pubs)
@@ -78,6 +79,8 @@ class SimNode(SoftArmNode):
             return
         try:
             m_c, n_c = actuation_fields(msg, self.driver.sim.params.n_nodes)
+            if len(msg.pressures):
+                self.driver.envelope.check_pressures(msg.pressures)
             refused = self.driver.on_actuation(int(msg.step), stamp_to_ns(msg.header.stamp), m_c, n_c)
         except InputError as e:
             refused = str(e)

@@ -2,8 +2,8 @@
 
 Velocity Verlet is stable for dt < 2 / omega_max on an undamped linear system; with a damping
 rate c on that mode the limit becomes (2 / omega_max) (sqrt(1 + zeta^2) - zeta), zeta = c / (2 omega_max).
-omega_max is the largest eigenvalue of the rod linearised about its straight, unloaded state
-(mass-scaled stiffness of all free DOFs), computed once per parameter set and cached.
+omega_max^2 is the largest eigenvalue of the rod linearised about its straight, unloaded state
+(mass-scaled stiffness of all free DOFs), computed once per parameter set and cached, in O(N).
 """
 from __future__ import annotations
 
@@ -16,42 +16,107 @@ from soft_arm_common.errors import ParameterError
 from .params import Damping, RodParams
 from .rod import Rod, RodKinematics
 
+# Free DOFs are grouped in blocks: block b holds node b's (y, z) (b = 1..N-1) and element b-1's
+# theta. Every acceleration of block b depends on blocks b-1..b+1 only (element forces on the two
+# elements at a node, bending on the two hinges of an element), so DOFs of one kind in blocks STRIDE
+# apart can be perturbed in one evaluation: 3 * STRIDE evaluations give the whole Jacobian, each
+# column exactly as a one-at-a-time difference would (STRIDE 5 leaves a margin of two blocks).
+STRIDE = 5
+DENSE_BELOW = 400   # free DOFs up to which the eigenvalue comes from a dense solve (as it always did)
 
-@lru_cache(maxsize=64)
-def max_frequency(params: RodParams) -> float:
-    """omega_max [rad/s] of the straight rod (no gravity, no damping)."""
+
+def jacobian(params: RodParams):
+    """-d(accelerations)/d(free DOFs) of the straight rod (no gravity, no damping) as a sparse
+    matrix (3(N-1) square; order: p[1:] flattened, then theta), and the DOFs' masses."""
     from dataclasses import replace
+
+    from scipy.sparse import coo_matrix
 
     rod = Rod(replace(params, gravity=(0.0, 0.0), damping=Damping()))
     base = RodKinematics.straight(rod.grid)
     n = params.n_nodes
-    n_free = 3 * (n - 1)
+    nn = 2 * (n - 1)
     h = 1e-7 * params.length
-    jac = np.empty((n_free, n_free))
 
     def flat_acc(st):
         ap, at = rod.accelerations(st)
         return np.concatenate([ap[1:].ravel(), at])
 
+    def block_of_row(r):
+        return np.where(r < nn, 1 + r // 2, 1 + (r - nn))
+
+    rows_all = np.arange(3 * (n - 1))
+    row_block = block_of_row(rows_all)
     a0 = flat_acc(base)
-    for k in range(n_free):
-        st = base.copy()
-        if k < 2 * (n - 1):
-            st.p[1 + k // 2, k % 2] += h
-        else:
-            st.theta[k - 2 * (n - 1)] += h / params.length
-        step = h if k < 2 * (n - 1) else h / params.length
-        jac[:, k] = (flat_acc(st) - a0) / step
-    stiffness = -jac
+    rows, cols, vals = [], [], []
+    for kind in range(3):            # y, z of the node, theta of the element
+        for phase in range(STRIDE):
+            blocks = np.arange(1 + phase, n, STRIDE)
+            if blocks.size == 0:
+                continue
+            st = base.copy()
+            if kind < 2:
+                st.p[blocks, kind] += h
+                step = h
+                col_of_block = 2 * (blocks - 1) + kind
+            else:
+                st.theta[blocks - 1] += h / params.length
+                step = h / params.length
+                col_of_block = nn + blocks - 1
+            d = (flat_acc(st) - a0) / step
+            # the perturbed block within reach of each row (at most one, by the stride)
+            near = np.rint((row_block - 1 - phase) / STRIDE).astype(int)
+            ok = (near >= 0) & (near < blocks.size)
+            ok[ok] &= np.abs(blocks[near[ok]] - row_block[ok]) <= 1
+            r = rows_all[ok]
+            rows.append(r)
+            cols.append(col_of_block[near[ok]])
+            vals.append(-d[ok])
+    size = 3 * (n - 1)
+    k = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(size, size)).tocsr()
+    mass = np.concatenate([np.repeat(rod.node_mass[1:], 2), rod.element_inertia])
+    return k, mass
+
+
+def _by_block(n: int) -> np.ndarray:
+    """The permutation that orders the free DOFs block by block (y_b, z_b, theta_(b-1)), b = 1..N-1,
+    which makes the Jacobian banded with half-bandwidth 5."""
+    nn = 2 * (n - 1)
+    b = np.arange(n - 1)
+    return np.stack([2 * b, 2 * b + 1, nn + b], axis=1).ravel()
+
+
+@lru_cache(maxsize=64)
+def max_frequency(params: RodParams) -> float:
+    """omega_max [rad/s] of the straight rod (no gravity, no damping): the square root of the
+    largest eigenvalue of M^-1 K. Cost O(N): a Jacobian from 3 * STRIDE evaluations of the
+    accelerations, then a dense eigenvalue solve up to DENSE_BELOW free DOFs and LAPACK's banded
+    solver for the top eigenvalue alone above (bench `stability` compares it with the dense one)."""
+    k, mass = jacobian(params)
     if params.k1_torque is None:
         # M^-1 K with K symmetric: symmetrise with the square root of the (diagonal) mass.
-        mass = np.concatenate([np.repeat(rod.node_mass[1:], 2), rod.element_inertia])
         r = np.sqrt(mass)
-        sym = (r[:, None] * stiffness) / r[None, :]
-        lam = np.linalg.eigvalsh(0.5 * (sym + sym.T))
+        sym = k.multiply(1.0 / r[None, :]).multiply(r[:, None]).tocsr()
+        sym = 0.5 * (sym + sym.T)
+        if sym.shape[0] <= DENSE_BELOW:
+            lam = float(np.linalg.eigvalsh(sym.toarray()).max())
+        else:
+            from scipy.linalg import eigvals_banded
+
+            perm = _by_block(params.n_nodes)
+            band = sym[perm][:, perm].tocoo()
+            width = int(np.abs(band.row - band.col).max())
+            size = band.shape[0]
+            lower = np.zeros((width + 1, size))
+            keep = band.row >= band.col
+            lower[(band.row - band.col)[keep], band.col[keep]] = band.data[keep]
+            lam = float(eigvals_banded(lower, lower=True, select="i", select_range=(size - 1, size - 1))[0])
     else:
-        lam = np.linalg.eigvals(stiffness).real
-    return float(math.sqrt(max(lam.max(), 0.0)))
+        if k.shape[0] > DENSE_BELOW:
+            raise ParameterError(f"n_nodes = {params.n_nodes}: with rod.k1_torque set the stability limit needs "
+                                 f"a dense eigenvalue solve, which is limited to N <= {DENSE_BELOW // 3 + 1}")
+        lam = float(np.linalg.eigvals(k.toarray()).real.max())
+    return float(math.sqrt(max(lam, 0.0)))
 
 
 def max_stable_dt(params: RodParams) -> float:

@@ -11,7 +11,7 @@ import yaml
 from soft_arm_control import metrics as run_metrics
 
 from .. import plots
-from .errors import BagContentError
+from .errors import BagContentError, require_bag
 from .read import BagData, read_bag
 
 
@@ -165,8 +165,7 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
     ts = typestore()
     sides = []
     for path in (a, b):
-        if not (Path(path) / "metadata.yaml").is_file():
-            raise BagContentError(f"{path}: not a rosbag2 bag (no metadata.yaml)")
+        require_bag(path)
         with Reader(path) as reader:
             msgs: dict[str, list] = {}
             for conn, stamp, raw in reader.messages():

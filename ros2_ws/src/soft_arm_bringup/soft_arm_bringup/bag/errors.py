@@ -14,6 +14,32 @@ class BagNotFoundError(BagError, FileNotFoundError):
     """No bag (or no .mcap file) at the path."""
 
 
+def require_bag(path) -> None:
+    """BagNotFoundError unless path is a rosbag2 bag (a folder with metadata.yaml)."""
+    from pathlib import Path
+
+    path = Path(path)
+    if not (path / "metadata.yaml").is_file():
+        hint = "no such path" if not path.exists() else "no metadata.yaml"
+        raise BagNotFoundError(f"{path}: not a rosbag2 bag ({hint}); if its recorder was killed or its disk "
+                               f"filled up, `soft_arm_bag recover {path}` rebuilds one from its .mcap file")
+
+
+class BagWriteError(BagError, OSError):
+    """Writing a bag failed (the disk is full, the folder went away, ...); the message names the
+    path and the OS error."""
+
+
+def write_error(path, e: OSError) -> BagWriteError:
+    """A BagWriteError for an OSError raised while writing the bag at path."""
+    import errno
+
+    what = "no space left" if e.errno == errno.ENOSPC else (e.strerror or str(e))
+    out = BagWriteError(f"{what} on {path}")
+    out.errno = e.errno
+    return out
+
+
 class BagContentError(BagError):
     """The bag holds no data of the kind asked for (e.g. no /soft_arm/state messages)."""
 

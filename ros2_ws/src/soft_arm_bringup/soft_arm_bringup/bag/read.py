@@ -1,7 +1,8 @@
 """Read a soft_arm bag into numpy arrays (rosbags only: no ROS runtime needed).
 
-Messages are converted by soft_arm_common.convert, as the nodes convert them; a message that
-fails its checks (another grid, NaN, ...) is set aside with the reason, never raised.
+Messages are converted by soft_arm_common.convert, as the nodes convert them, on the run's own
+grid (from the graph's parameters in the bag); a message that fails its checks (another grid,
+NaN, a second one for a step, undecodable CDR) is set aside with the reason, never raised.
 """
 from __future__ import annotations
 
@@ -11,10 +12,18 @@ from pathlib import Path
 import numpy as np
 from rosbags.rosbag2 import Reader
 from soft_arm_common import names
-from soft_arm_common.convert import InputError, array, command_fields, stamp_to_ns, state_fields, target_fields
+from soft_arm_common.convert import (
+    InputError,
+    array,
+    check_grid,
+    command_fields,
+    stamp_to_ns,
+    state_fields,
+    target_fields,
+)
 from soft_arm_sim.grid import Grid
 
-from .errors import BagNotFoundError
+from .errors import require_bag
 from .typestore import typestore
 
 STATE, TARGET, COMMAND, ACTUATION, EVENTS = (names.resolved(t) for t in (
@@ -53,76 +62,120 @@ class BagData:
         return Grid(float(self.s[-1]), len(self.s)).node_weights
 
 
+CHECKS = {  # topic -> the conversion a node applies to it, for a grid of n nodes (raises InputError)
+    STATE: lambda m, n, s: (check_grid(m, s), state_fields(m, n))[1],
+    TARGET: lambda m, n, s: (check_grid(m, s), target_fields(m, n))[1],
+    COMMAND: lambda m, n, s: (check_grid(m, s), command_fields(m, n)[0])[1],
+    ACTUATION: lambda m, n, s: (array(m, "m_c", n - 1), array(m, "m_c_design", n - 1)),
+}
+
+
+def graph_grid(path: Path, states: list) -> Grid:
+    """The run's own grid: rod.n_nodes and rod.length of the graph's parameter file in the bag
+    (soft_arm.graph_params), else the grid most of the states carry."""
+    import yaml
+
+    meta = yaml.safe_load((Path(path) / "metadata.yaml").read_text()) or {}
+    text = ((meta.get("rosbag2_bagfile_information") or {}).get("custom_data") or {}).get("soft_arm.graph_params")
+    if text:
+        for key, value in (yaml.safe_load(text) or {}).items():
+            if key.rsplit("/", 1)[-1] == names.SIM:
+                rod = value["ros__parameters"]["rod"]
+                return Grid(float(rod["length"]), int(rod["n_nodes"]))
+    sizes = [(len(m.s), float(m.s[-1])) for m in states if len(m.s) >= 3]
+    if not sizes:
+        return Grid(1.0, 3)
+    n, length = max(set(sizes), key=sizes.count)
+    return Grid(length, n)
+
+
+def graph_messages(path: Path, messages: dict, data: BagData | None = None) -> tuple[Grid, dict]:
+    """(the run's grid, {topic: {step: (msg, converted)}}) of messages {topic: [msg, ...]} in bag
+    order: per step the first message that passes its node's checks on the run's grid. The others
+    (a stranger's of another size, NaN, a second one for the same step) go to data.set_aside."""
+    grid = graph_grid(path, messages.get(STATE, []))
+    n = grid.n_nodes
+    out: dict = {}
+    for topic, convert in CHECKS.items():
+        mine = out.setdefault(topic, {})
+        for m in messages.get(topic, []):
+            k = int(m.step)
+            try:
+                converted = convert(m, n, grid.s_nodes)
+                if k in mine:
+                    raise InputError(f"a second {topic} message for step {k} (the first one is used)")
+            except InputError as e:
+                if data is not None:
+                    data.set_aside.append((topic, stamp_to_ns(m.header.stamp), str(e)))
+                continue
+            mine[k] = (m, converted)
+    return grid, out
+
+
+def read_messages(reader, ts, data: BagData | None = None, keep_raw: bool = False) -> dict:
+    """{topic: [msg, ...]} of the graph's four data topics (events go to data.events)."""
+    msgs: dict = {}
+    for conn, stamp, raw in reader.messages():
+        if keep_raw and data is not None:
+            data.raw.setdefault(conn.topic, []).append((stamp, raw))
+        if conn.topic not in (STATE, TARGET, COMMAND, ACTUATION, EVENTS):
+            continue
+        try:
+            msg = ts.deserialize_cdr(raw, conn.msgtype)
+        except Exception as e:  # noqa: BLE001 (rosbags raises several kinds on bad CDR)
+            if data is not None:
+                data.set_aside.append((conn.topic, stamp, f"undecodable {conn.msgtype}: {e}"))
+            continue
+        if conn.topic == EVENTS:
+            if data is not None:
+                data.events.append((stamp, msg.level, msg.source, msg.code, msg.text))
+        else:
+            msgs.setdefault(conn.topic, []).append(msg)
+    return msgs
+
+
 def read_bag(path: Path, keep_raw: bool = False) -> BagData:
     ts = typestore()
     path = Path(path)
-    if not (path / "metadata.yaml").is_file():
-        raise BagNotFoundError(f"{path}: not a rosbag2 bag (no metadata.yaml); after a hard kill, "
-                               f"`soft_arm_bag recover {path}` rebuilds one")
-    by_topic: dict[str, dict[int, object]] = {}
+    require_bag(path)
     with Reader(path) as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
         counts = {c.topic: c.msgcount for c in reader.connections}
         data = BagData(path, counts, topics)
-        for conn, stamp, raw in reader.messages():
-            msg = ts.deserialize_cdr(raw, conn.msgtype)
-            if keep_raw:
-                data.raw.setdefault(conn.topic, []).append((stamp, raw))
-            if conn.topic == EVENTS:
-                data.events.append((stamp, msg.level, msg.source, msg.code, msg.text))
-            elif conn.topic in (STATE, TARGET, COMMAND, ACTUATION):
-                by_topic.setdefault(conn.topic, {})[int(msg.step)] = msg
-    states = by_topic.get(STATE, {})
-    if not states:
-        return data
+        raw_msgs = read_messages(reader, ts, data, keep_raw)
+    grid, msgs = graph_messages(path, raw_msgs, data)
+    states = msgs[STATE]
     steps = sorted(states)
-    n = len(states[steps[0]].s)
-    fields = {}
-    for k in steps:
-        try:
-            fields[k] = state_fields(states[k], n)
-        except InputError as e:
-            data.set_aside.append((STATE, stamp_to_ns(states[k].header.stamp), str(e)))
-    steps = sorted(fields)
     if not steps:
         return data
-    data.t = np.array([stamp_to_ns(states[k].header.stamp) * 1e-9 for k in steps])
-    data.s = np.asarray(states[steps[0]].s, dtype=float)
-    data.p = np.array([fields[k][0] for k in steps])
-    data.v = np.array([fields[k][1] for k in steps])
-    data.theta = np.array([fields[k][2] for k in steps])
-    tg = _converted(data, by_topic.get(TARGET, {}), TARGET, lambda m: target_fields(m, n))
+    data.t = np.array([stamp_to_ns(states[k][0].header.stamp) * 1e-9 for k in steps])
+    data.s = grid.s_nodes.copy()
+    data.p = np.array([states[k][1][0] for k in steps])
+    data.v = np.array([states[k][1][1] for k in steps])
+    data.theta = np.array([states[k][1][2] for k in steps])
+    tg = msgs[TARGET]
     if all(k in tg for k in steps):
-        data.p_star = np.array([tg[k][0] for k in steps])
-        data.v_star = np.array([tg[k][1] for k in steps])
-    oc_msgs = by_topic.get(COMMAND, {})
-    oc = _converted(data, oc_msgs, COMMAND, lambda m: command_fields(m, n)[0])
+        data.p_star = np.array([tg[k][1][0] for k in steps])
+        data.v_star = np.array([tg[k][1][1] for k in steps])
+    oc = msgs[COMMAND]
     ks = [k for k in steps if k in oc]
     if ks:
-        data.theta_star = np.array([oc[k] for k in ks])
-        data.residual_rel = np.array([oc_msgs[k].residual_rel for k in ks])
-        data.solve_time = np.array([oc_msgs[k].solve_time for k in ks])
-        data.outer_status = np.array([oc_msgs[k].status for k in ks])
-    ac_msgs = by_topic.get(ACTUATION, {})
-    ac = _converted(data, ac_msgs, ACTUATION, lambda m: (array(m, "m_c", n - 1), array(m, "m_c_design", n - 1)))
+        data.theta_star = np.array([oc[k][1] for k in ks])
+        data.residual_rel = np.array([oc[k][0].residual_rel for k in ks])
+        data.solve_time = np.array([oc[k][0].solve_time for k in ks])
+        data.outer_status = np.array([oc[k][0].status for k in ks])
+    ac = msgs[ACTUATION]
     ka = [k for k in steps if k in ac]
     if ka:
-        data.m_c = np.array([ac[k][0] for k in ka])
-        data.m_c_design = np.array([ac[k][1] for k in ka])
-        data.s_m = np.asarray(ac_msgs[ka[0]].s_m, dtype=float)
-        if ac_msgs[ka[0]].n_segments:
-            data.pressures = np.array([np.asarray(ac_msgs[k].pressures, dtype=float) for k in ka])
-            data.saturated = np.array([np.frombuffer(bytes(ac_msgs[k].saturated), dtype=np.uint8) for k in ka])
-            data.alloc_residual_rel = np.array([ac_msgs[k].allocation_residual_rel for k in ka])
+        data.m_c = np.array([ac[k][1][0] for k in ka])
+        data.m_c_design = np.array([ac[k][1][1] for k in ka])
+        first = ac[ka[0]][0]
+        data.s_m = np.asarray(first.s_m, dtype=float)
+        if first.n_segments:
+            same = [k for k in ka if len(ac[k][0].pressures) == len(first.pressures)]
+            data.pressures = np.array([np.asarray(ac[k][0].pressures, dtype=float) for k in same])
+            data.saturated = np.array([np.frombuffer(bytes(ac[k][0].saturated), dtype=np.uint8) for k in same])
+            data.alloc_residual_rel = np.array([ac[k][0].allocation_residual_rel for k in same])
     return data
 
 
-def _converted(data: BagData, msgs: dict, topic: str, convert) -> dict:
-    """{step: convert(msg)} for the messages that pass the checks; the others are set aside."""
-    out = {}
-    for k, m in msgs.items():
-        try:
-            out[k] = convert(m)
-        except InputError as e:
-            data.set_aside.append((topic, stamp_to_ns(m.header.stamp), str(e)))
-    return out

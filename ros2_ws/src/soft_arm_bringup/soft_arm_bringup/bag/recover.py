@@ -17,7 +17,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2.metadata import parse_qos
 
-from .errors import BagNotFoundError
+from .errors import BagNotFoundError, BagWriteError, write_error
 from .writer import BagWriter
 
 
@@ -45,7 +45,19 @@ def recover(bag: Path, out: Path | None = None):
     if not files or not files[0].exists():
         raise BagNotFoundError(f"no .mcap file in {bag}")
     out = Path(out) if out else bag.with_name(bag.name + "_recovered")
-    writer = BagWriter(out)
+    try:
+        return out, _copy(files, BagWriter(out))
+    except OSError as e:
+        import shutil
+
+        if out.exists():
+            shutil.rmtree(out, ignore_errors=True)   # no half-written bag left behind
+        err = write_error(out, e)
+        raise BagWriteError(f"{err}: nothing recovered there (the partial output was removed); write it to "
+                            f"another disk with `soft_arm_bag recover {bag} --out <dir>`") from None
+
+
+def _copy(files, writer: BagWriter) -> dict:
     topics = {}
     for f in files:
         schemas, channels, messages = read_records(f)
@@ -57,4 +69,4 @@ def recover(bag: Path, out: Path | None = None):
                 topics[ch.topic] = cid
         for m in messages:
             writer.write(channels[m.channel_id].topic, m.log_time, m.data)
-    return out, writer.close()
+    return writer.close()
