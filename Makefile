@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 ENV := scripts/with_env.sh
 
-.PHONY: setup run test lint bench bench-env clean
+.PHONY: setup run test docker-test lint bench bench-env clean
 
 setup:            ## venv + pinned wheels + colcon build (idempotent, quick when nothing changed)
 	@bash scripts/setup.sh
@@ -17,6 +17,9 @@ run: setup        ## the main job (see README); on failure it names launch_graph
 test: setup       ## the test suite (what .ci/run runs); "no tests collected" (pytest exit 5) fails
 	@$(ENV) python -m pytest tests ros2_ws/src/*/test $(PYTEST_ARGS); rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+docker-test: setup  ## the image built and the graph run in it, one container per node (scripts/docker_test.sh)
+	@bash scripts/docker_test.sh
 
 lint: setup
 	@$(ENV) ruff check .

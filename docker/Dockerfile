@@ -1,26 +1,36 @@
-# soft_arm on the official ROS 2 Jazzy image (ros2 run / ros2 launch / ros2 bag available).
-# CI does not build this image: no Docker engine runs on the CI machine kind. The build steps
-# mirror the pip path (scripts/setup.sh): the same workspace, built with colcon.
-FROM ros:jazzy-ros-base
+# soft_arm on plain Debian with the pip wheels: the README's own set-up (scripts/setup.sh) in an
+# image. CI builds it and runs the graph in it (make docker-test, scripts/docker_test.sh).
+#   DOCKER_BUILDKIT=0 docker build -f docker/Dockerfile -t soft_arm:pip .
+# BASE: any Debian/Ubuntu image with Python 3.11 or 3.12 (default debian:bookworm-slim; on a
+# machine without a registry, scripts/docker_test.sh makes that tag with debootstrap).
+# Behind a proxy that re-signs HTTPS (corporate networks, these CI machines): put its CA
+# certificates (*.crt) into docker/certs/ before building; they are trusted in the image and never
+# committed (docker/certs/.gitignore).
+ARG BASE=debian:bookworm-slim
+FROM ${BASE}
 
-SHELL ["/bin/bash", "-c"]
+SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+ENV LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      python3-numpy python3-scipy python3-numba python3-matplotlib python3-yaml python3-pip \
-      ros-jazzy-rosbag2-storage-mcap ros-jazzy-visualization-msgs \
+      python3 python3-venv python3-dev cmake make gcc g++ ca-certificates procps \
     && rm -rf /var/lib/apt/lists/*
-# Pure-Python bag tools used by the analysis CLI (no ROS runtime needed for them).
-RUN pip3 install --break-system-packages rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0
+COPY docker/certs/ /usr/local/share/ca-certificates/soft_arm/
+RUN update-ca-certificates >/dev/null
+ENV PIP_CERT=/etc/ssl/certs/ca-certificates.crt REQUESTS_CA_BUNDLE=/etc/ssl/certs/ca-certificates.crt
 
 WORKDIR /soft_arm
+# The set-up's inputs first (the venv layer is rebuilt only when the pins change), then the sources.
+COPY requirements requirements
+COPY scripts scripts
+COPY Makefile ./
 COPY ros2_ws/src ros2_ws/src
-RUN source /opt/ros/jazzy/setup.bash && cd ros2_ws && colcon build --cmake-args -DBUILD_TESTING=OFF
+RUN bash scripts/setup.sh && rm -rf /root/.cache/pip ros2_ws/log
 
-# The graph's parameter file, generated from a scenario exactly as the pip path's launcher does.
+# The graph's parameter file, made from a scenario exactly as the launcher makes it.
 ARG SCENARIO=paper_damped
-RUN source /opt/ros/jazzy/setup.bash && source ros2_ws/install/setup.bash && mkdir -p /soft_arm/params \
-    && python3 -m soft_arm_bringup.graph params ros2_ws/src/soft_arm_bringup/config/${SCENARIO}.yaml --record \
-       > /soft_arm/params/graph_params.yaml
+RUN mkdir -p /soft_arm/params && scripts/with_env.sh python -m soft_arm_bringup.graph params \
+      ros2_ws/src/soft_arm_bringup/config/${SCENARIO}.yaml --record > /soft_arm/params/graph_params.yaml
 
-COPY docker/entrypoint.sh /entrypoint.sh
-ENTRYPOINT ["/entrypoint.sh"]
+# Every command runs in the set-up's environment; nodes as install/<pkg>/lib/<pkg>/<exe>.
+ENTRYPOINT ["/soft_arm/scripts/with_env.sh"]
 CMD ["bash"]

@@ -269,3 +269,47 @@ print("sent", sent, flush=True)
         reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
         decoded = sum(1 for _ in reader.iter_decoded_messages())
     assert decoded == 1400
+
+
+def test_bags_are_written_as_jazzy_writes_them(graph_run, ros_context):
+    """Step 13 item 5: chunk, data and summary CRCs computed and verified by the mcap reader,
+    ros_distro jazzy, the RIHS01 type hash in metadata.yaml and in the channel metadata (the hash
+    rclpy itself reports for the type), and the CDR padding after the last field declared."""
+    import rclpy
+    from mcap.reader import make_reader
+    from mcap.records import Chunk, Footer
+    from mcap.stream_reader import StreamReader
+    from soft_arm_bringup.bag.typestore import typestore
+    from soft_arm_msgs.msg import RodState
+
+    out, res = graph_run
+    bag = out / "bag"
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["ros_distro"] == "jazzy"
+    hashes = {t["topic_metadata"]["name"]: t["topic_metadata"]["type_description_hash"]
+              for t in meta["topics_with_message_count"]}
+    with open(bag / "bag.mcap", "rb") as f:
+        records = list(StreamReader(f, emit_chunks=True, validate_crcs=True).records)
+    chunks = [r for r in records if isinstance(r, Chunk)]
+    footer = next(r for r in records if isinstance(r, Footer))
+    assert chunks and all(c.uncompressed_crc != 0 for c in chunks) and footer.summary_crc != 0
+    ts = typestore()
+    padded = declared = 0
+    with open(bag / "bag.mcap", "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        for ch in reader.get_summary().channels.values():
+            assert ch.metadata["topic_type_hash"] == hashes[ch.topic] and hashes[ch.topic].startswith("RIHS01_")
+        for schema, _channel, message in reader.iter_messages():
+            exact = len(ts.serialize_cdr(ts.deserialize_cdr(message.data, schema.name), schema.name))
+            pad = len(message.data) - exact
+            padded += pad > 0
+            declared += pad == (message.data[3] & 3)
+        n = sum(1 for _ in reader.iter_messages())
+    assert declared == n and padded > 0, (declared, padded, n)   # some do pad, and every one says so
+    node = rclpy.create_node("hash_probe", context=ros_context)
+    try:
+        node.create_publisher(RodState, "/hash_probe/state", 1)
+        rclpy_hash = str(node.get_publishers_info_by_topic("/hash_probe/state")[0].topic_type_hash)
+    finally:
+        node.destroy_node()
+    assert rclpy_hash == hashes["/soft_arm/state"], (rclpy_hash, hashes["/soft_arm/state"])

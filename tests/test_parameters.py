@@ -70,23 +70,27 @@ def test_a_dynamic_change_is_applied_from_the_next_step(ros_context):
         inner.destroy_node()
 
 
-@pytest.mark.parametrize("verb, path", [("docs", "docs/parameters.md"), ("compose", "docker/compose.yaml")])
+@pytest.mark.parametrize("verb, path", [("docs", "docs/parameters.md"), ("compose", "docker/compose.yaml"),
+                                        ("compose ros", "docker/compose.ros.yaml")])
 def test_files_made_from_the_graph_are_current(verb, path):
     from soft_arm_bringup import graph
 
-    made = graph.parameters_doc() if verb == "docs" else graph.compose()
+    made = graph.parameters_doc() if verb == "docs" else graph.compose(*verb.split()[1:])
     assert (ROOT / path).read_text() == made, f"run: python -m soft_arm_bringup.graph {verb} > {path}"
 
 
-def test_compose_parses_and_has_one_service_per_node():
+@pytest.mark.parametrize("path, start", [("docker/compose.yaml", "ros2_ws/install/{p}/lib/{p}/{e}"),
+                                         ("docker/compose.ros.yaml", "ros2 run {p} {e}")])
+def test_compose_parses_and_has_one_service_per_node(path, start):
     import yaml
     from soft_arm_bringup.graph import NODES
 
-    compose = yaml.safe_load((ROOT / "docker/compose.yaml").read_text())
+    compose = yaml.safe_load((ROOT / path).read_text())
     assert sorted(compose["services"]) == sorted(n.name.removeprefix("soft_arm_") for n in NODES)
     for n in NODES:
         cmd = compose["services"][n.name.removeprefix("soft_arm_")]["command"]
-        assert cmd.startswith(f"ros2 run {n.package} {n.executable} --ros-args -r __ns:=/soft_arm")
+        assert cmd.startswith(start.format(p=n.package, e=n.executable) + " --ros-args -r __ns:=/soft_arm")
+        assert "$" not in cmd   # compose would interpolate it (a `$"` once broke the whole file)
 
 
 def test_benchmarks_page_is_made_from_the_results():

@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder_node = soft_arm_bringup.recorder_node:main",
+            "live_view_node = soft_arm_bringup.live_view_node:main",
             "launch_graph = soft_arm_bringup.launch_graph:main",
             "soft_arm_bag = soft_arm_bringup.bag.cli:main",
             "inprocess = soft_arm_bringup.inprocess:main",

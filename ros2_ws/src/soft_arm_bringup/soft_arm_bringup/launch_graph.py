@@ -28,7 +28,7 @@ from soft_arm_sim.scenario import load_scenario
 
 from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
-from .graph import NODES, check_scenario
+from .graph import LIVE_NODE, NODES, check_scenario
 from .launcher import Launcher, forward_signals
 
 # What launch_graph's exit code says (README; `make run` prints the line, since GNU make itself
@@ -139,7 +139,8 @@ def default_out(sc) -> Path:
     return sc.output_dir.parent / f"{sc.output_dir.name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None) -> dict:
+def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None,
+        live: int | None = None) -> dict:
     sc = load_scenario(scenario_path, overrides)
     check_duration(sc.sim.duration)
     check_scenario(sc)   # what a node would refuse, before any node starts
@@ -150,7 +151,12 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         print(f"launch_graph: warning: {warning}", file=sys.stderr, flush=True)
     with empty_domain() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        launcher = Launcher(sc, out, env=env)
+        extra = {}
+        if live is not None:
+            if not 0 <= live <= 65535:
+                raise ParameterError(f"--live {live}: must be a port number in 0..65535")
+            extra = {"nodes": (*Launcher.nodes, LIVE_NODE.name), "extra_params": {LIVE_NODE.name: {"port": live}}}
+        launcher = Launcher(sc, out, env=env, **extra)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
               f"output {out}", flush=True)
         t0 = time.monotonic()
@@ -182,6 +188,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="run directory (default: the scenario's output.dir, "
                     "runs/<scenario>, with -<time> appended)")
     ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    ap.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
+                    help="serve the run live over the Foxglove WebSocket protocol on PORT (default 8765)")
     ap.add_argument("--explain-exit", type=int, metavar="CODE", help="say what an exit code of launch_graph means")
     args = ap.parse_args(argv)
     if args.explain_exit is not None:
@@ -195,7 +203,7 @@ def main(argv=None) -> int:
         overrides = parse_overrides(args.set)
         if args.duration is not None:
             overrides["sim.duration"] = args.duration
-        m = run(path, args.out, overrides)
+        m = run(path, args.out, overrides, live=args.live)
         out = Path(m["out"])
     except ParameterError as e:
         print(f"launch_graph: {e}", file=sys.stderr)

@@ -73,6 +73,11 @@ class Launcher:
         path = self.out_dir / "graph_params.yaml"
         params = parameters(self.scenario, self.extra_state_subscribers, self.recording, bag=self.bag_path,
                             params_file=path)
+        for name in self.nodes:   # optional nodes (graph.LIVE_NODE): their sections' defaults
+            node = BY_NAME[name]
+            if node.fqn not in params:
+                values = {k: v for sec in node.sections for k, v in sec.to_ros({}).items()}
+                params[node.fqn] = {"ros__parameters": values}
         for node, values in self.extra_params.items():
             params[BY_NAME[node].fqn]["ros__parameters"].update(values)
         self.out_dir.mkdir(parents=True, exist_ok=True)

@@ -39,6 +39,9 @@ def wanted(topic: str, topics: list[str], namespace: str) -> bool:
     return topic in topics
 
 
+QUIET, DRAIN = 0.3, 3.0   # [s] on a stop: drain until nothing arrived for QUIET, at most DRAIN
+
+
 class RecorderNode(Node):
     """Not a SoftArmNode: it publishes nothing (a publisher of its own would show in the bag's
     offered QoS). Every parameter is read-only (RECORDER): start a new recording to change one."""
@@ -57,6 +60,7 @@ class RecorderNode(Node):
         self.subs = {}
         self.done = Future()      # completes when the bag cannot be written any more
         self.exit_code = 0
+        self.received = 0
         self.last_stamp = 0
         self.out_of_envelope = 0
         # take_period > 0: the subscriptions live on a second node that no executor serves, and a
@@ -92,6 +96,7 @@ class RecorderNode(Node):
 
     def _callback(self, topic, stamp):
         def on_message(data):
+            self.received += 1
             if not self.done.done():
                 self.bag.write(topic, self.log_time(stamp(data), topic), data)
         return on_message
@@ -157,9 +162,18 @@ class RecorderNode(Node):
         return super().destroy_node()
 
     def on_stopped(self, executor, _why: str) -> None:
-        """Stopped by a signal between callbacks: take what is already queued."""
-        for _ in range(200):
-            executor.spin_once(timeout_sec=0.0)
+        """Stopped by a signal between callbacks: take what is queued and what is still in flight
+        (the launcher stops the recorder last, so the others' last messages may be on their way):
+        spin until nothing arrived for QUIET s, at most DRAIN s."""
+        import time
+
+        end = time.monotonic() + DRAIN
+        quiet_until = time.monotonic() + QUIET
+        while time.monotonic() < min(end, quiet_until):
+            before = self.received
+            executor.spin_once(timeout_sec=0.02)
+            if self.received != before:
+                quiet_until = time.monotonic() + QUIET
 
     def close(self) -> dict:
         """Write everything and close the bag (after the executor is down)."""

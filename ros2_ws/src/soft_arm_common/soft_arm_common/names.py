@@ -21,6 +21,7 @@ TARGET_NODE = "soft_arm_target"
 OUTER_LOOP = "soft_arm_outer_loop"
 INNER_LOOP = "soft_arm_inner_loop"
 RECORDER = "soft_arm_recorder"
+LIVE_VIEW = "soft_arm_live_view"   # optional: launch_graph --live
 
 FRAME_ID = "base"                 # the arm's base frame, header.frame_id of every message
 

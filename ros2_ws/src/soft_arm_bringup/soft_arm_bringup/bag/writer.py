@@ -1,7 +1,12 @@
-"""rosbag2 bag writer (metadata version 9, MCAP storage) on top of rosbags.
+"""rosbag2 bag writer (metadata version 9, MCAP storage), as Jazzy's writer makes it: the MCAP file
+by the `mcap` library's writer (chunk, data-section and summary CRCs), the rosbag2 metadata in
+metadata.yaml and in the file's "rosbag2" metadata record, ros_distro jazzy.
 
-- Complete ros2msg schemas (dependencies appended) come from the typestore.
+- Complete ros2msg schemas (dependencies appended) come from the typestore, with their RIHS01 type
+  hash (type_description_hash in metadata.yaml, topic_type_hash in the channel metadata).
 - offered_qos_profiles are recorded per topic from the publishers' endpoint info.
+- The CDR encapsulation header declares the padding after a message's last field (the options'
+  two low bits, DDS-XTypes 7.6.3.1.2), which the DDS serializer leaves undeclared.
 - Messages are buffered briefly and written sorted by (timestamp, topic, arrival), so that the
   same run gives the same bag even when DDS delivers topics in another order.
 - flush() closes the open MCAP chunk and flushes the file: after a hard kill everything up to
@@ -11,14 +16,19 @@ from __future__ import annotations
 
 import bisect
 import os
+from io import StringIO
 from pathlib import Path
 
+import yaml
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.writer import dump_qos_v9
 
 from .errors import BagExistsError
 from .typestore import typestore
 
+ROS_DISTRO = "jazzy"
 _INF = QosTime(2147483647, 4294967295)
 
 
@@ -60,27 +70,68 @@ def stamp_of(msgtype: str):
     return fn
 
 
+def declare_padding(data: bytes, msgtype: str) -> bytes:
+    """The CDR message with its trailing padding (the bytes after the last field, 0 to 3) declared
+    in the encapsulation options; bytes that do not decode as msgtype are returned as they are."""
+    ts = typestore()
+    try:
+        exact = len(ts.serialize_cdr(ts.deserialize_cdr(bytes(data), msgtype), msgtype))
+    except Exception:  # noqa: BLE001 (a stranger's bytes: recorded as received)
+        return bytes(data)
+    pad = len(data) - exact
+    if not 0 <= pad <= 3 or len(data) < 4 or (data[3] & 3) == pad:
+        return bytes(data)
+    out = bytearray(data)
+    out[3] = (out[3] & ~3) | pad
+    return bytes(out)
+
+
+def _dump_qos(profiles) -> tuple[object, str]:
+    """offered_qos_profiles as rosbag2 v9 writes them: (the list for metadata.yaml, the same list
+    as YAML text for the MCAP channel metadata)."""
+    dumped = dump_qos_v9(list(profiles))
+    if isinstance(dumped, str):
+        return dumped, dumped
+    out = StringIO()
+    yaml.safe_dump(dumped, out, default_flow_style=False)
+    return dumped, out.getvalue().strip()
+
+
 class BagWriter:
     def __init__(self, path: Path):
         self.path = Path(path)
         if self.path.exists():
             raise BagExistsError(f"bag path {self.path} exists: rosbag2 bags are written to a new directory")
-        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self.writer.open()
-        self.connections = {}
+        self.path.mkdir(parents=True)
+        self.file_name = f"{self.path.name}.mcap"
+        self.stream = open(self.path / self.file_name, "xb")  # noqa: SIM115 (closed in close())
+        self.mcap = McapWriter(self.stream, compression=CompressionType.NONE, enable_crcs=True, enable_data_crcs=True)
+        from importlib.metadata import version
+        self.mcap.start(profile="ros2", library=f"soft_arm (mcap {version('mcap')})")
+        self.topics: dict[str, dict] = {}
+        self.schemas: dict[str, int] = {}
         self.counts: dict[str, int] = {}
+        self.custom_data: dict[str, str] = {}
         self.pending: list[tuple[int, str, int, bytes]] = []
         self._arrival = 0
+        self.first = self.last = None
         self.closed = False
 
     def set_custom_data(self, key: str, value: str) -> None:
         """A string in metadata.yaml's custom_data (rosbag2 keeps it with the bag)."""
-        self.writer.set_custom_data(key, value)
+        self.custom_data[key] = value
 
     def add_topic(self, topic: str, msgtype: str, qos_profiles=()) -> None:
         """msgtype as 'pkg/msg/Type'."""
-        self.connections[topic] = self.writer.add_connection(topic, msgtype, typestore=typestore(),
-                                                             offered_qos_profiles=list(qos_profiles))
+        ts = typestore()
+        rihs01 = ts.hash_rihs01(msgtype)
+        if msgtype not in self.schemas:
+            msgdef, _ = ts.generate_msgdef(msgtype, ros_version=2)
+            self.schemas[msgtype] = self.mcap.register_schema(msgtype, "ros2msg", msgdef.encode())
+        qos, qos_text = _dump_qos(qos_profiles)
+        channel = self.mcap.register_channel(topic, "cdr", self.schemas[msgtype],
+                                             {"offered_qos_profiles": qos_text, "topic_type_hash": rihs01})
+        self.topics[topic] = {"id": channel, "type": msgtype, "qos": qos, "hash": rihs01}
         self.counts[topic] = 0
 
     def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
@@ -100,40 +151,49 @@ class BagWriter:
             stamps = sorted({m[0] for m in self.pending})
             n = 0 if len(stamps) <= keep_stamps else bisect.bisect_left(self.pending, (stamps[-keep_stamps],))
         for ts, topic, _, data in self.pending[:n]:
-            self.writer.write(self.connections[topic], ts, data)
+            t = self.topics[topic]
+            self.mcap.add_message(t["id"], log_time=ts, data=declare_padding(data, t["type"]), publish_time=ts)
+            self.first = ts if self.first is None else min(self.first, ts)
+            self.last = ts if self.last is None else max(self.last, ts)
         self.pending = self.pending[n:]
 
     def flush(self) -> None:
         """Write buffered messages (all but those of the 3 newest stamps), close the chunk, flush the file."""
         self._drain(keep_stamps=3)
-        sync_chunk(self.writer)
+        self.mcap.flush()
+        os.fsync(self.stream.fileno())
+
+    def metadata(self) -> dict:
+        """rosbag2_bagfile_information (version 9), as Jazzy writes it."""
+        start = self.first or 0
+        duration = max(0, (self.last or 0) - start)
+        count = sum(self.counts.values())
+        return {
+            "version": 9, "storage_identifier": "mcap", "relative_file_paths": [self.file_name],
+            "duration": {"nanoseconds": duration}, "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": count,
+            "topics_with_message_count": [
+                {"topic_metadata": {"name": topic, "type": t["type"], "serialization_format": "cdr",
+                                    "offered_qos_profiles": t["qos"], "type_description_hash": t["hash"]},
+                 "message_count": self.counts[topic]} for topic, t in self.topics.items()],
+            "compression_format": "", "compression_mode": "",
+            "files": [{"path": self.file_name, "starting_time": {"nanoseconds_since_epoch": start},
+                       "duration": {"nanoseconds": duration}, "message_count": count}],
+            "custom_data": self.custom_data or None, "ros_distro": ROS_DISTRO,
+        }
 
     def close(self) -> dict:
         """Write everything, the MCAP summary and metadata.yaml. Returns message counts per topic."""
         if not self.closed:
             self._drain(keep_stamps=0)
-            self.writer.close()
+            info = self.metadata()
+            self.mcap.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(info, sort_keys=False).strip()})
+            self.mcap.finish()
+            self.stream.close()
+            tmp = self.path / "metadata.yaml.tmp"
+            tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+            tmp.replace(self.path / "metadata.yaml")
             self.closed = True
         return dict(self.counts)
 
 
-def sync_chunk(writer: Writer) -> bool:
-    """Close the open MCAP chunk of a rosbags Writer and fsync the file, so that everything written
-    so far survives a hard kill (recover.py reads it back). Returns whether a chunk was closed.
-
-    rosbags has no public call for this: it is the one place that touches its MCAP storage's
-    internals (`storage.chunk`, `close_chunk()`, `bio`), checked against the pinned rosbags by
-    tests/test_bag.py. Raises AttributeError naming what changed if a rosbags update moves them.
-    """
-    storage = writer.storage
-    if storage is None:
-        return False
-    for attr in ("chunk", "close_chunk", "bio"):
-        if not hasattr(storage, attr):
-            raise AttributeError(f"rosbags MCAP storage has no '{attr}': sync_chunk needs updating for this rosbags")
-    closed = storage.chunk is not None and bool(storage.chunk.msgs)
-    if closed:
-        storage.close_chunk()
-    storage.bio.flush()
-    os.fsync(storage.bio.fileno())
-    return closed

@@ -1,0 +1,107 @@
+"""Live view: the run served over the Foxglove WebSocket protocol (foxglove-sdk), so that Foxglove
+connects to ws://<host>:<port> with no ROS on the viewer's side. Started by `launch_graph --live`.
+
+  sub state, target, actuation                 the graph's own topics
+  ws  /live/scene    foxglove.SceneUpdate     entities "rod" (blue) and "target" (black), frame base
+  ws  /live/metrics  JSON                     t [s], step, p_err = ||p~||_L2 [m^1.5], tip_y/tip_z
+                                              [m], m_c [N m], pressures [Pa] (plottable fields)
+Parameters (LIVE): host, port, every (serve every k-th step). Layout: docs/foxglove_layout.json.
+"""
+from __future__ import annotations
+
+import sys
+
+import foxglove
+import numpy as np
+from foxglove.channels import SceneUpdateChannel
+from foxglove.messages import Color, LinePrimitive, LinePrimitiveLineType, Point3, SceneEntity, SceneUpdate, Timestamp
+from rclpy.node import Node
+from soft_arm_common import names
+from soft_arm_common.convert import InputError, actuation_fields, stamp_to_ns, state_fields, target_fields
+from soft_arm_common.node import declare_section, message_class, read_section
+from soft_arm_common.qos import RELIABLE
+from soft_arm_common.spin import run_node
+from soft_arm_control.metrics import l2
+from soft_arm_sim.grid import Grid
+
+from .graph import LIVE
+
+ROD_RGBA, TARGET_RGBA = (0.1, 0.3, 0.9, 1.0), (0.0, 0.0, 0.0, 0.8)   # as soft_arm_common.markers
+
+
+def line(entity_id: str, p: np.ndarray, rgba, width: float, stamp_ns: int) -> SceneEntity:
+    """A SceneEntity with one line strip through p (N, 2) [m] in the (y, z) plane of frame base."""
+    sec, nsec = divmod(stamp_ns, 10**9)
+    return SceneEntity(timestamp=Timestamp(sec=sec, nsec=nsec), frame_id="base", id=entity_id,
+                       lines=[LinePrimitive(type=LinePrimitiveLineType.LineStrip, thickness=width,
+                                            scale_invariant=False, color=Color(r=rgba[0], g=rgba[1], b=rgba[2],
+                                                                              a=rgba[3]),
+                                            points=[Point3(x=0.0, y=float(a), z=float(b)) for a, b in p])])
+
+
+class LiveViewNode(Node):
+    def __init__(self, **kwargs):
+        kwargs.setdefault("namespace", names.NAMESPACE)
+        super().__init__(names.LIVE_VIEW, **kwargs)
+        declare_section(self, LIVE)
+        p = LIVE.check(read_section(self, LIVE))
+        self.every = int(p["every"])
+        self.server = foxglove.start_server(name="soft_arm", host=p["host"], port=int(p["port"]))
+        self.scene = SceneUpdateChannel("/live/scene")
+        self.metrics = foxglove.Channel("/live/metrics", schema={"type": "object"}, message_encoding="json")
+        self.targets: dict[int, np.ndarray] = {}
+        self.p_err: dict[int, float] = {}
+        for topic, on in ((names.STATE, self._on_state), (names.TARGET, self._on_target),
+                          (names.ACTUATION, self._on_actuation)):
+            typ = {names.STATE: "RodState", names.TARGET: "Target", names.ACTUATION: "Actuation"}[topic]
+            self.create_subscription(message_class(f"soft_arm_msgs/msg/{typ}"), topic, on, RELIABLE)
+        self.get_logger().info(f"serving the run on ws://{p['host']}:{self.server.port} (Foxglove WebSocket)")
+
+    def _on_target(self, msg):
+        try:
+            self.targets[int(msg.step)] = target_fields(msg, len(msg.s))[0]
+        except InputError:
+            return
+        for k in [k for k in self.targets if k < int(msg.step) - 50]:
+            del self.targets[k]
+
+    def _on_state(self, msg):
+        k, t_ns = int(msg.step), stamp_to_ns(msg.header.stamp)
+        if k % self.every:
+            return
+        try:
+            p = state_fields(msg, len(msg.s))[0]
+        except InputError:
+            return
+        entities = [line("rod", p, ROD_RGBA, 0.01, t_ns)]
+        target = self.targets.get(k)
+        if target is not None and target.shape == p.shape:
+            entities.append(line("target", target, TARGET_RGBA, 0.005, t_ns))
+            weights = Grid(float(msg.s[-1]), len(msg.s)).node_weights
+            self.p_err[k] = float(l2(weights, (p - target)[None])[0])
+        self.scene.log(SceneUpdate(entities=entities), log_time=t_ns)
+        self._tip = (float(p[-1, 0]), float(p[-1, 1]))
+
+    def _on_actuation(self, msg):
+        k, t_ns = int(msg.step), stamp_to_ns(msg.header.stamp)
+        if k % self.every or k not in self.p_err:
+            return
+        try:
+            m_c, _ = actuation_fields(msg, len(msg.m_c) + 1)
+        except InputError:
+            return
+        tip = getattr(self, "_tip", (float("nan"), float("nan")))
+        self.metrics.log({"t": t_ns * 1e-9, "step": k, "p_err": self.p_err.pop(k), "tip_y": tip[0], "tip_z": tip[1],
+                          "m_c": [float(x) for x in m_c], "pressures": [float(x) for x in msg.pressures]},
+                         log_time=t_ns)
+
+    def close(self) -> None:
+        self.server.stop()
+
+
+def main(argv=None):
+    return run_node(LiveViewNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
