@@ -49,7 +49,8 @@ function connect() {
         out.scene += 1;
         for (const e of msg.entities) {
           (e.id === "rod" ? out.rod_points : out.target_points).push(e.lines[0].points.length);
-          out.last[e.id] = { t: Number(e.timestamp.sec) + 1e-9 * e.timestamp.nsec,
+          const ts = e.timestamp ?? {};   // google.protobuf.Timestamp: seconds, nanos
+          out.last[e.id] = { t: Number(ts.seconds ?? 0) + 1e-9 * Number(ts.nanos ?? 0),
                              yz: e.lines[0].points.map((q) => [q.y, q.z]), rgba: e.lines[0].color };
         }
       } else {
