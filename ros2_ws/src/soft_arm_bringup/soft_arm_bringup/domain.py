@@ -14,7 +14,7 @@ import time
 # 6 waited for the next periodic announcement (2.8 s; Fast DDS announces every 3 s), so the
 # default covers one period. $SOFT_ARM_DOMAIN_PROBE overrides it (the test suite uses 0.5 s except
 # in the test of the probe itself).
-PROBE_TIME = float(os.environ.get("SOFT_ARM_DOMAIN_PROBE", "3.5"))
+PROBE_TIME = 3.5
 
 
 def participants(domain: int, wait: float | None = None) -> list[str]:

@@ -28,7 +28,7 @@ from soft_arm_sim.scenario import load_scenario
 
 from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
-from .graph import LIVE_NODE, NODES, check_scenario
+from .graph import LIVE, LIVE_NODE, NODES, check_scenario
 from .launcher import Launcher, forward_signals
 
 # What launch_graph's exit code says (README; `make run` prints the line, since GNU make itself
@@ -153,8 +153,7 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         extra = {}
         if live is not None:
-            if not 0 <= live <= 65535:
-                raise ParameterError(f"--live {live}: must be a port number in 0..65535")
+            LIVE["port"].check(live, "--live")
             extra = {"nodes": (*Launcher.nodes, LIVE_NODE.name), "extra_params": {LIVE_NODE.name: {"port": live}}}
         launcher = Launcher(sc, out, env=env, **extra)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "

@@ -18,10 +18,11 @@ from foxglove.messages import Color, LinePrimitive, LinePrimitiveLineType, Point
 from rclpy.node import Node
 from soft_arm_common import names
 from soft_arm_common.convert import InputError, actuation_fields, stamp_to_ns, state_fields, target_fields
-from soft_arm_common.node import declare_section, message_class, read_section
+from soft_arm_common.node import declare_section, read_section
 from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_control.metrics import l2
+from soft_arm_msgs.msg import Actuation, RodState, Target
 from soft_arm_sim.grid import Grid
 
 from .graph import LIVE
@@ -51,10 +52,11 @@ class LiveViewNode(Node):
         self.metrics = foxglove.Channel("/live/metrics", schema={"type": "object"}, message_encoding="json")
         self.targets: dict[int, np.ndarray] = {}
         self.p_err: dict[int, float] = {}
-        for topic, on in ((names.STATE, self._on_state), (names.TARGET, self._on_target),
-                          (names.ACTUATION, self._on_actuation)):
-            typ = {names.STATE: "RodState", names.TARGET: "Target", names.ACTUATION: "Actuation"}[topic]
-            self.create_subscription(message_class(f"soft_arm_msgs/msg/{typ}"), topic, on, RELIABLE)
+        self.tip = (float("nan"), float("nan"))   # [m] of the newest state
+        self._weights = (None, None)                # (grid (N, l), its node weights)
+        for msg_type, topic, on in ((RodState, names.STATE, self._on_state), (Target, names.TARGET, self._on_target),
+                                    (Actuation, names.ACTUATION, self._on_actuation)):
+            self.create_subscription(msg_type, topic, on, RELIABLE)
         self.get_logger().info(f"serving the run on ws://{p['host']}:{self.server.port} (Foxglove WebSocket)")
 
     def _on_target(self, msg):
@@ -77,10 +79,15 @@ class LiveViewNode(Node):
         target = self.targets.get(k)
         if target is not None and target.shape == p.shape:
             entities.append(line("target", target, TARGET_RGBA, 0.005, t_ns))
-            weights = Grid(float(msg.s[-1]), len(msg.s)).node_weights
-            self.p_err[k] = float(l2(weights, (p - target)[None])[0])
+            self.p_err[k] = float(l2(self.weights(len(msg.s), float(msg.s[-1])), (p - target)[None])[0])
         self.scene.log(SceneUpdate(entities=entities), log_time=t_ns)
-        self._tip = (float(p[-1, 0]), float(p[-1, 1]))
+        self.tip = (float(p[-1, 0]), float(p[-1, 1]))
+
+    def weights(self, n: int, length: float) -> np.ndarray:
+        """[m] (N,) node weights of the L2 norm for the grid the states carry (built once)."""
+        if self._weights[0] != (n, length):
+            self._weights = ((n, length), Grid(length, n).node_weights)
+        return self._weights[1]
 
     def _on_actuation(self, msg):
         k, t_ns = int(msg.step), stamp_to_ns(msg.header.stamp)
@@ -90,8 +97,8 @@ class LiveViewNode(Node):
             m_c, _ = actuation_fields(msg, len(msg.m_c) + 1)
         except InputError:
             return
-        tip = getattr(self, "_tip", (float("nan"), float("nan")))
-        self.metrics.log({"t": t_ns * 1e-9, "step": k, "p_err": self.p_err.pop(k), "tip_y": tip[0], "tip_z": tip[1],
+        self.metrics.log({"t": t_ns * 1e-9, "step": k, "p_err": self.p_err.pop(k), "tip_y": self.tip[0],
+                          "tip_z": self.tip[1],
                           "m_c": [float(x) for x in m_c], "pressures": [float(x) for x in msg.pressures]},
                          log_time=t_ns)
 

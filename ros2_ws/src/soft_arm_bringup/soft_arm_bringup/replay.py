@@ -17,23 +17,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 from rosbags.rosbag2 import Reader
 from soft_arm_common import names
 
-from .bag.errors import BagContentError, BagError, NotRecordedByLauncherError, require_bag
-
-
-def graph_params_of(bag: Path) -> dict:
-    """The graph's parameter file the recorder stored in the bag (custom_data soft_arm.graph_params)."""
-    require_bag(bag)
-    meta_path = Path(bag) / "metadata.yaml"
-    meta = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
-    text = (meta.get("custom_data") or {}).get("soft_arm.graph_params")
-    if not text:
-        raise NotRecordedByLauncherError(f"{bag} holds no soft_arm.graph_params (recorded without the launcher)")
-    return yaml.safe_load(text)
-
+from .bag.errors import BagContentError, BagError, require_bag
+from .bag.read import graph_params_of
 
 FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "m_c_design", "m_c", "pressures")
 

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from soft_arm_common.errors import InputError
+from soft_arm_common.errors import InputError, ParameterError
 from soft_arm_common.schema import Param, Section
 
 from .params import RodParams
@@ -56,7 +56,6 @@ class Envelope:
 
         SAFETY.check(values)
         if not values["p_min"] < values["p_max"]:
-            from soft_arm_common.errors import ParameterError
             raise ParameterError(f"safety.p_min = {values['p_min']!r}: must be below safety.p_max = "
                                  f"{values['p_max']!r}")
         return cls(value("m_c_max"), value("m_c_rate_max"), value("n_c_max"), float(values["p_min"]),

@@ -23,7 +23,7 @@ from soft_arm_common.convert import (
 )
 from soft_arm_sim.grid import Grid
 
-from .errors import require_bag
+from .errors import NotRecordedByLauncherError, require_bag
 from .typestore import typestore
 
 STATE, TARGET, COMMAND, ACTUATION, EVENTS = (names.resolved(t) for t in (
@@ -70,18 +70,28 @@ CHECKS = {  # topic -> the conversion a node applies to it, for a grid of n node
 }
 
 
-def graph_grid(path: Path, states: list) -> Grid:
-    """The run's own grid: rod.n_nodes and rod.length of the graph's parameter file in the bag
-    (soft_arm.graph_params), else the grid most of the states carry."""
+def graph_params_of(bag: Path) -> dict:
+    """The graph's parameter file the recorder stored in the bag (custom_data soft_arm.graph_params)."""
     import yaml
 
-    meta = yaml.safe_load((Path(path) / "metadata.yaml").read_text()) or {}
-    text = ((meta.get("rosbag2_bagfile_information") or {}).get("custom_data") or {}).get("soft_arm.graph_params")
-    if text:
-        for key, value in (yaml.safe_load(text) or {}).items():
-            if key.rsplit("/", 1)[-1] == names.SIM:
-                rod = value["ros__parameters"]["rod"]
-                return Grid(float(rod["length"]), int(rod["n_nodes"]))
+    require_bag(bag)
+    meta = yaml.safe_load((Path(bag) / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    text = (meta.get("custom_data") or {}).get("soft_arm.graph_params")
+    if not text:
+        raise NotRecordedByLauncherError(f"{bag} holds no soft_arm.graph_params (recorded without the launcher)")
+    return yaml.safe_load(text)
+
+
+def graph_grid(path: Path, states: list) -> Grid:
+    """The run's own grid: rod.n_nodes and rod.length of the simulator's parameters in the bag
+    (graph_params_of), else the grid most of the states carry."""
+    from ..graph import node_parameters
+
+    try:
+        rod = node_parameters(graph_params_of(path), names.SIM)["rod"]
+        return Grid(float(rod["length"]), int(rod["n_nodes"]))
+    except (NotRecordedByLauncherError, KeyError):
+        pass
     sizes = [(len(m.s), float(m.s[-1])) for m in states if len(m.s) >= 3]
     if not sizes:
         return Grid(1.0, 3)
