@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import argparse
 
-from . import allocation, controller, graph, physical, sim_core, vs_pyelastica
+from . import allocation, controller, graph, physical, sim_core, stability, vs_pyelastica
 
 SECTIONS = {"sim": sim_core.run, "controller": controller.run, "inprocess": controller.run_inprocess,
             "closed_loop": controller.run_closed_loop_comparison,
             "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run,
-            "physical": physical.run}
+            "physical": physical.run, "stability": stability.run}
 
 
 def main(argv=None) -> int:
