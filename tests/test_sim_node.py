@@ -152,6 +152,14 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
             out.header.stamp = msg.header.stamp
             pub.publish(out)
     ctl.create_subscription(RodState, "/soft_arm/state", on_state, 100)
+    ticks = []   # (state step, step of the newest command held) at every period of the wall timer
+    tick = sim.driver.realtime_tick
+
+    def counted_tick():
+        latest = sim.driver._latest
+        ticks.append((sim.driver.step, None if latest is None else latest[0]))
+        tick()
+    sim.driver.realtime_tick = counted_tick   # the node makes its timer from this at start
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(sim)
     ex.add_node(ctl)
@@ -167,7 +175,14 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
     assert steps == 200
     print(f"\nrealtime x2: 1 s sim in {wall:.2f} s wall, {stale} stale periods of 200")
     assert 0.4 < wall < 3.0  # paced by the wall timer (1 s sim at 2x), not by the controller
-    assert 90 <= stale <= 160  # 2 of every 4 periods lack a fresh command: held, and counted
+    # A command answers a state one period back at best, so a period is stale when the newest
+    # command is older than that: exactly those are counted, however late the machine delivers.
+    assert len(ticks) == 200 and all(k is None or k <= s for s, k in ticks)
+    assert stale == sum(k is not None and k < s - 1 for s, k in ticks)
+    # The controller answers states 0, 4, 8, ...: at states 2 and 3 of every 4 no fresh command
+    # can exist (100 of 200 periods), whatever the load; a late delivery can only add to them.
+    assert all(k < s - 1 for s, k in ticks if k is not None and s % 4 in (2, 3))
+    assert stale >= sum(k is not None and s % 4 in (2, 3) for s, k in ticks) >= 95
     assert tip_y < -1e-4  # the held m_c > 0 bent the rod towards -y
 
 
