@@ -57,13 +57,24 @@ class ClosedLoopLog:
                 "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
 
 
-def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = None) -> ClosedLoopLog:
+def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = None,
+                    initial_offset: np.ndarray | None = None) -> ClosedLoopLog:
+    """The scenario's closed loop; initial_offset [m] (N, 2), if given, is added to the initial
+    node positions (row 0, the clamped base, must be zero): the seam of sensitivity studies."""
     cfg = scenario.sim
     params = cfg.rod
     dt = cfg.control_period
     sim = Simulator(params, dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
     if scenario.initial == "static":
         sim.state = solve_static(params)
+    if initial_offset is not None:
+        offset = np.asarray(initial_offset, dtype=float)
+        if offset.shape != sim.state.p.shape or np.any(offset[0]) or not np.all(np.isfinite(offset)):
+            raise ValueError(f"initial_offset: must be finite, of shape {sim.state.p.shape} with row 0 (the "
+                             f"clamped base) zero, got shape {offset.shape}")
+        start = sim.state.copy()
+        start.p += offset
+        sim = Simulator(params, dt, cfg.substeps, cfg.cfl, state=start, actuator_tau=cfg.actuator_tau)
     alloc_section = scenario.sections.get("allocation")
     chambers = None if not alloc_section else geometry_from_section(alloc_section, params.length)
     target = build_target(scenario.sections.get("target"), params, chambers)   # the true arm's shapes

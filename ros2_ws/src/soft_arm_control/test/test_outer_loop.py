@@ -71,3 +71,25 @@ def test_sweep_output_satisfies_the_discretised_design_equation(recorded):
     print(f"\ndesign equation vs reported residual over {len(cases)} states: worst {worst:.2e} (relative); "
           f"{saturated} states with a saturated gain")
     assert worst < 1e-12
+
+
+def test_the_closed_loop_start_can_be_moved_for_sensitivity_studies_and_a_bad_offset_is_named():
+    """run_closed_loop(initial_offset=...) (studies/outer_global.py): a zero offset is the run
+    itself, bit for bit; 1e-9 m moves the result, by less than 1e-6 over 0.5 s;
+    an offset that moves the clamped base is refused by name."""
+    import numpy as np
+    from soft_arm_control.closed_loop import run_closed_loop
+    from soft_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 0.5})
+    n = sc.sim.rod.n_nodes
+    plain = run_closed_loop(sc).p_err
+    assert np.array_equal(run_closed_loop(sc, initial_offset=np.zeros((n, 2))).p_err, plain)
+    offset = np.zeros((n, 2))
+    offset[1:] = 1e-9 * np.random.default_rng(0).standard_normal((n - 1, 2))
+    moved = run_closed_loop(sc, initial_offset=offset).p_err
+    assert not np.array_equal(moved, plain)
+    assert np.max(np.abs(moved - plain)) < 1e-6
+    offset[0, 1] = 1e-9
+    with pytest.raises(ValueError, match=r"initial_offset: .*row 0 \(the clamped base\) zero"):
+        run_closed_loop(sc, initial_offset=offset)
