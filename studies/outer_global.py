@@ -1,10 +1,11 @@
 """Step 11's closed-loop study of the global outer-loop solve (solver: global): paper_damped and
 the undamped paper.yaml, the status counts, and where the design equation cannot hold.
 
-    python -m studies.outer_global
+    python -m studies.outer_global [--seeds 8]
 
 Writes docs/outer_global.json, docs/figures/outer_closed_loop.png (item 4: ||p~|| of paper_damped
-with each solver) and docs/figures/outer_infeasible.png (item 5: the nodes and times of paper.yaml
+with each solver, its late transient as one damped mode, and the spread of ||p~||(10 s) over runs
+whose start moves by 1e-9 m) and docs/figures/outer_infeasible.png (item 5: the nodes and times of paper.yaml
 where the design equation is not met by the global solve, and the sign of the unmet part's power
 r . p~_t; below it ||p~|| with the shipped loop, a perfect inner loop and pure feedforward).
 """
@@ -19,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from soft_arm_control.closed_loop import run_closed_loop  # noqa: E402
+from soft_arm_control.controller import controller_settings  # noqa: E402
 from soft_arm_sim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -138,7 +140,71 @@ def energy_sign(run: dict, rel: float = 1e-6) -> dict:
             "energy_out": int(np.count_nonzero(prod > 0)), "mask": left}
 
 
-def main() -> int:
+def decay(t: np.ndarray, p_err: np.ndarray, t0: float = 2.0) -> dict:
+    """The late transient of ||p~||(t) as one damped mode: its local maxima after t0 [s] fitted by
+    log ||p~|| = c - rate t (rate [1/s]), and the mode's angular frequency [rad/s] from their
+    spacing (the norm peaks twice per period)."""
+    e = p_err
+    i = np.flatnonzero((e[1:-1] > e[:-2]) & (e[1:-1] >= e[2:])) + 1
+    i = i[t[i] >= t0]
+    slope = np.polyfit(t[i], np.log(e[i]), 1)[0]
+    return {"rate": float(-slope), "omega": float(np.pi / np.mean(np.diff(t[i]))), "peaks": int(i.size)}
+
+
+def late_mode(solvers=("sweep", "global"), etas=(0.05, 0.1, 0.2), k_ps=(4.0, 9.0)) -> list[dict]:
+    """What sets the late decay of paper_damped: the fitted mode (decay) against the Kelvin-Voigt
+    time eta [s] and the gain K_p [1/s^2], next to eta omega^2 / 2 [1/s], the decay that material
+    damping alone gives a mode of angular frequency omega (a rod mode's strain rate is omega times
+    its strain)."""
+    rows = []
+    for solver in solvers:
+        for eta in etas:
+            for k_p in k_ps:
+                sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver,
+                                                                  "rod.kelvin_voigt": eta, "controller.outer.k_p": k_p})
+                log = run_closed_loop(sc)
+                d = decay(log.t, log.p_err)
+                rows.append({"solver": solver, "kelvin_voigt": eta, "k_p": k_p, **d,
+                             "material_rate": eta * d["omega"] ** 2 / 2, "p_err_10s": float(log.p_err[-1])})
+                print(f"[outer_global] late mode {solver} eta {eta} K_p {k_p}: {d['omega']:.2f} rad/s decaying at "
+                      f"{d['rate']:.2f} 1/s (eta omega^2/2 = {rows[-1]['material_rate']:.2f} 1/s)", flush=True)
+    return rows
+
+
+def sensitivity(seeds: int, size: float = 1e-9) -> dict:
+    """||p~||(10 s) of paper_damped when the initial node positions move by `size` [m] (Gaussian,
+    per component, seeds 0..seeds-1, the base fixed): how much of each solver's point value is
+    the phase of its history rather than the solve."""
+    out = {}
+    for solver in ("sweep", "global", "least_squares_baseline"):
+        sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver})
+        n = sc.sim.rod.n_nodes
+        finals, last_max, last_mean = [], [], []
+        for seed in range(seeds):
+            offset = np.zeros((n, 2))
+            offset[1:] = size * np.random.default_rng(seed).standard_normal((n - 1, 2))
+            log = run_closed_loop(sc, initial_offset=offset)
+            last = log.t >= log.t[-1] - 1.0
+            finals.append(float(log.p_err[-1]))
+            last_max.append(float(log.p_err[last].max()))
+            last_mean.append(float(log.p_err[last].mean()))
+            print(f"[outer_global] sensitivity {solver} seed {seed}: ||p~||(10 s) = {finals[-1]:.3e}", flush=True)
+        out[solver] = {"size_m": size, "seeds": seeds, "p_err_10s": finals, "last_1s_max": last_max,
+                       "last_1s_mean": last_mean, "median_10s": float(np.median(finals)),
+                       "min_10s": float(np.min(finals)), "max_10s": float(np.max(finals)),
+                       "median_last_1s_mean": float(np.median(last_mean))}
+    return out
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m studies.outer_global", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, default=8, help="perturbed runs per solver for the sensitivity of "
+                    "||p~||(10 s) (0: none; the baseline takes about a minute per run)")
+    args = ap.parse_args(argv)
+    if args.seeds < 0:
+        ap.error(f"--seeds {args.seeds}: must be >= 0")
     rows, logs = [], {}
     for name in ("paper_damped", "paper"):
         for solver in ("sweep", "global") + (("least_squares_baseline",) if name == "paper_damped" else ()):
@@ -146,6 +212,14 @@ def main() -> int:
             last = log.t >= log.t[-1] - 1.0
             row["p_err_last_1s_max"], row["p_err_last_1s_mean"] = float(log.p_err[last].max()), float(
                 log.p_err[last].mean())
+            if log.error is None:
+                late = log.t >= 5.0
+                row["late_decay"] = decay(log.t, log.p_err)
+                k_v_ref = np.asarray(controller_settings(sc.sections.get("controller")).outer.k_v_ref)
+                row["k_v_below_1pc_late"] = float(np.mean(log.k_v[late][:, 1:] < 0.01 * k_v_ref))
+                print(f"[outer_global] {name} {solver}: after 2 s one mode of {row['late_decay']['omega']:.2f} "
+                      f"rad/s decaying at {row['late_decay']['rate']:.2f} 1/s; after 5 s K_v below 1 % of "
+                      f"k_v_ref in {100 * row['k_v_below_1pc_late']:.0f} % of the node-components", flush=True)
             rows.append(row)
             logs[name, solver] = log
             print(f"[outer_global] {name} {solver}: ||p~||(end) = {row['p_err_10s']:.3e} ({100 * row['ratio']:.3g} %), "
@@ -153,8 +227,13 @@ def main() -> int:
                   f"OK {row['ok']}, NOT_CONVERGED {row['not_converged']}, HELD {row['held']}, "
                   f"solve median {row['solve_median_ms']:.3f} ms{'; ' + row['error'] if row['error'] else ''}",
                   flush=True)
-    fig, ax = plt.subplots(figsize=(6.4, 3.4))
-    for solver in ("sweep", "global", "least_squares_baseline"):
+    modes = late_mode()
+    spread = sensitivity(args.seeds) if args.seeds else {}
+    solvers = ("sweep", "global", "least_squares_baseline")
+    fig, axes = plt.subplots(1, 2 if spread else 1, figsize=(9.6 if spread else 6.4, 3.4), squeeze=False,
+                             gridspec_kw={"width_ratios": [2, 1]} if spread else None)
+    ax = axes[0, 0]
+    for solver in solvers:
         log = logs["paper_damped", solver]
         ax.semilogy(log.t, log.p_err, lw=0.9, label=solver)
     ax.set_xlabel("t [s]")
@@ -162,6 +241,19 @@ def main() -> int:
     ax.set_title("paper_damped: closed loop with each outer-loop solver", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
+    if spread:
+        ax = axes[0, 1]
+        for i, solver in enumerate(solvers):
+            v = spread[solver]["p_err_10s"]
+            ax.semilogy(np.full(len(v), i) + np.linspace(-0.15, 0.15, len(v)), v, "o", ms=3, color=f"C{i}")
+            ax.semilogy([i - 0.25, i + 0.25], [spread[solver]["median_10s"]] * 2, "-", color=f"C{i}", lw=2)
+            ax.semilogy([i], [logs["paper_damped", solver].p_err[-1]], "x", color="k", ms=7)
+        ax.set_xticks(range(len(solvers)), ["sweep", "global", "baseline"], fontsize=8)
+        ax.set_xlim(-0.6, len(solvers) - 0.4)
+        ax.set_ylabel("||p~||(10 s)")
+        ax.set_title(f"start moved by {spread['global']['size_m']:.0e} m: {args.seeds} runs each\n"
+                     "(bar: median, x: unperturbed)", fontsize=8)
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(ROOT / "docs/figures/outer_closed_loop.png", dpi=110)
 
@@ -209,8 +301,9 @@ def main() -> int:
     fig.savefig(out, dpi=110)
     share = float(mask[:, 1:].any(axis=2).mean())
     (ROOT / "docs/outer_global.json").write_text(json.dumps(
-        {"rows": rows, "undamped": summary, "infeasible_share_undamped": share,
-         "energy_sign": {k: v for k, v in sign.items() if k != "mask"}, "discontinuity": jump}, indent=2) + "\n")
+        {"rows": rows, "late_mode": modes, "sensitivity": spread, "undamped": summary,
+         "infeasible_share_undamped": share, "energy_sign": {k: v for k, v in sign.items() if k != "mask"},
+         "discontinuity": jump}, indent=2) + "\n")
     print(f"[outer_global] undamped: equation not met in {100 * share:.1f} % of node-steps; figure {out}")
     return 0
 
