@@ -85,10 +85,15 @@ def run_inprocess(repeats: int = 5) -> None:
 
 CLOSED_LOOP_COLUMNS = [
     ("N", "N"), ("solver", "solver"), ("p_err_0", "‖p~‖(0)"), ("p_err_10s", "‖p~‖(10 s)"),
-    ("error_ratio_vs_ours", "‖p~‖(10 s) / ours"), ("residual_median", "residual median"),
+    ("error_ratio_vs_ours", "‖p~‖(10 s) / sweep"), ("residual_median", "residual median"),
     ("solve_median_ms", "solve median [ms]"), ("wall_s", "wall for 10 s [s]")]
-CLOSED_LOOP_NOTES = ("paper_damped.yaml at N nodes, 10 s; baseline = least_squares with max_nfev = 30 (the paper's "
-                     "method). Saved after every N: a row missing here had not finished.")
+CLOSED_LOOP_NOTES = ("paper_damped.yaml at N nodes, 10 s, with the shipped safety envelope; baseline = least_squares "
+                     "with max_nfev = 30 (the paper's method). Saved after every N: a row missing here had not "
+                     "finished. One run each: a start moved by 1e-9 m moves the baseline's value over a 12x range "
+                     "(docs/controller.md, studies/outer_global.py).")
+
+
+SOLVERS = ("sweep", "global", "least_squares_baseline")
 
 
 def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:
@@ -96,7 +101,7 @@ def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:
     rows = []
     for n in nodes:
         errs = {}
-        for solver in ("sweep", "least_squares_baseline"):
+        for solver in SOLVERS:
             sc = load_scenario(CONFIG / "paper_damped.yaml", {"rod.n_nodes": n, "sim.duration": duration})
             sc.sections["controller"]["outer"]["solver"] = solver
             log = run_closed_loop(sc)
@@ -107,7 +112,7 @@ def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:
                          "solve_median_ms": 1e3 * s["solve_time_median"], "wall_s": log.wall_time})
             print(f"  closed loop N={n:3d} {solver:24s} ||p~||(10 s) = {s['p_err_final']:.3e}, "
                   f"wall {log.wall_time:.1f} s", flush=True)
-        for row in rows[-2:]:
+        for row in rows[-len(SOLVERS):]:
             row["error_ratio_vs_ours"] = row["p_err_10s"] / errs["sweep"]
         save("Outer loop in the closed loop: error at 10 s, ours vs baseline", rows, CLOSED_LOOP_COLUMNS,
              notes=CLOSED_LOOP_NOTES)
