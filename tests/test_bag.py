@@ -313,3 +313,59 @@ def test_bags_are_written_as_jazzy_writes_them(graph_run, ros_context):
     finally:
         node.destroy_node()
     assert rclpy_hash == hashes["/soft_arm/state"], (rclpy_hash, hashes["/soft_arm/state"])
+
+
+def test_the_same_scenario_gives_the_same_bag(graph_run, tmp_path):
+    """Deterministic by default: the main job run again writes the same messages (soft_arm_bag
+    diff: every field but the wall-clock compute times; markers of one stamp from two publishers
+    compared in content order), and the same events apart from start-up retries, whose number
+    depends on discovery."""
+    import json
+    import subprocess
+
+    from soft_arm_bringup.bag.analyze import diff
+
+    first, res = graph_run
+    assert res.returncode == 0, res.stderr[-3000:]
+    again = tmp_path / "again"
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+    res = subprocess.run([str(exe), "paper_damped", "--duration", "1.0", "--out", str(again)], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    r = diff(first / "bag", again / "bag")
+    assert set(r["topics"]) >= {"/soft_arm/state", "/soft_arm/actuation", "/soft_arm/markers"}
+    for topic, t in r["topics"].items():
+        if topic != "/soft_arm/events":
+            assert t["a"] == t["b"] > 0 and t["differing"] == 0, (topic, t)
+    assert r["metadata_differs"]["types"] == [] and r["metadata_differs"]["schemas"] == []
+    codes = [[e["code"] for e in json.loads((run / "metrics.json").read_text())["events"] if e["code"] != "start_retry"]
+             for run in (first, again)]
+    assert codes[0] == codes[1]
+
+
+def test_diff_counts_bit_for_bit_repeats_apart_and_names_a_changed_message(tmp_path):
+    """soft_arm_bag diff: a message repeated bit for bit at its stamp (state 0 offered again at
+    start-up) is counted apart, not as a difference; a changed field is a difference."""
+    from soft_arm_bringup.bag.analyze import diff
+    from soft_arm_bringup.bag.typestore import typestore
+    from soft_arm_bringup.bag.writer import BagWriter
+
+    ts = typestore()
+    Clock = ts.types["rosgraph_msgs/msg/Clock"]
+    Time = ts.types["builtin_interfaces/msg/Time"]
+
+    def bag(name, stamps):
+        w = BagWriter(tmp_path / name)
+        w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        for sec in stamps:
+            w.write("/clock", int(sec * 1e9), ts.serialize_cdr(Clock(clock=Time(sec=sec, nanosec=0)),
+                                                               "rosgraph_msgs/msg/Clock"))
+        w.close()
+        return tmp_path / name
+
+    a, b, c = bag("a", [0, 0, 0, 1, 2]), bag("b", [0, 1, 2]), bag("c", [0, 1, 3])
+    r = diff(a, b)
+    assert r["equal"] and r["topics"]["/clock"] == {"a": 3, "b": 3, "differing": 0, "first_differing_stamp_ns": None,
+                                                    "repeats_a": 2, "repeats_b": 0}
+    r = diff(b, c)
+    assert not r["equal"] and r["topics"]["/clock"]["differing"] == 1

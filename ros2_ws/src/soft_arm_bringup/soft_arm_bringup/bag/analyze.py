@@ -154,6 +154,13 @@ def _order(item):
     return stamp, raw
 
 
+def _unique(items: list) -> tuple[list, int]:
+    """(items without the bit-for-bit repeats of the one before, how many were left out); items
+    sorted by _order."""
+    out = [x for k, x in enumerate(items) if k == 0 or _order(x) != _order(items[k - 1])]
+    return out, len(items) - len(out)
+
+
 def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
     """Message-for-message comparison of two bags: per topic, the count in each and the messages
     whose timestamps or fields differ (fields in `ignore` left out: wall-clock times), and the
@@ -179,8 +186,11 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
     topics = {}
     for topic in sorted(set(ma) | set(mb)):
         # Messages of one stamp on one topic from two publishers (the rod and target markers) are
-        # in arrival order, which DDS does not fix: compare them in (stamp, bytes) order.
-        xa, xb = sorted(ma.get(topic, []), key=_order), sorted(mb.get(topic, []), key=_order)
+        # in arrival order, which DDS does not fix: compare them in (stamp, bytes) order. A message
+        # repeated bit for bit at its stamp (state 0 offered again at start-up until the graph
+        # answers, and the answers from the nodes' caches: lockstep.py) carries nothing new, and
+        # how often it repeats depends on discovery: repeats are counted apart.
+        (xa, rep_a), (xb, rep_b) = (_unique(sorted(m.get(topic, []), key=_order)) for m in (ma, mb))
         differing, first = 0, None
         for (sa, ta, ra), (sb, tb, rb) in zip(xa, xb, strict=False):
             if sa == sb and ra == rb:
@@ -191,7 +201,8 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
                 continue
             differing += 1
             first = first or sa
-        topics[topic] = {"a": len(xa), "b": len(xb), "differing": differing, "first_differing_stamp_ns": first}
+        topics[topic] = {"a": len(xa), "b": len(xb), "differing": differing, "first_differing_stamp_ns": first,
+                         "repeats_a": rep_a, "repeats_b": rep_b}
     metadata = {key: sorted(t for t in set(meta_a[key]) | set(meta_b[key]) if meta_a[key].get(t) != meta_b[key].get(t))
                 for key in ("types", "schemas", "custom_data")}
     equal = all(t["a"] == t["b"] and t["differing"] == 0 for t in topics.values())

@@ -48,7 +48,9 @@ def diff(args) -> int:
     from .analyze import diff as run
     r = run(args.bag_a, args.bag_b)
     for topic, t in r["topics"].items():
-        print(f"  {topic:<28} {t['a']:>7} / {t['b']:>7} msgs, {t['differing']} differing")
+        repeats = f" (+ {t['repeats_a']} / {t['repeats_b']} repeated bit for bit)" if t["repeats_a"] or t[
+            "repeats_b"] else ""
+        print(f"  {topic:<28} {t['a']:>7} / {t['b']:>7} msgs, {t['differing']} differing{repeats}")
     for key, which in r["metadata_differs"].items():
         if which:
             print(f"  metadata {key} differs: {', '.join(which)}")
