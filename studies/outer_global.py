@@ -4,10 +4,11 @@ the undamped paper.yaml, the status counts, and where the design equation cannot
     python -m studies.outer_global [--seeds 8]
 
 Writes docs/outer_global.json, docs/figures/outer_closed_loop.png (item 4: ||p~|| of paper_damped
-with each solver, its late transient as one damped mode, and the spread of ||p~||(10 s) over runs
-whose start moves by 1e-9 m) and docs/figures/outer_infeasible.png (item 5: the nodes and times of paper.yaml
-where the design equation is not met by the global solve, and the sign of the unmet part's power
-r . p~_t; below it ||p~|| with the shipped loop, a perfect inner loop and pure feedforward).
+with each solver, and the spread of ||p~||(10 s) over runs whose start moves by 1e-9 m; the late
+transient as one damped mode, against the material damping, K_p and the rod's stiffnesses, in the
+JSON) and docs/figures/outer_infeasible.png (item 5: the nodes and times of paper.yaml where the
+design equation is not met by the global solve, and the sign of the unmet part's power r . p~_t;
+below it ||p~|| with the shipped loop, a perfect inner loop and pure feedforward).
 """
 from __future__ import annotations
 
@@ -171,6 +172,59 @@ def late_mode(solvers=("sweep", "global"), etas=(0.05, 0.1, 0.2), k_ps=(4.0, 9.0
     return rows
 
 
+def axial_mode(solver: str = "sweep", k3s=((1.0, 1.5), (2.0, 1.5), (1.0, 3.0))) -> list[dict]:
+    """Which rod mode the late error of paper_damped is: for the shipped stiffnesses (k3 = [shear,
+    axial]), the shear one doubled and the axial one doubled, the fitted mode (decay) next to the
+    first axial and shear frequencies of the clamped-free rod, (pi / 2l) sqrt(K_1 / rho_sigma)
+    [rad/s], and the L2 norms over s of p~ along the target's tangent and across it after 5 s
+    (their RMS over time) [m^1.5]. An internal moment m_c cannot stretch the rod, so an axial
+    mode is left to the material damping."""
+    from soft_arm_control.metrics import l2
+
+    rows = []
+    for k3 in k3s:
+        sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver, "rod.k3": list(k3)})
+        rod = sc.sim.rod
+        log = run_closed_loop(sc)
+        tangent = np.diff(log.p_star, axis=1)
+        tangent /= np.linalg.norm(tangent, axis=2, keepdims=True)
+        tangent = np.concatenate([tangent[:, :1], tangent], axis=1)   # node j: the element before it (0: after)
+        p_tilde = log.p - log.p_star
+        along = np.sum(p_tilde * tangent, axis=2, keepdims=True) * tangent
+        late = log.t >= 5.0
+        rms = {name: float(np.sqrt(np.mean(l2(log.weights, x[late]) ** 2)))
+               for name, x in (("along", along), ("across", p_tilde - along))}
+        k1 = np.asarray(rod.k1, dtype=float)
+        first = np.pi / (2 * rod.length) * np.sqrt(k1 / rod.rho_sigma)
+        rows.append({"solver": solver, "k3": list(k3), **decay(log.t, log.p_err), "axial_omega": float(first[1]),
+                     "shear_omega": float(first[0]), "late_rms_along": rms["along"], "late_rms_across": rms["across"]})
+        r = rows[-1]
+        print(f"[outer_global] late mode, k3 = {list(k3)}: {r['omega']:.2f} rad/s decaying at {r['rate']:.2f} 1/s; "
+              f"first axial mode {r['axial_omega']:.2f} rad/s, shear {r['shear_omega']:.2f} rad/s; p~ after 5 s "
+              f"along the rod {r['late_rms_along']:.2e}, across {r['late_rms_across']:.2e}", flush=True)
+    return rows
+
+
+GAIN_CHANGES = ({}, {"controller.outer.k_q": 0.5}, {"controller.outer.k_q": 2.0}, {"controller.outer.k_v_ref": 8.0},
+                {"controller.inner.k_theta": 9.0}, {"controller.inner.k_w": 4.0}, {"controller.inner.k_u": 1.0},
+                {"controller.filter.bandwidth": 20.0}, {"controller.inner.midpoint": False},
+                {"rod.gravity": [0.0, 0.0]})
+
+
+def gain_changes(solver: str = "sweep") -> list[dict]:
+    """The late mode (decay) of paper_damped when one controller setting (or gravity) changes at a
+    time: a mode the law reaches would move with its gains."""
+    rows = []
+    for change in GAIN_CHANGES:
+        log = run_closed_loop(load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver,
+                                                                           **change}))
+        rows.append({"solver": solver, "change": change, **decay(log.t, log.p_err),
+                     "p_err_10s": float(log.p_err[-1])})
+        print(f"[outer_global] late mode with {change or 'the shipped settings'}: {rows[-1]['omega']:.2f} rad/s "
+              f"decaying at {rows[-1]['rate']:.2f} 1/s", flush=True)
+    return rows
+
+
 def sensitivity(seeds: int, size: float = 1e-9) -> dict:
     """||p~||(10 s) of paper_damped when the initial node positions move by `size` [m] (Gaussian,
     per component, seeds 0..seeds-1, the base fixed): how much of each solver's point value is
@@ -228,6 +282,8 @@ def main(argv=None) -> int:
                   f"solve median {row['solve_median_ms']:.3f} ms{'; ' + row['error'] if row['error'] else ''}",
                   flush=True)
     modes = late_mode()
+    axial = axial_mode()
+    gains = gain_changes()
     spread = sensitivity(args.seeds) if args.seeds else {}
     solvers = ("sweep", "global", "least_squares_baseline")
     fig, axes = plt.subplots(1, 2 if spread else 1, figsize=(9.6 if spread else 6.4, 3.4), squeeze=False,
@@ -301,7 +357,8 @@ def main(argv=None) -> int:
     fig.savefig(out, dpi=110)
     share = float(mask[:, 1:].any(axis=2).mean())
     (ROOT / "docs/outer_global.json").write_text(json.dumps(
-        {"rows": rows, "late_mode": modes, "sensitivity": spread, "undamped": summary,
+        {"rows": rows, "late_mode": modes, "axial_mode": axial, "gain_changes": gains,
+         "sensitivity": spread, "undamped": summary,
          "infeasible_share_undamped": share, "energy_sign": {k: v for k, v in sign.items() if k != "mask"},
          "discontinuity": jump}, indent=2) + "\n")
     print(f"[outer_global] undamped: equation not met in {100 * share:.1f} % of node-steps; figure {out}")
