@@ -72,9 +72,7 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
         if offset.shape != sim.state.p.shape or np.any(offset[0]) or not np.all(np.isfinite(offset)):
             raise ValueError(f"initial_offset: must be finite, of shape {sim.state.p.shape} with row 0 (the "
                              f"clamped base) zero, got shape {offset.shape}")
-        start = sim.state.copy()
-        start.p += offset
-        sim = Simulator(params, dt, cfg.substeps, cfg.cfl, state=start, actuator_tau=cfg.actuator_tau)
+        sim.state.p += offset   # before the first step, when the simulator has nothing cached
     alloc_section = scenario.sections.get("allocation")
     chambers = None if not alloc_section else geometry_from_section(alloc_section, params.length)
     target = build_target(scenario.sections.get("target"), params, chambers)   # the true arm's shapes
