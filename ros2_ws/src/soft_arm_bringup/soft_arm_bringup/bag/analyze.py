@@ -167,13 +167,13 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
     metadata that differs (schemas, custom_data). Equal runs of one scenario give no differences."""
     from rosbags.rosbag2 import Reader
 
-    from .typestore import typestore
+    from .typestore import typestore_of
 
-    ts = typestore()
-    sides = []
+    sides, stores = [], []
     for path in (a, b):
         require_bag(path)
         with Reader(path) as reader:
+            stores.append(typestore_of(reader.connections))
             msgs: dict[str, list] = {}
             for conn, stamp, raw in reader.messages():
                 msgs.setdefault(conn.topic, []).append((stamp, conn.msgtype, bytes(raw)))
@@ -196,8 +196,8 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
             if sa == sb and ra == rb:
                 continue
             skip = ignore.get(ta, ())
-            if sa == sb and ta == tb and _fields(ts.deserialize_cdr(ra, ta), skip) == \
-                    _fields(ts.deserialize_cdr(rb, tb), skip):
+            if sa == sb and ta == tb and _fields(stores[0].deserialize_cdr(ra, ta), skip) == \
+                    _fields(stores[1].deserialize_cdr(rb, tb), skip):
                 continue
             differing += 1
             first = first or sa

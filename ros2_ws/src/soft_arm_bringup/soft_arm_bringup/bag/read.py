@@ -24,7 +24,7 @@ from soft_arm_common.convert import (
 from soft_arm_sim.grid import Grid
 
 from .errors import NotRecordedByLauncherError, require_bag
-from .typestore import typestore
+from .typestore import typestore_of
 
 STATE, TARGET, COMMAND, ACTUATION, EVENTS = (names.resolved(t) for t in (
     names.STATE, names.TARGET, names.OUTER_COMMAND, names.ACTUATION, names.EVENTS))
@@ -145,10 +145,10 @@ def read_messages(reader, ts, data: BagData | None = None, keep_raw: bool = Fals
 
 
 def read_bag(path: Path, keep_raw: bool = False) -> BagData:
-    ts = typestore()
     path = Path(path)
     require_bag(path)
     with Reader(path) as reader:
+        ts = typestore_of(reader.connections)
         topics = {c.topic: c.msgtype for c in reader.connections}
         counts = {c.topic: c.msgcount for c in reader.connections}
         data = BagData(path, counts, topics)

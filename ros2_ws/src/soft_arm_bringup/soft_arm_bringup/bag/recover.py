@@ -65,7 +65,9 @@ def _copy(files, writer: BagWriter) -> dict:
             if ch.topic not in topics:
                 qos_text = ch.metadata.get("offered_qos_profiles", "")
                 qos = parse_qos(yaml.safe_load(qos_text) or []) if qos_text else []
-                writer.add_topic(ch.topic, schemas[ch.schema_id].name, qos)
+                sch = schemas[ch.schema_id]
+                writer.add_topic(ch.topic, sch.name, qos,   # the definition the messages were written with
+                                 schema=sch.data.decode() if sch.encoding == "ros2msg" and sch.data else None)
                 topics[ch.topic] = cid
         for m in messages:
             writer.write(channels[m.channel_id].topic, m.log_time, m.data)

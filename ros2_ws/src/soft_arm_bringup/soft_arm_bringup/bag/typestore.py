@@ -1,9 +1,11 @@
-"""A rosbags typestore for ROS 2 Jazzy plus soft_arm_msgs, from the .msg files themselves."""
+"""A rosbags typestore for ROS 2 Jazzy plus soft_arm_msgs, from the .msg files themselves, and the
+one that decodes a given bag as it was recorded (typestore_of)."""
 from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
 
+from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 SOURCE_MSG_DIR = Path(__file__).resolve().parents[3] / "soft_arm_msgs" / "msg"
@@ -22,11 +24,41 @@ def msg_dir() -> Path:
     return SOURCE_MSG_DIR
 
 
-@lru_cache(maxsize=1)
-def typestore():
-    ts = get_typestore(Stores.ROS2_JAZZY)  # pinned: Stores.LATEST moves
+def _our_types() -> dict:
     types = {}
     for f in sorted(msg_dir().glob("*.msg")):
         types.update(get_types_from_msg(f.read_text(), f"soft_arm_msgs/msg/{f.stem}"))
-    ts.register(types)
+    return types
+
+
+@lru_cache(maxsize=1)
+def typestore():
+    ts = get_typestore(Stores.ROS2_JAZZY)  # pinned: Stores.LATEST moves
+    ts.register(_our_types())
+    return ts
+
+
+def typestore_of(connections):
+    """The typestore that decodes a bag's connections as they were written (store_with their
+    recorded ros2msg schemas)."""
+    return store_with({c.msgtype: c.msgdef.data for c in connections
+                       if c.msgdef.format == MessageDefinitionFormat.MSG})
+
+
+def store_with(definitions: dict):
+    """Ours, except that a soft_arm_msgs type whose recorded definition differs from the current
+    .msg file (e.g. a bag from before a field was added) takes the recorded one. definitions:
+    msgtype -> ros2msg schema text (dependencies appended), as a bag stores it."""
+    ours = _our_types()
+    recorded = {}
+    for msgtype, text in definitions.items():
+        if not msgtype.startswith("soft_arm_msgs/"):
+            continue
+        for name, fields in get_types_from_msg(text, msgtype).items():
+            if name.startswith("soft_arm_msgs/") and ours.get(name) != fields:
+                recorded[name] = fields
+    if not recorded:
+        return typestore()
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts.register({**ours, **recorded})
     return ts

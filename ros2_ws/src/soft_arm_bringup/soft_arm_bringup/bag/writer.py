@@ -26,7 +26,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2.writer import dump_qos_v9
 
 from .errors import BagExistsError
-from .typestore import typestore
+from .typestore import store_with, typestore
 
 ROS_DISTRO = "jazzy"
 _INF = QosTime(2147483647, 4294967295)
@@ -121,9 +121,10 @@ class BagWriter:
         """A string in metadata.yaml's custom_data (rosbag2 keeps it with the bag)."""
         self.custom_data[key] = value
 
-    def add_topic(self, topic: str, msgtype: str, qos_profiles=()) -> None:
-        """msgtype as 'pkg/msg/Type'."""
-        ts = typestore()
+    def add_topic(self, topic: str, msgtype: str, qos_profiles=(), schema: str | None = None) -> None:
+        """msgtype as 'pkg/msg/Type'; schema: a recorded ros2msg definition to keep (recover copies a
+        bag that an older .msg wrote), else the current one."""
+        ts = typestore() if schema is None else store_with({msgtype: schema})
         rihs01 = ts.hash_rihs01(msgtype)
         if msgtype not in self.schemas:
             msgdef, _ = ts.generate_msgdef(msgtype, ros_version=2)
