@@ -90,10 +90,12 @@ CLOSED_LOOP_COLUMNS = [
 CLOSED_LOOP_NOTES = ("paper_damped.yaml at N nodes, 10 s, with the shipped safety envelope; baseline = least_squares "
                      "with max_nfev = 30 (the paper's method). Saved after every N: a row missing here had not "
                      "finished. One run each: a start moved by 1e-9 m moves the baseline's value over a 12x range "
-                     "(docs/controller.md, studies/outer_global.py).")
+                     "(docs/controller.md, studies/outer_global.py). axial also drives the actuator's axial force "
+                     "n_c (outer_axial.py): an equation with a second input per element, met in closed form, not "
+                     "another solve of the m_c-only one.")
 
 
-SOLVERS = ("sweep", "global", "least_squares_baseline")
+SOLVERS = ("sweep", "global", "least_squares_baseline", "axial")
 
 
 def closed_loop_rows(nodes=(11, 51, 101), duration: float = 10.0) -> list[dict]:

@@ -15,7 +15,7 @@ def _length(field):
     if field in ("pressures", "saturated"):
         return N_SEGMENTS * N_CHAMBERS
     if field in ("s_m", "s_n", "s_theta", "theta", "omega", "theta_star", "theta_star_t", "theta_star_tt",
-                 "m_c_design", "m_c", "n_c_2", "n_c_3"):
+                 "m_c_design", "m_c", "n_c_2", "n_c_3", "n_c_star"):
         return N_NODES - 1
     return N_NODES
 

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -369,3 +370,44 @@ def test_diff_counts_bit_for_bit_repeats_apart_and_names_a_changed_message(tmp_p
                                                     "repeats_a": 2, "repeats_b": 0}
     r = diff(b, c)
     assert not r["equal"] and r["topics"]["/clock"]["differing"] == 1
+
+
+def test_a_bag_written_with_an_older_message_definition_is_read_with_it(tmp_path):
+    """A bag recorded before a field was added (OuterLoopCommand without n_c_star) is decoded
+    with the definition it carries, not the current .msg (which cannot decode it); recover and
+    diff keep that definition."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.serde import SerdeError
+    from soft_arm_bringup.bag.analyze import diff
+    from soft_arm_bringup.bag.recover import recover
+    from soft_arm_bringup.bag.typestore import msg_dir, store_with, typestore, typestore_of
+    from soft_arm_bringup.bag.writer import BagWriter
+
+    msgtype = "soft_arm_msgs/msg/OuterLoopCommand"
+    current = (msg_dir() / "OuterLoopCommand.msg").read_text()
+    old_text = "\n".join(line for line in current.splitlines()
+                         if not line.startswith("float64[] n_c_star") and "empty unless solver" not in line)
+    assert old_text != current
+    old = store_with({msgtype: old_text})
+    Header, Time = old.types["std_msgs/msg/Header"], old.types["builtin_interfaces/msg/Time"]
+    theta_star = np.array([0.1, -0.2, 0.3, 0.05])
+    msg = old.types[msgtype](
+        header=Header(stamp=Time(sec=0, nanosec=5_000_000), frame_id=""), step=1, s=np.linspace(0, 1, 5),
+        s_theta=np.linspace(0.125, 0.875, 4), theta_star=theta_star, theta_star_t=np.zeros(4),
+        theta_star_tt=np.zeros(4), k_v_y=np.full(5, 4.0), k_v_z=np.full(5, 4.0), residual_rel=1e-3,
+        residual_abs=2e-3, iterations=3, solve_time=1e-4, solver="sweep", status=1, message="recorded before")
+    raw = old.serialize_cdr(msg, msgtype)
+    with pytest.raises(SerdeError):   # the current definition reads garbage as n_c_star's length
+        typestore().deserialize_cdr(raw, msgtype)
+    w = BagWriter(tmp_path / "old")
+    w.add_topic("/soft_arm/outer_command", msgtype, schema=old_text)
+    w.write("/soft_arm/outer_command", 5_000_000, raw)
+    w.close()
+    for bag in (tmp_path / "old", recover(tmp_path / "old")[0]):
+        with Reader(bag) as reader:
+            ts = typestore_of(reader.connections)
+            (conn, _, data), = list(reader.messages())
+            got = ts.deserialize_cdr(bytes(data), conn.msgtype)
+        assert np.array_equal(got.theta_star, theta_star) and got.message == "recorded before"
+        assert not hasattr(got, "n_c_star")
+    assert diff(tmp_path / "old", tmp_path / "old_recovered")["equal"]

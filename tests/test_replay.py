@@ -144,3 +144,39 @@ def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, 
         assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
         if verb == "info":
             assert "set aside: 2 message(s)" in res.stdout, res.stdout
+
+
+def test_the_axial_solver_runs_through_the_graph_and_replays_exactly(tmp_path):
+    """solver "axial" in the node graph: every command carries n_c*, the inner loop's actuation
+    applies it as n_c_3 (and the same m_c as in process), and replay --regression recomputes both."""
+    import subprocess
+
+    from rosbags.rosbag2 import Reader
+    from soft_arm_bringup.bag.typestore import typestore_of
+    from soft_arm_bringup.replay import regression
+    from soft_arm_control.closed_loop import run_closed_loop
+    from soft_arm_sim.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "run"
+    res = subprocess.run([str(root / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"),
+                          "paper_damped", "--duration", "1.0", "--out", str(out), "--set",
+                          "controller.outer.solver=axial"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    cmds, acts = {}, {}
+    with Reader(out / "bag") as reader:
+        ts = typestore_of(reader.connections)
+        for conn, _, raw in reader.messages():
+            if conn.topic in ("/soft_arm/outer_command", "/soft_arm/actuation"):
+                m = ts.deserialize_cdr(bytes(raw), conn.msgtype)
+                (cmds if conn.topic.endswith("command") else acts)[int(m.step)] = m
+    ref = run_closed_loop(load_scenario(root / "ros2_ws/src/soft_arm_bringup/config/paper_damped.yaml",
+                                        {"sim.duration": 1.0, "controller.outer.solver": "axial"}))
+    assert len(acts) == 201 and all(k in cmds for k in acts)   # steps 0..200: the last state is answered too
+    for k, act in acts.items():
+        assert cmds[k].solver == "axial" and cmds[k].status == 0
+        assert np.array_equal(np.asarray(act.n_c_3), np.asarray(cmds[k].n_c_star)) and len(act.n_c_3) == 10
+        assert np.array_equal(np.asarray(act.m_c), ref.m_c[k])
+    r = regression(out / "bag")
+    print(f"\nregression over {r['steps']} steps: {r['max_abs_difference']}")
+    assert r["passed"] and r["steps"] == 201

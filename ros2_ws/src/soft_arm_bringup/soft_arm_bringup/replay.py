@@ -23,13 +23,22 @@ from soft_arm_common import names
 from .bag.errors import BagContentError, BagError, require_bag
 from .bag.read import graph_params_of
 
-FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "m_c_design", "m_c", "pressures")
+FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "n_c_star", "m_c_design", "m_c", "n_c", "pressures")
 
 
 def regression(bag: Path, tol: float = 0.0) -> dict:
     """Recompute every outer command and actuation from the recorded states and targets with the
     same two stages the nodes run (soft_arm_control.controller); max |difference| per field."""
-    from soft_arm_common.convert import array, command_fields, command_k_v, stamp_to_ns, state_fields, target_fields
+    from soft_arm_common.convert import (
+        actuation_fields,
+        array,
+        command_fields,
+        command_k_v,
+        command_n_c,
+        stamp_to_ns,
+        state_fields,
+        target_fields,
+    )
     from soft_arm_control.allocation import allocation_geometry
     from soft_arm_control.controller import Controller, controller_settings
     from soft_arm_control.targets import TargetSample
@@ -37,7 +46,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
     from soft_arm_sim.rod import RodKinematics
 
     from .bag.read import ACTUATION, COMMAND, STATE, TARGET, graph_messages, read_messages
-    from .bag.typestore import typestore
+    from .bag.typestore import typestore_of
     from .graph import node_parameters
 
     params = graph_params_of(bag)
@@ -48,11 +57,14 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
                      allocation_geometry(inner_p.get("allocation"), rod.length))
     n = rod.n_nodes
     with Reader(bag) as reader:
-        _, picked = graph_messages(bag, read_messages(reader, typestore()))
+        _, picked = graph_messages(bag, read_messages(reader, typestore_of(reader.connections)))
     msgs = {topic: {k: m for k, (m, _) in by_step.items()} for topic, by_step in picked.items()}
     worst = dict.fromkeys(FIELDS, 0.0)
 
     def gap(name, mine, recorded):
+        if mine is None or recorded is None:   # an optional field (n_c): absent on both sides, or a difference
+            worst[name] = max(worst[name], 0.0 if mine is recorded else math.inf)
+            return
         worst[name] = max(worst[name], float(np.abs(mine - recorded).max()))
     steps = sorted(set(msgs[STATE]) & set(msgs[COMMAND]) & set(msgs[TARGET]))
     for k in steps:
@@ -62,10 +74,12 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         for name, recorded in zip(FIELDS[:3], command_fields(rec, n), strict=True):
             gap(name, getattr(cmd, name), recorded)
         gap("k_v", cmd.result.k_v, command_k_v(rec, n))
+        gap("n_c_star", cmd.n_c_star, command_n_c(rec, n) if hasattr(rec, "n_c_star") else None)  # older bags: none
         if k in msgs[ACTUATION]:
             act, recorded = ctl.inner.step(state, cmd), msgs[ACTUATION][k]
             gap("m_c_design", act.m_c_design, array(recorded, "m_c_design", n - 1))
             gap("m_c", act.m_c, array(recorded, "m_c", n - 1))
+            gap("n_c", act.n_c, actuation_fields(recorded, n)[1])
             if act.allocation is not None:
                 gap("pressures", act.allocation.pressures.ravel(), np.asarray(recorded.pressures, dtype=float))
     return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values())}

@@ -19,7 +19,7 @@ from .names import FRAME_ID
 
 __all__ = ["InputError", "f64", "stamp_to_ns", "set_time", "header", "array", "pair", "check_grid",
            "state_to_msg", "state_fields", "target_to_msg", "target_fields", "command_to_msg", "command_fields",
-           "command_k_v", "actuation_to_msg", "actuation_fields"]
+           "command_k_v", "command_n_c", "actuation_to_msg", "actuation_fields"]
 
 
 def f64(x) -> _array.array:
@@ -124,6 +124,8 @@ def command_to_msg(msg, cmd, grid, step: int, t_ns: int):
     msg.theta_star, msg.theta_star_t = f64(cmd.theta_star), f64(cmd.theta_star_t)
     msg.theta_star_tt = f64(cmd.theta_star_tt)
     msg.k_v_y, msg.k_v_z = f64(r.k_v[:, 0]), f64(r.k_v[:, 1])
+    if getattr(cmd, "n_c_star", None) is not None:
+        msg.n_c_star = f64(cmd.n_c_star)
     msg.residual_rel, msg.residual_abs = float(r.residual_rel), float(r.residual_abs)
     msg.iterations, msg.solve_time = int(r.iterations), float(r.solve_time)
     msg.solver, msg.status, msg.message = r.solver, int(r.status), r.message
@@ -133,6 +135,11 @@ def command_to_msg(msg, cmd, grid, step: int, t_ns: int):
 def command_fields(msg, n: int):
     """(theta*, theta*_t, theta*_tt), each (n-1,), of an OuterLoopCommand for n nodes."""
     return array(msg, "theta_star", n - 1), array(msg, "theta_star_t", n - 1), array(msg, "theta_star_tt", n - 1)
+
+
+def command_n_c(msg, n: int) -> np.ndarray | None:
+    """The designed axial force n_c* (n-1,) [N] of an OuterLoopCommand, None when empty (m_c only)."""
+    return array(msg, "n_c_star", n - 1, allow_empty=True)
 
 
 def command_k_v(msg, n: int) -> np.ndarray:
@@ -146,10 +153,11 @@ def actuation_to_msg(msg, act, grid, step: int, t_ns: int):
     header(msg, t_ns, step)
     msg.s_m = f64(grid.s_hinges)
     msg.m_c_design, msg.m_c = f64(act.m_c_design), f64(act.m_c)
-    a = act.allocation
-    if a is not None:
+    if act.n_c is not None:
         msg.s_n = f64(grid.s_elements)
         msg.n_c_2, msg.n_c_3 = f64(act.n_c[:, 0]), f64(act.n_c[:, 1])
+    a = act.allocation
+    if a is not None:
         msg.n_segments, msg.n_chambers = a.pressures.shape
         msg.pressures = f64(a.pressures.ravel())
         msg.saturated = a.saturated.ravel().tobytes()

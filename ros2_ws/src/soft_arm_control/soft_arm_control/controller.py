@@ -19,6 +19,7 @@ from .allocation import AllocationResult, Allocator, ChamberGeometry, allocate
 from .derivative_filter import DerivativeFilter
 from .gains import FILTER, INNER, LAWS, OUTER, FilterParams, InnerLoopGains, OuterLoopGains
 from .inner_loop import InnerLoop
+from .outer_axial import AxialOuterLoop
 from .outer_loop import STATUS_HELD, STATUS_OK, OuterLoop, OuterLoopResult
 from .outer_loop_baseline import BaselineOuterLoop
 from .physical import PHYSICAL, PhysicalGains, PhysicalInnerLoop, PhysicalOuterLoop
@@ -26,6 +27,8 @@ from .targets import TargetSample
 
 # Actuation status (soft_arm_msgs/Actuation STATUS_*).
 ACTUATION_OK, ACTUATION_SATURATED = 0, 1
+AXIAL_NEEDS_IDEAL = ("controller.outer.solver = 'axial' designs an axial force n_c, which the chamber allocation "
+                     "does not realise (it realises m_c): use ideal actuation (no allocation section)")
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,7 @@ class OuterCommand:
     theta_star: np.ndarray      # [rad] (N-1,)
     theta_star_t: np.ndarray    # [rad/s] (N-1,)
     theta_star_tt: np.ndarray   # [rad/s^2] (N-1,)
+    n_c_star: np.ndarray | None = None   # [N] (N-1,) designed axial force (solver "axial"), else None
 
 
 class OuterStage:
@@ -93,6 +97,8 @@ class OuterStage:
         self.physical = PhysicalOuterLoop(params, physical.ramp) if law in ("physical", "pcc") else None
         if solver in ("sweep", "global"):
             self.solver = OuterLoop(params, gains, global_solve=solver == "global")
+        elif solver == "axial":
+            self.solver = AxialOuterLoop(params, gains)
         else:
             self.solver = BaselineOuterLoop(params, gains, max_nfev=baseline_max_nfev)
         self.filter = DerivativeFilter(params.n_nodes - 1, dt, filt.bandwidth)
@@ -109,7 +115,8 @@ class OuterStage:
             return self._physical_step(state, target)
         try:
             res = self.solver.solve(state.p, state.v, target, theta=state.theta)
-            ok = np.all(np.isfinite(res.theta_star)) and np.all(np.isfinite(res.k_v))
+            ok = (np.all(np.isfinite(res.theta_star)) and np.all(np.isfinite(res.k_v))
+                  and (res.n_c_star is None or np.all(np.isfinite(res.n_c_star))))
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
             res, ok = None, False
             err = str(e)
@@ -119,9 +126,10 @@ class OuterStage:
             held = self._last.result
             res = OuterLoopResult(held.theta_star, held.k_v, held.residual, held.residual_abs, held.residual_rel,
                                   0, 0.0, STATUS_HELD, held.solver,
-                                  message=f"solver failed ({err if res is None else 'non-finite output'}); held")
+                                  message=f"solver failed ({err if res is None else 'non-finite output'}); held",
+                                  n_c_star=held.n_c_star)
         th, th_t, th_tt = self.filter.update(res.theta_star)
-        self._last = OuterCommand(res, res.theta_star, th_t, th_tt)
+        self._last = OuterCommand(res, res.theta_star, th_t, th_tt, res.n_c_star)
         return self._last
 
     def _physical_step(self, state, target: TargetSample) -> OuterCommand:
@@ -170,10 +178,18 @@ class InnerStage:
     def step(self, state, cmd) -> Actuation:
         """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""
         t0 = time.perf_counter()
+        axial = getattr(cmd, "n_c_star", None)
+        if axial is not None and self.allocator is not None:
+            raise ParameterError(AXIAL_NEEDS_IDEAL)
+        extra = {} if axial is None else {"n_c": axial}
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
-                             cmd.theta_star_tt, v=state.v)
+                             cmd.theta_star_tt, v=state.v, **extra)
         if self.allocator is None:
-            return Actuation(m_c, m_c, None, None, compute_time=time.perf_counter() - t0)
+            n_c = None
+            if axial is not None:
+                n_c = np.zeros((axial.size, 2))
+                n_c[:, 1] = axial
+            return Actuation(m_c, m_c, n_c, None, compute_time=time.perf_counter() - t0)
         a = allocate(self.allocator, m_c)
         out = Actuation(m_c, a.m_c, a.n_c, a)
         if a.saturated.any():
@@ -188,6 +204,8 @@ class Controller:
 
     def __init__(self, params: RodParams, dt: float, settings: ControllerSettings = ControllerSettings(),
                  geometry: ChamberGeometry | None = None):
+        if settings.solver == "axial" and settings.law == "paper" and geometry is not None:
+            raise ParameterError(AXIAL_NEEDS_IDEAL)
         self.outer = OuterStage.from_settings(params, dt, settings)
         self.inner = InnerStage.from_settings(params, dt, settings, geometry)
 

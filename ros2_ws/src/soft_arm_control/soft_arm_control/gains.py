@@ -79,7 +79,7 @@ class FilterParams:
         check_fields(self)
 
 
-SOLVERS = ("sweep", "global", "least_squares_baseline")
+SOLVERS = ("sweep", "global", "least_squares_baseline", "axial")
 LAWS = Section("controller", (
     Param("law", "paper", doc="paper: eq. (m_c) and the design equation, as published; physical: the law "
           "for physical arms (physical.py, docs/physical_control.md); pcc: the PD baseline on segment curvature",
@@ -87,7 +87,9 @@ LAWS = Section("controller", (
 ), "The control law")
 OUTER = from_dataclass(OuterLoopGains, "controller.outer", extra=(
     Param("solver", "sweep", doc="the outer-loop solve: sweep from the tip; global (the sweep, then all nodes at "
-          "once, global_kernel.py); least_squares_baseline (scipy, the paper's method)", choices=SOLVERS),
+          "once, global_kernel.py); least_squares_baseline (scipy, the paper's method); axial (exact, in closed form, "
+          "with the actuator's axial force n_c as a second unknown: outer_axial.py; ideal actuation only)",
+          choices=SOLVERS),
     Param("baseline_max_nfev", 30, doc="least_squares_baseline: function evaluations per step", integer=True,
           low=1),
 ), doc="Outer loop (theta*, K_v), eq. (desired rotation differential form)")

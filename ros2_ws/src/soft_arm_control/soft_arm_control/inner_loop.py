@@ -38,13 +38,16 @@ class InnerLoop:
         self.k1_t = np.asarray(params.k1_t)
         self.k1 = np.asarray(params.k1)
 
-    def shear_torque(self, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    def shear_torque(self, p: np.ndarray, theta: np.ndarray, n_c: np.ndarray | None = None) -> np.ndarray:
         """ds (q_e x n_e) [N m] (N-1,) on the elements, as the simulator computes it (rod.py, with
-        the torque's K_1)."""
+        the torque's K_1); n_c [N] (N-1,), if given, is the applied axial force (local b_3)."""
         a = (p[1:] - p[:-1]) / self.ds
         c, s = np.cos(theta), np.sin(theta)
         q = local_strain(a, c, s)
-        return shear_torque(q, elastic_force(q, self.k1_t), self.ds)
+        n = elastic_force(q, self.k1_t)
+        if n_c is not None:
+            n[:, 1] -= n_c
+        return shear_torque(q, n, self.ds)
 
     def desired_acceleration(self, theta, omega, theta_star, theta_star_t, theta_star_tt) -> np.ndarray:
         """a_e [rad/s^2] (N-1,): theta*_tt + (k_u theta~_s)_s - k_w theta~_t - k_theta theta~."""
@@ -53,8 +56,9 @@ class InnerLoop:
         lap = hinge_divergence(g.k_u * curvature(th_err, self.hinge_lengths)) / self.ds
         return theta_star_tt + lap - g.k_w * (omega - theta_star_t) - g.k_theta * th_err
 
-    def m_c(self, p, theta, omega, theta_star, theta_star_t, theta_star_tt, v=None) -> np.ndarray:
-        """m_c [N m] at the hinges (N-1,) for state (p, v (N,2), theta, omega (N-1,)) and theta* triple."""
+    def m_c(self, p, theta, omega, theta_star, theta_star_t, theta_star_tt, v=None, n_c=None) -> np.ndarray:
+        """m_c [N m] at the hinges (N-1,) for state (p, v (N,2), theta, omega (N-1,)) and theta* triple;
+        n_c [N] (N-1,): the axial force applied with it (solver "axial"), whose couple it balances."""
         h = self.half
         if h > 0.0:
             if v is not None:
@@ -63,7 +67,7 @@ class InnerLoop:
             theta_star = theta_star + h * theta_star_t + 0.5 * h * h * theta_star_tt
             theta_star_t = theta_star_t + h * theta_star_tt
         acc = self.desired_acceleration(theta, omega, theta_star, theta_star_t, theta_star_tt)
-        per_element = self.shear_torque(p, theta) - self.params.rho_j * self.ds * acc
+        per_element = self.shear_torque(p, theta, n_c) - self.params.rho_j * self.ds * acc
         # M_e = M_{e+1} + per_element_e with M_{N-1} = 0: a cumulative sum from the tip.
         big_m = np.cumsum(per_element[::-1])[::-1]
         return self.params.k2 * curvature(theta, self.hinge_lengths) - big_m

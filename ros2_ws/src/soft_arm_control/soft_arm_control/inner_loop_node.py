@@ -11,13 +11,13 @@ from __future__ import annotations
 import sys
 
 from soft_arm_common import names
-from soft_arm_common.convert import actuation_to_msg
+from soft_arm_common.convert import InputError, actuation_to_msg, command_n_c
 from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 
 from .allocation import ALLOCATION, allocation_geometry
-from .controller import InnerStage, OuterCommand, controller_settings
+from .controller import AXIAL_NEEDS_IDEAL, InnerStage, OuterCommand, controller_settings
 from .controller_node import ControllerNode
 from .gains import INNER, LAWS
 from .parameters import INNER_NODE_SECTIONS
@@ -48,7 +48,13 @@ class InnerLoopNode(ControllerNode):
         self.on_pair_input(msg, "left", self.state_of)
 
     def _on_command(self, msg: OuterLoopCommand):
-        self.on_pair_input(msg, "right", lambda m: OuterCommand(None, *self.command_of(m)))
+        self.on_pair_input(msg, "right", self.outer_command)
+
+    def outer_command(self, msg: OuterLoopCommand) -> OuterCommand:
+        n_c_star = command_n_c(msg, self.rod.n_nodes)
+        if n_c_star is not None and self.stage.allocator is not None:
+            raise InputError(f"OuterLoopCommand.n_c_star: given (solver {msg.solver!r}), but {AXIAL_NEEDS_IDEAL}")
+        return OuterCommand(None, *self.command_of(msg), n_c_star)
 
     def on_pair(self, stamp: int, step_state, command):
         step, state = step_state

@@ -41,6 +41,7 @@ class OuterLoopResult:
     status: int
     solver: str = "sweep"
     message: str = ""
+    n_c_star: np.ndarray | None = None   # [N] (N-1,) designed axial force on the elements (solver "axial")
 
 
 def laplacian(p_tilde: np.ndarray, k_q, grid: Grid, weights: np.ndarray) -> np.ndarray:

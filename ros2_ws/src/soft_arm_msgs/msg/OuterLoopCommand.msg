@@ -17,11 +17,13 @@ float64[] theta_star_t   # [rad/s] estimate of theta*_t (see soft_arm_control do
 float64[] theta_star_tt  # [rad/s^2] estimate of theta*_tt
 float64[] k_v_y          # [1/s] K_v(s) = diag(k_v_y, k_v_z), first diagonal entry (> 0)
 float64[] k_v_z          # [1/s] second diagonal entry (> 0)
+float64[] n_c_star       # [N] designed axial force n_c (local b_3) on the elements (N - 1), applied with m_c;
+                         # empty unless solver is "axial" (the equation solved with n_c as a second unknown)
 
 float64 residual_rel     # [-] design-equation residual ||r||_L2 relative to the sum of the L2 norms of its terms
 float64 residual_abs     # [m^1.5/s^2] design-equation residual ||r||_L2 over s (absolute)
 uint32 iterations        # solver iterations (or function evaluations for the baseline) this step
 float64 solve_time       # [s] wall-clock time of the solve
-string solver            # controller.outer.solver: "sweep" or "least_squares_baseline"
+string solver            # controller.outer.solver: "sweep", "global", "least_squares_baseline" or "axial"
 uint8 status             # one of the STATUS_* constants above
 string message           # human-readable detail when status != STATUS_OK
