@@ -8,7 +8,9 @@ with each solver, and the spread of ||p~||(10 s) over runs whose start moves by 
 transient as one damped mode, against the material damping, K_p and the rod's stiffnesses, in the
 JSON) and docs/figures/outer_infeasible.png (item 5: the nodes and times of paper.yaml where the
 design equation is not met by the global solve, and the sign of the unmet part's power r . p~_t;
-below it ||p~|| with the shipped loop, a perfect inner loop and pure feedforward).
+below it ||p~|| with the shipped loop, a perfect inner loop and pure feedforward, and with the
+axial solve, which meets the equation at every step with the actuator's n_c, with and without a
+perfect inner loop). Every table has a row for solver axial (outer_axial.py).
 """
 from __future__ import annotations
 
@@ -28,6 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
 
 
+SOLVERS = ("sweep", "global", "least_squares_baseline", "axial")   # axial: with the actuator's n_c too
+
+
 def run(name: str, solver: str):
     """(scenario, the row of the table, the closed-loop log) of one run."""
     sc = load_scenario(CONFIG / f"{name}.yaml", {"controller.outer.solver": solver})
@@ -43,7 +48,8 @@ def run(name: str, solver: str):
 
 
 def run_variant(sc, mode: str, duration: float = 10.0) -> dict:
-    """One closed loop of paper.yaml with the global solve, for the undamped diagnostics of Step 11:
+    """One closed loop of paper.yaml with the scenario's outer-loop solve (global, or axial), for the
+    undamped diagnostics of Step 11:
 
     - "global": as shipped; logs per node the residual r (N, 2) and p~_t of every step;
     - "perfect_inner": theta := theta*, omega := theta*_t before every step (a perfect inner loop);
@@ -230,7 +236,7 @@ def sensitivity(seeds: int, size: float = 1e-9) -> dict:
     per component, seeds 0..seeds-1, the base fixed): how much of each solver's point value is
     the phase of its history rather than the solve."""
     out = {}
-    for solver in ("sweep", "global", "least_squares_baseline"):
+    for solver in SOLVERS:
         sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver})
         n = sc.sim.rod.n_nodes
         finals, last_max, last_mean = [], [], []
@@ -261,7 +267,8 @@ def main(argv=None) -> int:
         ap.error(f"--seeds {args.seeds}: must be >= 0")
     rows, logs = [], {}
     for name in ("paper_damped", "paper"):
-        for solver in ("sweep", "global") + (("least_squares_baseline",) if name == "paper_damped" else ()):
+        for solver in ("sweep", "global") + (("least_squares_baseline",) if name == "paper_damped" else ()) + (
+                "axial",):
             sc, row, log = run(name, solver)
             last = log.t >= log.t[-1] - 1.0
             row["p_err_last_1s_max"], row["p_err_last_1s_mean"] = float(log.p_err[last].max()), float(
@@ -285,7 +292,7 @@ def main(argv=None) -> int:
     axial = axial_mode()
     gains = gain_changes()
     spread = sensitivity(args.seeds) if args.seeds else {}
-    solvers = ("sweep", "global", "least_squares_baseline")
+    solvers = SOLVERS
     fig, axes = plt.subplots(1, 2 if spread else 1, figsize=(9.6 if spread else 6.4, 3.4), squeeze=False,
                              gridspec_kw={"width_ratios": [2, 1]} if spread else None)
     ax = axes[0, 0]
@@ -304,7 +311,7 @@ def main(argv=None) -> int:
             ax.semilogy(np.full(len(v), i) + np.linspace(-0.15, 0.15, len(v)), v, "o", ms=3, color=f"C{i}")
             ax.semilogy([i - 0.25, i + 0.25], [spread[solver]["median_10s"]] * 2, "-", color=f"C{i}", lw=2)
             ax.semilogy([i], [logs["paper_damped", solver].p_err[-1]], "x", color="k", ms=7)
-        ax.set_xticks(range(len(solvers)), ["sweep", "global", "baseline"], fontsize=8)
+        ax.set_xticks(range(len(solvers)), ["sweep", "global", "baseline", "axial\n(+ n_c)"], fontsize=8)
         ax.set_xlim(-0.6, len(solvers) - 0.4)
         ax.set_ylabel("||p~||(10 s)")
         ax.set_title(f"start moved by {spread['global']['size_m']:.0e} m: {args.seeds} runs each\n"
@@ -316,6 +323,9 @@ def main(argv=None) -> int:
     sc = load_scenario(CONFIG / "paper.yaml", {"controller.outer.solver": "global"})
     shipped = run_variant(sc, "global")
     diag = {mode: run_variant(sc, mode) for mode in ("perfect_inner", "feedforward")}
+    # With n_c (solver axial) the equation holds at every step: what is left is the inner loop's.
+    sc_axial = load_scenario(CONFIG / "paper.yaml", {"controller.outer.solver": "axial"})
+    diag["axial"], diag["axial_perfect_inner"] = (run_variant(sc_axial, mode) for mode in ("global", "perfect_inner"))
     sign = energy_sign(shipped)
     jump = discontinuity(sc, shipped)
     summary = {}
@@ -347,6 +357,9 @@ def main(argv=None) -> int:
     ax[1].semilogy(shipped["t"], shipped["p_err"], label="||p~||, global solve")
     ax[1].semilogy(diag["perfect_inner"]["t"], diag["perfect_inner"]["p_err"], label="theta := theta* (perfect inner)")
     ax[1].semilogy(diag["feedforward"]["t"], diag["feedforward"]["p_err"], label="theta* = target theta")
+    ax[1].semilogy(diag["axial"]["t"], diag["axial"]["p_err"], "--", label="axial (+ n_c): equation met every step")
+    ax[1].semilogy(diag["axial_perfect_inner"]["t"], diag["axial_perfect_inner"]["p_err"], "--",
+                   label="axial, perfect inner")
     ax[1].set_xlabel("t [s]")
     ax[1].set_ylabel("||p~||_L2")
     ax[1].legend(fontsize=7)
