@@ -42,6 +42,9 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     (b"\xd4\x00\xff binary", [], "not a text file (byte 0 is not UTF-8)"),
     ("rod: {n_nodes: 11}\n", ["rod.k3=[1,2"], "--set rod.k3=[1,2: not a YAML value"),
     ("rod: {n_nodes: 11}\n", ["name.x=5"], "--set name.x: name is not a section"),
+    ("rod: {n_nodes: 41}\nallocation: {n_segments: 8}\n", ["controller.outer.solver=axial"],
+     "controller.outer.solver = 'axial' designs an axial force n_c: with chambers, set allocation.n_c_mode: design"),
+    ("allocation: {n_c_mode: both}\n", [], "allocation.n_c_mode = 'both': must be one of 'cancel', 'account', 'design'"),
 ]
 
 

@@ -10,11 +10,13 @@ and pressure-only chambers (P >= 0, n_c != 0) are two configurations of the same
 
 Allocation (per control step). In the L2 norm over s the best piecewise-constant moment is the
 segment mean of the designed m_c, so each segment solves the small bounded least-squares problem
-    min_P (M P - mbar)^2 + w_n (N P)^2 + w_p |P|^2 + eps |P - P_prev|^2,   P_min <= P <= P_max,
-with w_n = cancel_weight when n_c is to be cancelled (else 0: n_c is accounted for, the simulator
-applies it), w_p = pressure_weight (default 0) times the scale |M|^2, which prefers the lowest
-pressures (no co-contraction of pressure-only chambers, whose n_c would stretch the arm), and a
-tiny eps that picks, among equally good pressures, the ones nearest the last
+    min_P (M P - mbar)^2 + w_n (N P - nbar)^2 + w_p |P|^2 + eps |P - P_prev|^2,   P_min <= P <= P_max,
+with w_n = cancel_weight when n_c is to be cancelled (nbar = 0) or to realise the outer loop's
+designed axial force (mode "design", solver axial: nbar is the segment mean of n_c*), else 0
+(mode "account": n_c is accounted for, the simulator applies it), w_p = pressure_weight (default
+0) times the scale |M|^2, which prefers the lowest pressures (no co-contraction of pressure-only
+chambers, whose n_c would stretch the arm), and a tiny eps that picks, among equally good
+pressures, the ones nearest the last
 step's (the warm start). The QP is solved exactly by enumerating the active sets (3^alpha), all
 segments at once.
 """
@@ -30,6 +32,7 @@ from soft_arm_common.schema import Param, Section
 from soft_arm_sim.grid import Grid
 
 ATM = 101_325.0  # [Pa]
+N_C_MODES = ("cancel", "account", "design")
 
 
 @dataclass(frozen=True)
@@ -43,8 +46,8 @@ class ChamberGeometry:
     p_min: float = -0.9 * ATM  # [Pa] gauge
     p_max: float = 100e3       # [Pa] gauge
     boundaries: tuple | None = None   # [m] n_segments + 1 increasing values from 0 to length
-    n_c_mode: str = "cancel"   # "cancel" or "account"
-    cancel_weight: float = 1e4  # weight of n_c^2 against m_c^2 in "cancel" mode [1/m^2]
+    n_c_mode: str = "cancel"   # "cancel", "account" or "design"
+    cancel_weight: float = 1e4  # weight of the n_c error against the m_c one in "cancel" and "design" [1/m^2]
     pressure_weight: float = 0.0  # weight of |P|^2, relative to |M|^2 [-]: > 0 avoids co-contraction
 
     def __post_init__(self):
@@ -77,8 +80,8 @@ class ChamberGeometry:
             bad("p_min", self.p_min, f"vacuum is bounded by -1 atm = {-ATM} Pa (gauge)")
         if not (math.isfinite(self.pressure_weight) and self.pressure_weight >= 0):
             bad("pressure_weight", self.pressure_weight, "must be a finite number >= 0")
-        if self.n_c_mode not in ("cancel", "account"):
-            bad("n_c_mode", self.n_c_mode, "must be 'cancel' or 'account'")
+        if self.n_c_mode not in N_C_MODES:
+            bad("n_c_mode", self.n_c_mode, f"must be one of {', '.join(map(repr, N_C_MODES))}")
         if self.boundaries is None:
             object.__setattr__(self, "boundaries", tuple(np.linspace(0.0, self.length, self.n_segments + 1)))
         b = tuple(float(x) for x in self.boundaries)
@@ -133,13 +136,16 @@ class Allocator:
             raise ParameterError(f"allocation.n_segments = {geometry.n_segments}: more segments than the grid "
                                  f"resolves (N = {grid.n_nodes}); some segment holds no hinge cell")
         self.proj = np.linalg.solve(gram, wd)
+        # The same projection of an element field (n_c) onto the segments: every segment holds elements.
+        wd_e = self.w_elem.T * grid.ds
+        self.proj_elem = np.linalg.solve(wd_e @ self.w_elem, wd_e)
         self._prepare_active_sets()
         self.p_prev = np.zeros((geometry.n_segments, len(geometry.offsets)))
 
     def _prepare_active_sets(self):
         g = self.geometry
         alpha = len(g.offsets)
-        w_n = g.cancel_weight if g.n_c_mode == "cancel" else 0.0
+        self.w_n = w_n = 0.0 if g.n_c_mode == "account" else g.cancel_weight
         a = np.stack([g.moment_arm, math.sqrt(w_n) * g.force_area])           # (2, alpha)
         scale = float(np.abs(g.moment_arm).max()) ** 2
         self.eps = 1e-10 * scale
@@ -148,22 +154,28 @@ class Allocator:
         self.a_rows = a
         self.combos = np.array(list(itertools.product((0, 1, 2), repeat=alpha)))  # 0 free, 1 at min, 2 at max
 
-    def allocate(self, m_design: np.ndarray):
-        """Pressures (n_seg, alpha) [Pa] and realised m_c (N-1 hinges), n_c (N-1 elements, axial)."""
+    def allocate(self, m_design: np.ndarray, n_design: np.ndarray | None = None):
+        """Pressures (n_seg, alpha) [Pa] and realised m_c (N-1 hinges), n_c (N-1 elements, axial);
+        n_design (N-1,) [N]: the axial force to realise (mode "design"; None: zero)."""
         g = self.geometry
+        if n_design is not None and g.n_c_mode != "design":
+            raise ParameterError(f"allocation.n_c_mode = {g.n_c_mode!r}: a designed n_c (solver axial) needs "
+                                 "n_c_mode: design")
         m_bar = self.proj @ m_design                                            # (n_seg,)
-        pressures = self._solve(m_bar)
+        n_bar = np.zeros_like(m_bar) if n_design is None else self.proj_elem @ n_design
+        pressures = self._solve(m_bar, n_bar)
         self.p_prev = pressures
         m_seg, n_seg = g.segment_values(pressures)
         return pressures, self.w_hinge @ m_seg, self.w_elem @ n_seg
 
-    def _solve(self, m_bar):
+    def _solve(self, m_bar, n_bar):
         g = self.geometry
         n_seg, alpha = m_bar.size, len(g.offsets)
         combos = self.combos
         k = combos.shape[0]
-        # Right-hand side of the normal equations: A^T [mbar, 0] + eps P_prev.
-        rhs = (self.a_rows[0][None, :] * m_bar[:, None]) + self.eps * self.p_prev   # (n_seg, alpha)
+        # Right-hand side of the normal equations: A^T [mbar, sqrt(w_n) nbar] + eps P_prev.
+        n_term = self.a_rows[1][None, :] * (math.sqrt(self.w_n) * n_bar)[:, None]
+        rhs = self.a_rows[0][None, :] * m_bar[:, None] + n_term + self.eps * self.p_prev   # (n_seg, alpha)
         fixed_val = np.where(combos == 1, g.p_min, g.p_max)                         # (k, alpha)
         free = combos == 0
         # For each combo: rows of fixed variables become identity rows pinned to their bound.
@@ -184,8 +196,8 @@ class Allocator:
         feasible = np.all((p >= g.p_min - tol) & (p <= g.p_max + tol), axis=2)     # (n_seg, k)
         m = p @ g.moment_arm
         n_c = p @ g.force_area
-        w_n = g.cancel_weight if g.n_c_mode == "cancel" else 0.0
-        cost = (m - m_bar[:, None]) ** 2 + w_n * n_c**2 + self.eps * np.sum((p - self.p_prev[:, None]) ** 2, axis=2)
+        cost = ((m - m_bar[:, None]) ** 2 + self.w_n * (n_c - n_bar[:, None]) ** 2
+                + self.eps * np.sum((p - self.p_prev[:, None]) ** 2, axis=2))
         if self.w_p:
             cost = cost + self.w_p * np.sum(p**2, axis=2)
         cost = np.where(feasible, cost, np.inf)
@@ -220,9 +232,10 @@ ALLOCATION = Section("allocation", (
     Param("p_max", 100e3, "Pa", "upper gauge pressure bound", dynamic=True),
     Param("boundaries", (-1.0,), "m", "segment boundaries, n_segments + 1 values from 0 to l; [-1] or []: equal",
           dynamic=True),
-    Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c",
-          choices=("cancel", "account"), dynamic=True),
-    Param("cancel_weight", 1e4, "1/m^2", "cancel mode: weight of n_c^2 against m_c^2", dynamic=True),
+    Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c; design: n_c "
+          "realises the outer loop's n_c* (controller.outer.solver: axial)", choices=N_C_MODES, dynamic=True),
+    Param("cancel_weight", 1e4, "1/m^2", "cancel and design modes: weight of the n_c error (n_c, or n_c - n_c*) "
+          "against the m_c one", dynamic=True),
     Param("pressure_weight", 0.0, "-", "weight of |P|^2 relative to |M|^2: > 0 prefers the lowest pressures (no "
           "co-contraction)", dynamic=True, low=0.0),
 ), "Fluidic chamber allocation (eq. actuator model)")
@@ -262,8 +275,8 @@ class AllocationResult:
     residual_rel: float       # [-] relative to ||m_design||_L2
 
 
-def allocate(allocator: Allocator, m_design: np.ndarray) -> AllocationResult:
-    p, m_real, n_axial = allocator.allocate(m_design)
+def allocate(allocator: Allocator, m_design: np.ndarray, n_design: np.ndarray | None = None) -> AllocationResult:
+    p, m_real, n_axial = allocator.allocate(m_design, n_design)
     n_c = np.zeros((m_real.size, 2))
     n_c[:, 1] = n_axial
     res, rel = allocator.residual(m_design, m_real)

@@ -27,8 +27,13 @@ from .targets import TargetSample
 
 # Actuation status (soft_arm_msgs/Actuation STATUS_*).
 ACTUATION_OK, ACTUATION_SATURATED = 0, 1
-AXIAL_NEEDS_IDEAL = ("controller.outer.solver = 'axial' designs an axial force n_c, which the chamber allocation "
-                     "does not realise (it realises m_c): use ideal actuation (no allocation section)")
+AXIAL_NEEDS_DESIGN = ("controller.outer.solver = 'axial' designs an axial force n_c: with chambers, set "
+                      "allocation.n_c_mode: design, so that the pressures realise it (or use ideal actuation)")
+
+
+def realises_n_c(geometry: ChamberGeometry | None) -> bool:
+    """Whether the actuation can apply a designed n_c: ideal, or chambers in n_c_mode "design"."""
+    return geometry is None or geometry.n_c_mode == "design"
 
 
 @dataclass(frozen=True)
@@ -179,8 +184,8 @@ class InnerStage:
         """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""
         t0 = time.perf_counter()
         axial = getattr(cmd, "n_c_star", None)
-        if axial is not None and self.allocator is not None:
-            raise ParameterError(AXIAL_NEEDS_IDEAL)
+        if axial is not None and not realises_n_c(None if self.allocator is None else self.allocator.geometry):
+            raise ParameterError(AXIAL_NEEDS_DESIGN)
         extra = {} if axial is None else {"n_c": axial}
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
                              cmd.theta_star_tt, v=state.v, **extra)
@@ -190,7 +195,7 @@ class InnerStage:
                 n_c = np.zeros((axial.size, 2))
                 n_c[:, 1] = axial
             return Actuation(m_c, m_c, n_c, None, compute_time=time.perf_counter() - t0)
-        a = allocate(self.allocator, m_c)
+        a = allocate(self.allocator, m_c, axial)
         out = Actuation(m_c, a.m_c, a.n_c, a)
         if a.saturated.any():
             out.status = ACTUATION_SATURATED
@@ -204,8 +209,8 @@ class Controller:
 
     def __init__(self, params: RodParams, dt: float, settings: ControllerSettings = ControllerSettings(),
                  geometry: ChamberGeometry | None = None):
-        if settings.solver == "axial" and settings.law == "paper" and geometry is not None:
-            raise ParameterError(AXIAL_NEEDS_IDEAL)
+        if settings.solver == "axial" and settings.law == "paper" and not realises_n_c(geometry):
+            raise ParameterError(AXIAL_NEEDS_DESIGN)
         self.outer = OuterStage.from_settings(params, dt, settings)
         self.inner = InnerStage.from_settings(params, dt, settings, geometry)
 

@@ -88,7 +88,8 @@ LAWS = Section("controller", (
 OUTER = from_dataclass(OuterLoopGains, "controller.outer", extra=(
     Param("solver", "sweep", doc="the outer-loop solve: sweep from the tip; global (the sweep, then all nodes at "
           "once, global_kernel.py); least_squares_baseline (scipy, the paper's method); axial (exact, in closed form, "
-          "with the actuator's axial force n_c as a second unknown: outer_axial.py; ideal actuation only)",
+          "with the actuator's axial force n_c as a second unknown: outer_axial.py; ideal actuation, or chambers with "
+          "allocation.n_c_mode: design)",
           choices=SOLVERS),
     Param("baseline_max_nfev", 30, doc="least_squares_baseline: function evaluations per step", integer=True,
           low=1),

@@ -110,3 +110,25 @@ def test_four_chambers_with_one_on_the_centreline_allocate_within_bounds():
         res = allocate(al, rng.normal(0.0, 0.05, 100))
         assert np.all(np.isfinite(res.pressures))
         assert res.pressures.min() >= geometry.p_min and res.pressures.max() <= geometry.p_max
+
+
+def test_design_mode_realises_a_designed_m_c_and_n_c_together():
+    """n_c_mode design (solver axial): pressures that make a realisable pair (m_c, n_c) are found
+    again; the projection of an element field with sub-segment detail is its segment mean; a
+    designed n_c in another mode is refused by name."""
+    geometry = pair(mode="design")
+    al = Allocator(geometry, GRID)
+    rng = np.random.default_rng(2)
+    p_true = rng.uniform(-0.5 * ATM, 0.9e5, (8, 2))
+    m_seg, n_seg = geometry.segment_values(p_true)
+    m_design, n_design = al.w_hinge @ m_seg, al.w_elem @ n_seg
+    res = allocate(al, m_design, n_design)
+    err_m = np.abs(res.m_c - m_design).max() / np.abs(m_design).max()
+    err_n = np.abs(res.n_c[:, 1] - n_design).max() / np.abs(n_design).max()
+    print(f"\ndesign: max |m_c - m_c*| / max |m_c*| = {err_m:.1e}, max |n_c - n_c*| / max |n_c*| = {err_n:.1e}")
+    assert err_m < 1e-7 and err_n < 1e-7 and np.allclose(res.pressures, p_true, rtol=1e-6)
+    wiggle = n_design + 10.0 * np.sin(2 * np.pi * GRID.s_elements / (0.5 / 8) + 0.3)   # detail within segments
+    means = np.array([wiggle[al.w_elem[:, k] > 0.5].mean() for k in range(8)])
+    assert np.allclose(al.proj_elem @ wiggle, means, rtol=1e-12)
+    with pytest.raises(ParameterError, match="n_c_mode = 'cancel'.*design"):
+        Allocator(pair(), GRID).allocate(m_design, n_design)

@@ -86,10 +86,17 @@ def test_paper_damped_with_the_axial_force_meets_the_equation_every_step_and_con
     assert np.all(np.isfinite(log.m_c))
 
 
-def test_the_axial_solver_refuses_chamber_allocation_by_name():
+def test_the_axial_solver_needs_chambers_that_realise_n_c():
+    """Chambers in n_c_mode cancel are refused by name; in design mode paper_chambers converges."""
     from soft_arm_control.allocation import ChamberGeometry
 
     params = RodParams.paper(n_nodes=11)
     geometry = ChamberGeometry(params.length, 2, (0.01, -0.01), (1e-4, 1e-4))
-    with pytest.raises(ParameterError, match="solver = 'axial'.*allocation"):
+    with pytest.raises(ParameterError, match="solver = 'axial'.*n_c_mode: design"):
         Controller(params, 0.005, ControllerSettings(solver="axial"), geometry)
+    sc = load_scenario(CONFIG / "paper_chambers.yaml", {"controller.outer.solver": "axial",
+                                                        "allocation.n_c_mode": "design"})
+    log = run_closed_loop(sc)
+    s = log.summary()
+    print(f"\npaper_chambers, n_c_mode design: ||p~||(10 s) = {log.p_err[-1]:.3e}, not OK {s['outer_not_ok']}")
+    assert log.error is None and s["outer_not_ok"] == 0 and log.p_err[-1] < 1e-6   # global: 1.7e-5
