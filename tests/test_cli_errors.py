@@ -44,7 +44,8 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     ("rod: {n_nodes: 11}\n", ["name.x=5"], "--set name.x: name is not a section"),
     ("rod: {n_nodes: 41}\nallocation: {n_segments: 8}\n", ["controller.outer.solver=axial"],
      "controller.outer.solver = 'axial' designs an axial force n_c: with chambers, set allocation.n_c_mode: design"),
-    ("allocation: {n_c_mode: both}\n", [], "allocation.n_c_mode = 'both': must be one of 'cancel', 'account', 'design'"),
+    ("allocation: {n_c_mode: both}\n", [],
+     "allocation.n_c_mode = 'both': must be one of 'cancel', 'account', 'design'"),
 ]
 
 
