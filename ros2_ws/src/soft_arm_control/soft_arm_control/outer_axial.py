@@ -24,7 +24,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from soft_arm_sim.rod import Q_BAR
+from soft_arm_sim.rod import elastic_force, local_strain, to_global
 
 from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult
 
@@ -51,17 +51,16 @@ def rotation_and_axial_force(a: np.ndarray, forces: np.ndarray, ks: float, ka: f
     raw = np.arctan2(-d[:, 0], d[:, 1])
     theta = np.where(degenerate, theta_ref, theta_ref + np.angle(np.exp(1j * (raw - theta_ref))))
     c, s = np.cos(theta), np.sin(theta)
-    axial = -s * a[:, 0] + c * a[:, 1]
-    n_c = ka * (axial - Q_BAR[1]) - (-s * forces[:, 0] + c * forces[:, 1])
+    n_c = elastic_force(local_strain(a, c, s), (ks, ka))[:, 1] - local_strain(forces, c, s)[:, 1]
     return theta, n_c, degenerate
 
 
 def element_forces_with_n_c(theta: np.ndarray, n_c: np.ndarray, a: np.ndarray, ks: float, ka: float) -> np.ndarray:
     """N_e(theta_e, n_c,e) (N-1, 2) [N], global: the elastic force minus n_c along b_3."""
     c, s = np.cos(theta), np.sin(theta)
-    shear = ks * (c * a[:, 0] + s * a[:, 1] - Q_BAR[0])
-    axial = ka * (-s * a[:, 0] + c * a[:, 1] - Q_BAR[1]) - n_c
-    return np.stack([c * shear - s * axial, s * shear + c * axial], axis=1)
+    local = elastic_force(local_strain(a, c, s), (ks, ka))
+    local[:, 1] -= n_c
+    return to_global(local, c, s)
 
 
 class AxialOuterLoop(OuterLoop):
