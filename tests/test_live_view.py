@@ -95,3 +95,27 @@ def test_the_layout_shows_what_the_live_view_serves_and_the_bag_holds():
         assert topic in text, topic
     kinds = {key.split("!")[0] for key in layout["configById"]}
     assert {"3D", "Plot"} <= kinds
+
+
+def test_the_simulator_waits_for_the_live_view_and_the_recorder_both(tmp_path):
+    """With --live the live view subscribes to state, target and actuation too: the sim's start
+    condition counts it (LIVE_NODE.subscribes, from which the node makes its subscriptions), so
+    that it cannot make up a count the recorder has not joined yet (a run lost 54 target messages
+    that way, exit code 4)."""
+    import yaml
+    from soft_arm_bringup.graph import LIVE_NODE, NODES, wait_for
+    from soft_arm_bringup.launcher import Launcher
+    from soft_arm_common import names
+    from soft_arm_sim.scenario import load_scenario
+
+    sc = load_scenario(ROOT / "ros2_ws/src/soft_arm_bringup/config/paper_damped.yaml", {})
+    counts = {}
+    for nodes in (tuple(n.name for n in NODES), (*(n.name for n in NODES), LIVE_NODE.name)):
+        launcher = Launcher(sc, tmp_path / str(len(nodes)), nodes=nodes)
+        params = yaml.safe_load(launcher.params_file().read_text())
+        sim = params[f"{names.NAMESPACE}/{names.SIM}"]["ros__parameters"]
+        counts[len(nodes)] = {w.split(":")[0]: int(w.split(":")[1]) for w in sim["wait_for"]}
+    plain, live = counts[len(NODES)], counts[len(NODES) + 1]
+    assert plain == {w.split(":")[0]: int(w.split(":")[1]) for w in wait_for(True)}
+    for topic in plain:
+        assert live[topic] == plain[topic] + (topic in LIVE_NODE.subscribes), topic

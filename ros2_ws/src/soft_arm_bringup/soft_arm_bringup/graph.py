@@ -58,6 +58,7 @@ class GraphNode:
     executable: str
     sections: tuple
     publishes: tuple = ()   # the topics it publishes (relative names), for the launcher's counts
+    subscribes: tuple = ()  # an optional node's subscriptions: they count in the sim's start condition
 
     @property
     def fqn(self) -> str:
@@ -78,18 +79,22 @@ RECORDER_NODE = GraphNode(names.RECORDER, "soft_arm_bringup", "recorder_node", (
 # launcher stops them in reverse, the recorder last.
 NODES = (RECORDER_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, SIM_NODE)
 # Started only when asked for (launch_graph --live); not part of the loop.
-LIVE_NODE = GraphNode(names.LIVE_VIEW, "soft_arm_bringup", "live_view_node", (LIVE,))
+LIVE_NODE = GraphNode(names.LIVE_VIEW, "soft_arm_bringup", "live_view_node", (LIVE,),
+                      subscribes=(names.STATE, names.TARGET, names.ACTUATION))
 BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE)}
 
 
-def wait_for(record: bool, extra_state_subscribers: int = 0) -> list[str]:
+def wait_for(record: bool, extra_state_subscribers: int = 0, extra_subscribers: tuple = ()) -> list[str]:
     """The sim's start condition, as "topic:min_subscribers:min_publishers": every link of the loop
     (state -> outer, inner; clock -> target; target -> outer; command -> inner; actuation -> sim;
-    markers from the sim and the target) and, when recording, the recorder on every topic."""
+    markers from the sim and the target), when recording the recorder on every topic, and the
+    subscriptions of optional nodes (extra_subscribers: a topic once per subscriber; without them a
+    live view could make up a count the recorder has not joined yet, and its messages be lost)."""
     r = 1 if record else 0
-    return [f"{names.STATE}:{2 + r + extra_state_subscribers}:1", f"{names.TARGET}:{1 + r}:1",
-            f"{names.OUTER_COMMAND}:{1 + r}:1", f"{names.ACTUATION}:{1 + r}:1", f"{names.CLOCK}:{1 + r}:1",
-            f"{names.MARKERS}:{r}:2", f"{names.EVENTS}:{r}:1"]
+    base = {names.STATE: 2 + r + extra_state_subscribers, names.TARGET: 1 + r, names.OUTER_COMMAND: 1 + r,
+            names.ACTUATION: 1 + r, names.CLOCK: 1 + r, names.MARKERS: r, names.EVENTS: r}
+    publishers = {names.MARKERS: 2}
+    return [f"{t}:{n + extra_subscribers.count(t)}:{publishers.get(t, 1)}" for t, n in base.items()]
 
 
 def _nest(flat: list) -> dict:
@@ -104,7 +109,7 @@ def _nest(flat: list) -> dict:
 
 
 def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=None, params_file=None,
-               check: bool = False) -> dict:
+               check: bool = False, extra_subscribers: tuple = ()) -> dict:
     """The graph's parameter file for a loaded scenario (soft_arm_sim.scenario.Scenario): every
     parameter of every node, typed as the node declares it. Keys: the nodes' fully qualified names.
     check: every value against its rule too (ParameterError naming the first bad one)."""
@@ -116,7 +121,8 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
              LAWS: {"law": ctl.get("law", "paper")}, PHYSICAL: ctl.get("physical"), SAFETY: d.get("safety")}
     model = controller_rod(d.get("rod"), ctl)  # the controllers' own rod (model mismatch)
     node_own = {
-        SIM_NODE.name: {"initial": sc.initial, "wait_for": wait_for(record, extra_state_subscribers)},
+        SIM_NODE.name: {"initial": sc.initial,
+                        "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers)},
         TARGET_NODE.name: {}, OUTER_NODE.name: {}, INNER_NODE.name: {},
         RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or "")},
     }

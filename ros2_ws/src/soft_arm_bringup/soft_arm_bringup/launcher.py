@@ -71,8 +71,9 @@ class Launcher:
     def params_file(self) -> Path:
         """The graph's parameter file (graph.parameters) in the run directory."""
         path = self.out_dir / "graph_params.yaml"
+        optional = tuple(t for name in self.nodes if BY_NAME[name] not in NODES for t in BY_NAME[name].subscribes)
         params = parameters(self.scenario, self.extra_state_subscribers, self.recording, bag=self.bag_path,
-                            params_file=path)
+                            params_file=path, extra_subscribers=optional)
         for name in self.nodes:   # optional nodes (graph.LIVE_NODE): their sections' defaults
             node = BY_NAME[name]
             if node.fqn not in params:

@@ -25,7 +25,7 @@ from soft_arm_control.metrics import l2
 from soft_arm_msgs.msg import Actuation, RodState, Target
 from soft_arm_sim.grid import Grid
 
-from .graph import LIVE
+from .graph import LIVE, LIVE_NODE
 
 ROD_RGBA, TARGET_RGBA = (0.1, 0.3, 0.9, 1.0), (0.0, 0.0, 0.0, 0.8)   # as soft_arm_common.markers
 
@@ -54,8 +54,10 @@ class LiveViewNode(Node):
         self.p_err: dict[int, float] = {}
         self.tip = (float("nan"), float("nan"))   # [m] of the newest state
         self._weights = (None, None)                # (grid (N, l), its node weights)
-        for msg_type, topic, on in ((RodState, names.STATE, self._on_state), (Target, names.TARGET, self._on_target),
-                                    (Actuation, names.ACTUATION, self._on_actuation)):
+        inputs = {names.STATE: (RodState, self._on_state), names.TARGET: (Target, self._on_target),
+                  names.ACTUATION: (Actuation, self._on_actuation)}
+        for topic in LIVE_NODE.subscribes:   # what the sim's start condition counts (graph.wait_for)
+            msg_type, on = inputs[topic]
             self.create_subscription(msg_type, topic, on, RELIABLE)
         self.get_logger().info(f"serving the run on ws://{p['host']}:{self.server.port} (Foxglove WebSocket)")
 
