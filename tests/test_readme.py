@@ -1,5 +1,6 @@
 """Every `scripts/with_env.sh ...` command that README.md and docs/bags.md show runs as written
-(on the session's graph run, which stands in for runs/<run>, runs/a and runs/b) and exits 0."""
+(on the session's graph run, which stands in for runs/<run>, runs/a and runs/b) and exits 0; so
+does every `make run ...` that README.md shows, in its prose or its blocks."""
 import re
 import shlex
 import subprocess
@@ -36,3 +37,39 @@ def test_a_shown_command_runs_as_written(doc, command, graph_run, tmp_path):
     done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, (doc, command, done.stdout[-2000:], done.stderr[-2000:])
     assert done.stdout.strip(), (doc, command)
+
+
+def make_run_commands(path: Path) -> list[str]:
+    """The `make run ...` commands the text shows: inline (`make run ARGS="..."`) and as block lines;
+    `ARGS=name` (the placeholder of the table) is left out."""
+    text = path.read_text()
+    inline = re.findall(r"`(make run(?: ARGS=(?:\"[^\"]*\"|[^`\s]+))?)`", text)
+    blocks = [line.split("#")[0].strip() for block in re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+              for line in block.splitlines()]
+    found = inline + [line for line in blocks if line.startswith("make run")]
+    return sorted({c for c in found if c != "make run ARGS=name"})
+
+
+MAKE_RUNS = make_run_commands(ROOT / "README.md")
+
+
+def test_the_readme_shows_make_run_commands():
+    assert "make run" in MAKE_RUNS and len(MAKE_RUNS) >= 5, MAKE_RUNS
+
+
+@pytest.mark.parametrize("command", MAKE_RUNS)
+def test_a_shown_make_run_runs_as_written(command):
+    """As written, from the repository's root: it writes runs/<scenario>-<time>/, removed after."""
+    runs = ROOT / "runs"
+    before = set(runs.iterdir()) if runs.is_dir() else set()
+    try:
+        done = subprocess.run(shlex.split(command), cwd=ROOT, capture_output=True, text=True, timeout=600)
+        made = (set(runs.iterdir()) if runs.is_dir() else set()) - before
+        assert done.returncode == 0, (command, done.stdout[-2000:], done.stderr[-2000:])
+        assert "messages published / recorded" in done.stdout, (command, done.stdout[-2000:])
+        assert any((d / "metrics.json").is_file() and (d / "bag").is_dir() for d in made), (command, made)
+    finally:
+        import shutil
+
+        for d in (set(runs.iterdir()) if runs.is_dir() else set()) - before:
+            shutil.rmtree(d, ignore_errors=True)
