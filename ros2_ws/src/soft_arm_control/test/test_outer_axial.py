@@ -100,3 +100,14 @@ def test_the_axial_solver_needs_chambers_that_realise_n_c():
     s = log.summary()
     print(f"\npaper_chambers, n_c_mode design: ||p~||(10 s) = {log.p_err[-1]:.3e}, not OK {s['outer_not_ok']}")
     assert log.error is None and s["outer_not_ok"] == 0 and log.p_err[-1] < 1e-6   # global: 1.7e-5
+
+
+def test_a_force_equal_to_k_s_p_s_prefers_no_rotation_and_is_named():
+    """d = K_s a - F = 0: every rotation meets the shear equation; the measured theta is kept and
+    flagged (the solve then reports NOT_CONVERGED naming the elements)."""
+    a, *_, th = _problem()
+    forces = 1.0 * a.copy()
+    forces[3] += 0.1                                   # one element is not degenerate
+    theta, n_c, degenerate = rotation_and_axial_force(a, forces, 1.0, 1.5, th)
+    assert degenerate.tolist() == [e != 3 for e in range(a.shape[0])]
+    assert np.array_equal(theta[degenerate], th[degenerate]) and np.all(np.isfinite(n_c))
