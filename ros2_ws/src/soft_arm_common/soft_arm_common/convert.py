@@ -124,7 +124,7 @@ def command_to_msg(msg, cmd, grid, step: int, t_ns: int):
     msg.theta_star, msg.theta_star_t = f64(cmd.theta_star), f64(cmd.theta_star_t)
     msg.theta_star_tt = f64(cmd.theta_star_tt)
     msg.k_v_y, msg.k_v_z = f64(r.k_v[:, 0]), f64(r.k_v[:, 1])
-    if getattr(cmd, "n_c_star", None) is not None:
+    if cmd.n_c_star is not None:
         msg.n_c_star = f64(cmd.n_c_star)
     msg.residual_rel, msg.residual_abs = float(r.residual_rel), float(r.residual_abs)
     msg.iterations, msg.solve_time = int(r.iterations), float(r.solve_time)

@@ -174,6 +174,7 @@ class InnerStage:
         else:
             self.inner = InnerLoop(params, gains, dt, midpoint)
         self.allocator = None if geometry is None else Allocator(geometry, self.inner.grid)
+        self.takes_n_c = realises_n_c(geometry)   # whether a command's n_c* can be applied
 
     @classmethod
     def from_settings(cls, params: RodParams, dt: float, settings: ControllerSettings,
@@ -183,9 +184,7 @@ class InnerStage:
     def step(self, state, cmd) -> Actuation:
         """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""
         t0 = time.perf_counter()
-        axial = getattr(cmd, "n_c_star", None)
-        if axial is not None and not realises_n_c(None if self.allocator is None else self.allocator.geometry):
-            raise ParameterError(AXIAL_NEEDS_DESIGN)
+        axial = cmd.n_c_star   # (the allocator refuses it by name in a mode that cannot realise it)
         extra = {} if axial is None else {"n_c": axial}
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
                              cmd.theta_star_tt, v=state.v, **extra)

@@ -17,7 +17,7 @@ from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 
 from .allocation import ALLOCATION, allocation_geometry
-from .controller import AXIAL_NEEDS_DESIGN, InnerStage, OuterCommand, controller_settings, realises_n_c
+from .controller import AXIAL_NEEDS_DESIGN, InnerStage, OuterCommand, controller_settings
 from .controller_node import ControllerNode
 from .gains import INNER, LAWS
 from .parameters import INNER_NODE_SECTIONS
@@ -52,8 +52,7 @@ class InnerLoopNode(ControllerNode):
 
     def outer_command(self, msg: OuterLoopCommand) -> OuterCommand:
         n_c_star = command_n_c(msg, self.rod.n_nodes)
-        allocator = self.stage.allocator
-        if n_c_star is not None and not realises_n_c(None if allocator is None else allocator.geometry):
+        if n_c_star is not None and not self.stage.takes_n_c:
             raise InputError(f"OuterLoopCommand.n_c_star: given (solver {msg.solver!r}), but {AXIAL_NEEDS_DESIGN}")
         return OuterCommand(None, *self.command_of(msg), n_c_star)
 
