@@ -5,7 +5,7 @@ import time
 
 import numpy as np
 from soft_arm_control.allocation import ATM, Allocator, ChamberGeometry, allocate
-from soft_arm_sim.grid import Grid
+from soft_arm_model.grid import Grid
 
 from .common import repeat, save
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from soft_arm_control.closed_loop import run_closed_loop
+from soft_arm_bringup.closed_loop import run_closed_loop
 from soft_arm_control.gains import OuterLoopGains
 from soft_arm_control.outer_loop import OuterLoop
 from soft_arm_control.outer_loop_baseline import BaselineOuterLoop

@@ -1,7 +1,7 @@
 """Simulator core throughput: control steps per second and real-time factor (200 Hz control)."""
 from __future__ import annotations
 
-from soft_arm_sim.params import RodParams
+from soft_arm_model.rod_params import RodParams
 from soft_arm_sim.stepper import Simulator
 
 from .common import repeat, save, timed

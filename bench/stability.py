@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import math
 
-from soft_arm_sim import stability
-from soft_arm_sim.params import MAX_NODES, RodParams
+from soft_arm_model import stability
+from soft_arm_model.rod_params import MAX_NODES, RodParams
 
 from .common import repeat, save, timed
 

@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from soft_arm_sim.params import RodParams
-from soft_arm_sim.stability import max_stable_dt
+from soft_arm_model.rod_params import RodParams
+from soft_arm_model.stability import max_stable_dt
 from soft_arm_sim.stepper import Simulator
 
 from .common import save

@@ -12,7 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from soft_arm_control.closed_loop import run_closed_loop  # noqa: E402
+from soft_arm_bringup.closed_loop import run_closed_loop  # noqa: E402
 from soft_arm_sim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from soft_arm_control.closed_loop import run_closed_loop
+from soft_arm_bringup.closed_loop import run_closed_loop
 from soft_arm_sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

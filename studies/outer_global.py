@@ -22,7 +22,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from soft_arm_control.closed_loop import run_closed_loop  # noqa: E402
+from soft_arm_bringup.closed_loop import run_closed_loop  # noqa: E402
 from soft_arm_control.controller import controller_settings  # noqa: E402
 from soft_arm_sim.scenario import load_scenario  # noqa: E402
 
@@ -57,7 +57,7 @@ def run_variant(sc, mode: str, duration: float = 10.0) -> dict:
     """
     from soft_arm_control.controller import Controller, OuterCommand, controller_settings
     from soft_arm_control.targets import build_target
-    from soft_arm_sim.statics import solve_static
+    from soft_arm_model.statics import solve_static
     from soft_arm_sim.stepper import BlowUpError, Simulator
 
     cfg, params = sc.sim, sc.sim.rod

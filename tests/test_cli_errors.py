@@ -38,7 +38,7 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     ("controller: {outer: {k_p: -4.0}}\n", [], "controller.outer.k_p[0] = -4.0: must be > 0"),
     ("target: {type: static_shape, curvature: .nan}\n", [], "target.curvature = nan: must be finite"),
     ("target: {type: static_shape, curvature: 1e6}\n", [], "target.curvature = 1000000.0: must be finite with"),
-    ("rod: {n_nodes: 5000}\n", [], "rod.n_nodes = 5000: must be <= 2001"),
+    ("rod: {n_nodes: 5000}\n", [], "rod.n_nodes = 5000: must be an integer in [3, 2001]"),
     (b"\xd4\x00\xff binary", [], "not a text file (byte 0 is not UTF-8)"),
     ("rod: {n_nodes: 11}\n", ["rod.k3=[1,2"], "--set rod.k3=[1,2: not a YAML value"),
     ("rod: {n_nodes: 11}\n", ["name.x=5"], "--set name.x: name is not a section"),

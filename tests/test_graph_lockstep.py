@@ -4,8 +4,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from soft_arm_bringup.closed_loop import run_closed_loop
 from soft_arm_bringup.launcher import Launcher
-from soft_arm_control.closed_loop import run_closed_loop
 from soft_arm_sim.scenario import load_scenario
 
 pytestmark = pytest.mark.ros

@@ -58,7 +58,7 @@ def _run_graph(ctx, steps, bad_every=None, ignore_first=0, start_retry=0.5):
 
 
 def test_lockstep_node_reproduces_the_core(ros_context):
-    from soft_arm_sim.params import RodParams
+    from soft_arm_model.rod_params import RodParams
     from soft_arm_sim.stepper import Simulator
 
     steps = 200

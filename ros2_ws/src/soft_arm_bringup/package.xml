@@ -12,6 +12,7 @@
   <exec_depend>domain_coordinator</exec_depend>
   <exec_depend>soft_arm_msgs</exec_depend>
   <exec_depend>soft_arm_common</exec_depend>
+  <exec_depend>soft_arm_model</exec_depend>
   <exec_depend>soft_arm_sim</exec_depend>
   <exec_depend>soft_arm_control</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

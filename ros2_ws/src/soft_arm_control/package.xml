@@ -11,7 +11,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>soft_arm_msgs</exec_depend>
   <exec_depend>soft_arm_common</exec_depend>
-  <exec_depend>soft_arm_sim</exec_depend>
+  <exec_depend>soft_arm_model</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

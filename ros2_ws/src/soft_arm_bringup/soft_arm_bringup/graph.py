@@ -24,10 +24,11 @@ from soft_arm_common.schema import Param, Section, markdown_table
 from soft_arm_control.allocation import ALLOCATION
 from soft_arm_control.controller import controller_rod
 from soft_arm_control.gains import FILTER, INNER, LAWS, OUTER
-from soft_arm_control.parameters import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
+from soft_arm_control.node_sections import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
 from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import TARGET
-from soft_arm_sim.config import ROD, SIM
+from soft_arm_model.rod_params import ROD
+from soft_arm_sim.config import SIM
 from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
 from soft_arm_sim.safety import SAFETY, Envelope
 
@@ -150,7 +151,7 @@ def check_scenario(sc) -> None:
     from soft_arm_control.allocation import allocation_geometry, geometry_from_section
     from soft_arm_control.controller import Controller, controller_settings
     from soft_arm_control.targets import build_target
-    from soft_arm_sim.config import rod_from_dict
+    from soft_arm_model.rod_params import rod_from_dict
     from soft_arm_sim.stepper import Simulator
 
     parameters(sc, record=True, check=True)

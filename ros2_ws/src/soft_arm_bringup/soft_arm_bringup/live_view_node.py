@@ -22,8 +22,8 @@ from soft_arm_common.node import declare_section, read_section
 from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_control.metrics import l2
+from soft_arm_model.grid import Grid
 from soft_arm_msgs.msg import Actuation, RodState, Target
-from soft_arm_sim.grid import Grid
 
 from .graph import LIVE, LIVE_NODE
 

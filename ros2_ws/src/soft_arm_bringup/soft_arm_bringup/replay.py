@@ -42,8 +42,8 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
     from soft_arm_control.allocation import allocation_geometry
     from soft_arm_control.controller import Controller, controller_settings
     from soft_arm_control.targets import TargetSample
-    from soft_arm_sim.config import rod_from_dict
-    from soft_arm_sim.rod import RodKinematics
+    from soft_arm_model.rod import RodKinematics
+    from soft_arm_model.rod_params import rod_from_dict
 
     from .bag.read import ACTUATION, COMMAND, STATE, TARGET, graph_messages, read_messages
     from .bag.typestore import typestore_of

@@ -1,12 +1,10 @@
 """Fluidic chamber allocation: chamber pressures that best realise a designed m_c(s).
 
-Geometry (paper eq. (actuator model)): the rod is cut into n_seg segments; every segment has the
-same alpha chambers, chamber i at offset r_i [m] along the local b_2 axis with area A_i [m^2].
-With gauge pressures P_i [Pa] a segment produces, in the local frame,
-    n_c = sum_i P_i A_i             (axial, b_3)        [N]
-    m_c = sum_i P_i A_i r_i         (about x: r^ e_3)   [N m]
-constant over the segment. The antagonistic pairs of the paper (r_j = -r_i, P_j = -P_i, n_c = 0)
-and pressure-only chambers (P >= 0, n_c != 0) are two configurations of the same model.
+Geometry (paper eq. (actuator model), soft_arm_model/chambers.py): n_seg segments of alpha
+chambers each; a segment's pressures P_i [Pa] make n_c = sum_i P_i A_i [N] and
+m_c = sum_i P_i A_i r_i [N m], constant over the segment. The antagonistic pairs of the paper
+(r_j = -r_i, P_j = -P_i, n_c = 0) and pressure-only chambers (P >= 0, n_c != 0) are two
+configurations of the same model.
 
 Allocation (per control step). In the L2 norm over s the best piecewise-constant moment is the
 segment mean of the designed m_c, so each segment solves the small bounded least-squares problem
@@ -29,90 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_sim.grid import Grid
-
-ATM = 101_325.0  # [Pa]
-N_C_MODES = ("cancel", "account", "design")
-
-
-@dataclass(frozen=True)
-class ChamberGeometry:
-    """n_segments equal segments over [0, length] (or explicit `boundaries`), chambers per segment."""
-
-    length: float
-    n_segments: int
-    offsets: tuple             # r_i [m], alpha entries
-    areas: tuple               # A_i [m^2], alpha entries
-    p_min: float = -0.9 * ATM  # [Pa] gauge
-    p_max: float = 100e3       # [Pa] gauge
-    boundaries: tuple | None = None   # [m] n_segments + 1 increasing values from 0 to length
-    n_c_mode: str = "cancel"   # "cancel", "account" or "design"
-    cancel_weight: float = 1e4  # weight of the n_c error against the m_c one in "cancel" and "design" [1/m^2]
-    pressure_weight: float = 0.0  # weight of |P|^2, relative to |M|^2 [-]: > 0 avoids co-contraction
-
-    def __post_init__(self):
-        def bad(name, value, rule):
-            raise ParameterError(f"allocation.{name} = {value!r}: {rule}")
-        if not (isinstance(self.length, (int, float)) and self.length > 0):
-            bad("length", self.length, "must be > 0")
-        if isinstance(self.n_segments, bool) or not isinstance(self.n_segments, int) or self.n_segments < 1:
-            bad("n_segments", self.n_segments, "must be an integer >= 1")
-        offsets, areas = tuple(float(x) for x in self.offsets), tuple(float(x) for x in self.areas)
-        object.__setattr__(self, "offsets", offsets)
-        object.__setattr__(self, "areas", areas)
-        if len(offsets) == 0 or len(offsets) != len(areas):
-            bad("areas", self.areas, f"needs one area per chamber offset ({len(offsets)} offsets)")
-        if len(offsets) > 6:
-            bad("offsets", self.offsets, "at most 6 chambers per segment")
-        for i, a in enumerate(areas):
-            if not (math.isfinite(a) and a > 0):
-                bad(f"areas[{i}]", a, "must be > 0")
-        for i, r in enumerate(offsets):
-            if not math.isfinite(r):
-                bad(f"offsets[{i}]", r, "must be finite")
-        if not all(abs(r) > 0 for r in offsets) and all(r == 0 for r in offsets):
-            bad("offsets", self.offsets, "at least one chamber must be off the centreline to make a moment")
-        if not (math.isfinite(self.p_min) and math.isfinite(self.p_max)):
-            bad("p_min", self.p_min, "pressure bounds must be finite")
-        if self.p_min >= self.p_max:
-            bad("p_min", self.p_min, f"must be < p_max = {self.p_max!r}")
-        if self.p_min < -ATM:
-            bad("p_min", self.p_min, f"vacuum is bounded by -1 atm = {-ATM} Pa (gauge)")
-        if not (math.isfinite(self.pressure_weight) and self.pressure_weight >= 0):
-            bad("pressure_weight", self.pressure_weight, "must be a finite number >= 0")
-        if self.n_c_mode not in N_C_MODES:
-            bad("n_c_mode", self.n_c_mode, f"must be one of {', '.join(map(repr, N_C_MODES))}")
-        if self.boundaries is None:
-            object.__setattr__(self, "boundaries", tuple(np.linspace(0.0, self.length, self.n_segments + 1)))
-        b = tuple(float(x) for x in self.boundaries)
-        object.__setattr__(self, "boundaries", b)
-        if len(b) != self.n_segments + 1:
-            bad("boundaries", b, f"needs n_segments + 1 = {self.n_segments + 1} values")
-        if abs(b[0]) > 1e-12 or abs(b[-1] - self.length) > 1e-9 * self.length:
-            bad("boundaries", b, f"must run from 0 to the rod length {self.length}")
-        if any(b1 <= b0 for b0, b1 in zip(b, b[1:], strict=False)):
-            bad("boundaries", b, "segments must not overlap: boundaries must increase strictly")
-
-    @property
-    def moment_arm(self) -> np.ndarray:
-        """M (alpha,): m_c per unit pressure [m^3]."""
-        return np.asarray(self.areas) * np.asarray(self.offsets)
-
-    @property
-    def force_area(self) -> np.ndarray:
-        """N (alpha,): n_c per unit pressure [m^2]."""
-        return np.asarray(self.areas)
-
-    def segment_values(self, pressures: np.ndarray):
-        """(m_seg, n_seg) [N m], [N] per segment for pressures (n_seg, alpha) [Pa]."""
-        return pressures @ self.moment_arm, pressures @ self.force_area
-
-    def overlap(self, edges: np.ndarray) -> np.ndarray:
-        """W (cells, n_seg): fraction of each cell [edges[k], edges[k+1]] that lies in each segment."""
-        b = np.asarray(self.boundaries)
-        lo = np.maximum(edges[:-1, None], b[None, :-1])
-        hi = np.minimum(edges[1:, None], b[None, 1:])
-        return np.clip(hi - lo, 0.0, None) / (edges[1:] - edges[:-1])[:, None]
+from soft_arm_model.chambers import ATM, N_C_MODES, ChamberGeometry, SegmentProjection
+from soft_arm_model.grid import Grid
 
 
 class Allocator:
@@ -122,23 +38,9 @@ class Allocator:
 
     def __init__(self, geometry: ChamberGeometry, grid: Grid):
         self.geometry, self.grid = geometry, grid
-        s_h = grid.s_hinges
-        # Hinge i owns the cell [s_i - ds/2, s_i + ds/2] (hinge 0: [0, ds/2]).
-        hinge_edges = np.concatenate([[0.0], s_h[1:] - 0.5 * grid.ds, [s_h[-1] + 0.5 * grid.ds]])
-        self.w_hinge = geometry.overlap(hinge_edges)                         # (N-1, n_seg)
-        self.w_elem = geometry.overlap(grid.s_nodes)                         # (N-1, n_seg)
-        # L2 projection of a hinge field onto the realisable fields W m_seg (cell-length weights):
-        # m_seg = (W^T D W)^-1 W^T D m. Exact whenever m is realisable; the segment mean otherwise.
-        cell = np.diff(hinge_edges)
-        wd = self.w_hinge.T * cell[None, :]
-        gram = wd @ self.w_hinge
-        if np.linalg.matrix_rank(gram) < geometry.n_segments:
-            raise ParameterError(f"allocation.n_segments = {geometry.n_segments}: more segments than the grid "
-                                 f"resolves (N = {grid.n_nodes}); some segment holds no hinge cell")
-        self.proj = np.linalg.solve(gram, wd)
-        # The same projection of an element field (n_c) onto the segments: every segment holds elements.
-        wd_e = self.w_elem.T * grid.ds
-        self.proj_elem = np.linalg.solve(wd_e @ self.w_elem, wd_e)
+        cells = SegmentProjection(grid, geometry.boundaries)
+        self.w_hinge, self.w_elem = cells.spread, cells.elem_spread           # (N-1, n_seg)
+        self.proj, self.proj_elem = cells.mean, cells.elem_mean              # (n_seg, N-1)
         self._prepare_active_sets()
         self.p_prev = np.zeros((geometry.n_segments, len(geometry.offsets)))
 

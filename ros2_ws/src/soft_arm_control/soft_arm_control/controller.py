@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from soft_arm_common.errors import ParameterError
-from soft_arm_sim.params import RodParams
+from soft_arm_model.rod_params import RodParams
 
 from .allocation import AllocationResult, Allocator, ChamberGeometry, allocate
 from .derivative_filter import DerivativeFilter

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from soft_arm_common.convert import InputError, check_grid, command_fields, stamp_to_ns, state_fields, target_fields
 from soft_arm_common.node import SoftArmNode
-from soft_arm_sim.config import CONTROL_PERIOD, ROD, rod_from_dict
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.rod import RodKinematics
+from soft_arm_common.timing import CONTROL_PERIOD
+from soft_arm_model.grid import Grid
+from soft_arm_model.rod import RodKinematics
+from soft_arm_model.rod_params import ROD, rod_from_dict
 
 from .matching import StampMatcher
 from .targets import TargetSample, check_envelope

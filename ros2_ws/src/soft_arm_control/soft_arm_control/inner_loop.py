@@ -1,6 +1,6 @@
 """Inner loop: the internal moment m_c(s) of paper eq. (m_c).
 
-On the simulator's grid (soft_arm_sim.grid) element e obeys
+On the simulator's grid (soft_arm_model.grid) element e obeys
     rho_J ds theta_tt,e = M_{e+1} - M_e + ds (q_e x n_e),    M_i = K_2 u_i - m_c,i,  M_{N-1} = 0,
 so asking for the damped wave equation eq. (angular error system)
     theta~_tt = (k_u theta~_s)_s - k_w theta~_t - k_theta theta~
@@ -20,9 +20,9 @@ continuous law at the interval's midpoint and the error O(dt^2).
 from __future__ import annotations
 
 import numpy as np
-from soft_arm_sim.grid import Grid, curvature, hinge_divergence
-from soft_arm_sim.params import RodParams
-from soft_arm_sim.rod import elastic_force, local_strain, shear_torque
+from soft_arm_model.grid import Grid, curvature, hinge_divergence
+from soft_arm_model.rod import elastic_force, local_strain, shear_torque
+from soft_arm_model.rod_params import RodParams
 
 from .gains import InnerLoopGains
 

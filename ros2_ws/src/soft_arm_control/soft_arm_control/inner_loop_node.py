@@ -20,7 +20,7 @@ from .allocation import ALLOCATION, allocation_geometry
 from .controller import AXIAL_NEEDS_DESIGN, InnerStage, OuterCommand, controller_settings
 from .controller_node import ControllerNode
 from .gains import INNER, LAWS
-from .parameters import INNER_NODE_SECTIONS
+from .node_sections import INNER_NODE_SECTIONS
 from .physical import PHYSICAL
 
 

@@ -1,6 +1,6 @@
 """Run metrics, one definition for the in-process closed loop and the bag analysis. ROS-free.
 
-Norms are L2 over s with the grid's node weights (soft_arm_sim.grid.Grid.node_weights):
+Norms are L2 over s with the grid's node weights (soft_arm_model.grid.Grid.node_weights):
 ||x(., t)||_L2 = sqrt(sum_j w_j |x_j(t)|^2), in m^1.5 for positions and m^1.5/s for velocities.
 """
 from __future__ import annotations

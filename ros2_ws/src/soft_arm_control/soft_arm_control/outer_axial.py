@@ -24,7 +24,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from soft_arm_sim.rod import elastic_force, local_strain, to_global
+from soft_arm_model.rod import elastic_force, local_strain, to_global
 
 from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult
 

@@ -1,7 +1,7 @@
 """Outer loop: desired rotation theta*(s) and damping K_v(s) from paper eq. (desired rotation
 differential form), solved by a sweep from the free tip.
 
-Discretised exactly as the simulator applies forces (soft_arm_sim.rod), the equation at node j is
+Discretised exactly as the simulator applies forces (soft_arm_model.rod), the equation at node j is
     (N_j(theta*_j) - N_{j-1}(theta*_{j-1})) / (rho_sigma w_j) + g - p*_tt,j
         = [(K_q p~_s)_s]_j - K_v,j p~_t,j - K_p p~_j,           j = 1..N-1,
 with N_e(theta) = R(theta) K_1 (R(theta)^T (p_{e+1} - p_e)/ds - qbar) the element force for the
@@ -18,8 +18,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.params import RodParams
+from soft_arm_model.grid import Grid
+from soft_arm_model.rod_params import RodParams
 
 from . import global_kernel
 from .gains import OuterLoopGains

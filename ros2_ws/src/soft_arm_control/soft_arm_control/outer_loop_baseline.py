@@ -12,8 +12,8 @@ import time
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
-from soft_arm_sim.params import RodParams
-from soft_arm_sim.rod import element_forces
+from soft_arm_model.rod import element_forces
+from soft_arm_model.rod_params import RodParams
 
 from .gains import OuterLoopGains
 from .outer_loop import STATUS_NOT_CONVERGED, STATUS_OK, OuterLoop, OuterLoopResult

@@ -18,7 +18,7 @@ from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
 from .controller import OuterStage, controller_settings
 from .controller_node import ControllerNode
 from .gains import FILTER, LAWS, OUTER
-from .parameters import OUTER_NODE_SECTIONS
+from .node_sections import OUTER_NODE_SECTIONS
 from .physical import PHYSICAL
 
 

@@ -30,8 +30,11 @@ from functools import lru_cache
 
 import numpy as np
 from soft_arm_common.schema import check_fields, from_dataclass, spec
-from soft_arm_sim.grid import Grid, curvature
-from soft_arm_sim.params import RodParams
+from soft_arm_model.chambers import SegmentProjection, equal_segments
+from soft_arm_model.grid import Grid, curvature
+from soft_arm_model.rod import Rod
+from soft_arm_model.rod_params import RodParams
+from soft_arm_model.statics import solve_static
 
 from .targets import TargetSample
 
@@ -86,26 +89,6 @@ def target_rotation(target: TargetSample, ds: float):
     return tangent_rotation(target.p, target.p_t, target.p_tt, ds)
 
 
-class SegmentProjection:
-    """The L2 projection of a hinge field onto piecewise-constant values on equal segments
-    (`mean`, (n_seg, N-1)) and back (`spread`, (N-1, n_seg)); the same cells as the allocator's.
-    With `modes`, the segment values are smoothed first: least squares onto polynomials of degree
-    < modes in s (a spatial low-pass), so that the feedback does not act on short-wavelength,
-    fast modes, which a 5 to 20 ms hold cannot control."""
-
-    def __init__(self, grid: Grid, n_segments: int, modes: int | None = None):
-        from .allocation import Allocator, ChamberGeometry
-
-        geometry = ChamberGeometry(length=grid.length, n_segments=n_segments, offsets=(1.0,), areas=(1.0,))
-        a = Allocator(geometry, grid)
-        self.mean, self.spread = a.proj, a.w_hinge
-        if modes is not None and modes < n_segments:
-            b = np.asarray(geometry.boundaries)
-            x = (b[:-1] + b[1:]) / grid.length - 1.0      # segment centres in [-1, 1]
-            v = np.polynomial.legendre.legvander(x, modes - 1)
-            self.mean = v @ np.linalg.pinv(v) @ self.mean
-
-
 class PhysicalOuterLoop:
     """theta* (N-1,) [rad] with its first two time derivatives: the target's rotation, reached from
     the arm's first measured shape along a minimum-jerk ramp of `ramp` [s], so that the start does
@@ -148,7 +131,7 @@ class PhysicalInnerLoop:
         node_mass = params.rho_sigma * self.grid.node_weights
         # N_e = sum_{j > e} m_j g: the distal weight carried by element e (global) [N], (N-1, 2).
         self.n_gravity = np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
-        self.proj = SegmentProjection(self.grid, gains.segments, gains.modes)
+        self.proj = SegmentProjection(self.grid, equal_segments(params.length, gains.segments), gains.modes)
         self.integral = np.zeros(gains.segments)   # [N m s] int G e dt on the segments
         self.gain = None if pcc else task_gain(params, gains.segments)   # G (n_seg, 2N) [N m / m]
 
@@ -193,13 +176,10 @@ def task_gain(params: RodParams, n_segments: int) -> np.ndarray:
     equilibrium under gravity (a quasi-static inverse: tension stiffens a hanging arm far beyond
     K_2, and only n_seg moments are actuated). The error is that of the unstretched shapes of
     the tangent rotations (shape_of), so that stretch and shear do not enter it."""
-    from soft_arm_sim.rod import Rod
-    from soft_arm_sim.statics import solve_static
-
     rod, n = Rod(params), params.n_nodes
     eq = solve_static(params)
     grid = Grid(params.length, n)
-    spread = SegmentProjection(grid, n_segments).spread
+    spread = SegmentProjection(grid, equal_segments(params.length, n_segments)).spread
 
     def residual(x, m_seg):
         st = eq.copy()

@@ -25,7 +25,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .allocation import ALLOCATION, geometry_from_section
 from .controller_node import ControllerNode
-from .parameters import TARGET_MARKERS, TARGET_NODE_SECTIONS
+from .node_sections import TARGET_MARKERS, TARGET_NODE_SECTIONS
 from .targets import TARGET, build_target, target_of_type
 
 

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from soft_arm_common.errors import InputError, ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.params import RodParams
-from soft_arm_sim.statics import StaticSolveError, solve_static
+from soft_arm_model.grid import Grid
+from soft_arm_model.rod_params import RodParams
+from soft_arm_model.statics import StaticSolveError, solve_static
 
 # The plausible envelope of a target (what a target node may publish and a controller accepts):
 # every node within REACH rod lengths of the base (no arm of ours doubles its length), speeds within

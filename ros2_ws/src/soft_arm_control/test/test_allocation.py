@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from soft_arm_common.errors import ParameterError
 from soft_arm_control.allocation import ATM, Allocator, ChamberGeometry, allocate
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.params import RodParams
-from soft_arm_sim.statics import solve_static
+from soft_arm_model.grid import Grid
+from soft_arm_model.rod_params import RodParams
+from soft_arm_model.statics import solve_static
 
 GRID = Grid(0.5, 41)
 

@@ -7,8 +7,8 @@ import pytest
 from scipy.optimize import curve_fit
 from soft_arm_control.gains import InnerLoopGains
 from soft_arm_control.inner_loop import InnerLoop
-from soft_arm_sim.grid import curvature, hinge_divergence
-from soft_arm_sim.params import RodParams
+from soft_arm_model.grid import curvature, hinge_divergence
+from soft_arm_model.rod_params import RodParams
 from soft_arm_sim.stepper import Simulator
 
 DT = float(os.environ.get("DT", 0.005))

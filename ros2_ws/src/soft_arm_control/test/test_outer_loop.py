@@ -11,7 +11,7 @@ CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_bringup/config"
 @pytest.fixture(scope="module")
 def recorded():
     """(outer loop, [(p, v, target)] every 10th step of 1 s of paper_damped, sweep target)."""
-    from soft_arm_control.closed_loop import run_closed_loop
+    from soft_arm_bringup.closed_loop import run_closed_loop
     from soft_arm_control.outer_loop import OuterLoop
     from soft_arm_control.targets import build_target
     from soft_arm_sim.scenario import load_scenario
@@ -51,7 +51,7 @@ def test_sweep_output_satisfies_the_discretised_design_equation(recorded):
     """Independently of the sweep: with the element forces recomputed from theta* (vectorised),
     N_j - N_{j-1} over the node mass + g - p*_tt - [(K_q p~_s)_s] + K_v p~_t + K_p p~ must equal
     the residual the solver reports, and K_v must stay within [k_v_min, k_v_max]."""
-    from soft_arm_sim.rod import element_forces
+    from soft_arm_model.rod import element_forces
     ol, cases = recorded
     g = ol.gains
     worst, saturated = 0.0, 0
@@ -78,7 +78,7 @@ def test_the_closed_loop_start_can_be_moved_for_sensitivity_studies_and_a_bad_of
     itself, bit for bit; 1e-9 m moves the result, by less than 1e-6 over 0.5 s;
     an offset that moves the clamped base is refused by name."""
     import numpy as np
-    from soft_arm_control.closed_loop import run_closed_loop
+    from soft_arm_bringup.closed_loop import run_closed_loop
     from soft_arm_sim.scenario import load_scenario
 
     sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 0.5})

@@ -27,14 +27,13 @@ import time
 from dataclasses import dataclass
 
 from soft_arm_common.schema import Param, Section
+from soft_arm_common.timing import MARKER_EVERY
+from soft_arm_model.rod_params import ROD
 
-from .config import ROD, SIM, SimConfig
+from .config import SIM, SimConfig
 from .safety import SAFETY, Envelope
 from .stepper import BlowUpError, Simulator
 
-# Both sources of markers (the sim: the rod; the target node: the desired shape) take this one.
-MARKER_EVERY = Param("marker_every", 10, doc="publish the shape marker every this many steps (10: 20 Hz at 5 ms)",
-                     integer=True, low=1, dynamic=True)
 # The simulator node's own parameters (top-level names).
 LOCKSTEP = Section("", (
     Param("settle_time", 1.0, "s", "wall time after the graph is complete before state 0 (late readers)",

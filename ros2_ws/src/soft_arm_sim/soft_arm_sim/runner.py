@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 from soft_arm_common.errors import ParameterError
+from soft_arm_model.statics import solve_static
 
 from .scenario import ScenarioError, load_scenario
-from .statics import solve_static
 from .stepper import BlowUpError, Simulator
 
 

@@ -21,8 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from soft_arm_common.errors import InputError, ParameterError
 from soft_arm_common.schema import Param, Section
-
-from .params import RodParams
+from soft_arm_model.rod_params import RodParams
 
 SAFETY = Section("safety", (
     Param("m_c_max", "auto", "N m", "bound on |m_c| at every hinge", either=("auto", "unlimited"), low=0.0,

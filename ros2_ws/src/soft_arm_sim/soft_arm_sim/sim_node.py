@@ -22,10 +22,11 @@ from soft_arm_common.markers import rod_markers
 from soft_arm_common.node import SoftArmNode
 from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
+from soft_arm_model.rod_params import ROD
 from soft_arm_msgs.msg import Actuation, RodState, SimEvent
 from visualization_msgs.msg import MarkerArray
 
-from .config import ROD, SIM, sim_config_from_dicts
+from .config import SIM, sim_config_from_dicts
 from .lockstep import LOCKSTEP, SIM_NODE_SECTIONS, LockstepDriver, Timing
 from .safety import SAFETY, Envelope
 from .stepper import Simulator

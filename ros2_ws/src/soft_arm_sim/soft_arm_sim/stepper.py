@@ -7,13 +7,13 @@ controller applies them). The sub-step count is the smallest that keeps dt_sub b
 from __future__ import annotations
 
 import numpy as np
+from soft_arm_model.rod import Rod, RodKinematics, clamp_base
+from soft_arm_model.rod_params import RodParams
+from soft_arm_model.stability import max_frequency, max_stable_dt, substeps_for
 
 from . import kernels
 from .actuator import FirstOrderLag
 from .config import SIM
-from .params import RodParams
-from .rod import Rod, RodKinematics, clamp_base
-from .stability import max_frequency, max_stable_dt, substeps_for
 
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
 

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from soft_arm_model.rod_params import Damping, RodParams
 from soft_arm_sim.actuator import FirstOrderLag
-from soft_arm_sim.params import Damping, RodParams
 from soft_arm_sim.stepper import Simulator
 
 TAU = 0.03

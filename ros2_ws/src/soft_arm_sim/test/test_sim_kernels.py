@@ -3,8 +3,8 @@ over every branch: Kelvin-Voigt and viscous damping, a separate torque stiffness
 external loads (the forcing seam) present or absent, several sub-steps, and a bent, moving start."""
 import numpy as np
 import pytest
-from soft_arm_sim.forcing import ExternalLoads
-from soft_arm_sim.params import Damping, RodParams
+from soft_arm_model.forcing import ExternalLoads
+from soft_arm_model.rod_params import Damping, RodParams
 from soft_arm_sim.stepper import Simulator
 
 CASES = {

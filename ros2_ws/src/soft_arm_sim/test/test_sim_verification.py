@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 from soft_arm_common.errors import ParameterError
-from soft_arm_sim.forcing import ExternalLoads
-from soft_arm_sim.grid import Grid
-from soft_arm_sim.params import Damping, RodParams
-from soft_arm_sim.references import arc_tip, euler_bernoulli_f1, hanging_length, static_cantilever_bvp
-from soft_arm_sim.rod import RodKinematics
-from soft_arm_sim.statics import solve_static
+from soft_arm_model.forcing import ExternalLoads
+from soft_arm_model.grid import Grid
+from soft_arm_model.references import arc_tip, euler_bernoulli_f1, hanging_length, static_cantilever_bvp
+from soft_arm_model.rod import RodKinematics
+from soft_arm_model.rod_params import Damping, RodParams
+from soft_arm_model.statics import solve_static
 from soft_arm_sim.stepper import Simulator
 
 

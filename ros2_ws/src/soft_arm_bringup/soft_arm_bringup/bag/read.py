@@ -21,7 +21,7 @@ from soft_arm_common.convert import (
     state_fields,
     target_fields,
 )
-from soft_arm_sim.grid import Grid
+from soft_arm_model.grid import Grid
 
 from .errors import NotRecordedByLauncherError, require_bag
 from .typestore import typestore_of

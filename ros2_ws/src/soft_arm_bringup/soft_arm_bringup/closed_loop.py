@@ -6,16 +6,15 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from soft_arm_sim.config import rod_from_dict
+from soft_arm_control import metrics
+from soft_arm_control.allocation import allocation_geometry, geometry_from_section
+from soft_arm_control.controller import Controller, controller_rod, controller_settings
+from soft_arm_control.targets import build_target
+from soft_arm_model.rod_params import rod_from_dict
+from soft_arm_model.statics import solve_static
 from soft_arm_sim.safety import SAFETY, Envelope
 from soft_arm_sim.scenario import Scenario
-from soft_arm_sim.statics import solve_static
 from soft_arm_sim.stepper import BlowUpError, Simulator
-
-from . import metrics
-from .allocation import allocation_geometry, geometry_from_section
-from .controller import Controller, controller_rod, controller_settings
-from .targets import build_target
 
 
 @dataclass

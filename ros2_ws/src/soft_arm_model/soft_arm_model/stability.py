@@ -13,8 +13,8 @@ from functools import lru_cache
 import numpy as np
 from soft_arm_common.errors import ParameterError
 
-from .params import Damping, RodParams
 from .rod import Rod, RodKinematics
+from .rod_params import Damping, RodParams
 
 # Free DOFs are grouped in blocks: block b holds node b's (y, z) (b = 1..N-1) and element b-1's
 # theta. Every acceleration of block b depends on blocks b-1..b+1 only (element forces on the two

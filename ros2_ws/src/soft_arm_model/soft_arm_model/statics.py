@@ -13,8 +13,8 @@ from dataclasses import replace
 import numpy as np
 
 from .forcing import ExternalLoads
-from .params import Damping, RodParams
 from .rod import Rod, RodKinematics
+from .rod_params import Damping, RodParams
 
 
 class StaticSolveError(RuntimeError):

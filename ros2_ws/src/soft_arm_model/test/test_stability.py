@@ -3,9 +3,9 @@ banded top eigenvalue is the dense one, and grids beyond params.MAX_NODES are re
 import numpy as np
 import pytest
 from soft_arm_common.errors import ParameterError
-from soft_arm_sim import stability
-from soft_arm_sim.params import MAX_NODES, Damping, RodParams
-from soft_arm_sim.rod import Rod, RodKinematics
+from soft_arm_model import stability
+from soft_arm_model.rod import Rod, RodKinematics
+from soft_arm_model.rod_params import MAX_NODES, Damping, RodParams
 
 
 def silicone(n):
@@ -55,7 +55,7 @@ def test_banded_top_eigenvalue_matches_the_dense_solve(params, monkeypatch):
 
 
 def test_grids_beyond_the_limit_are_refused_by_name():
-    with pytest.raises(ParameterError, match=rf"n_nodes = {MAX_NODES + 1}: must be <= {MAX_NODES}"):
+    with pytest.raises(ParameterError, match=rf"n_nodes = {MAX_NODES + 1}: must be an integer in \[3, {MAX_NODES}\]"):
         silicone(MAX_NODES + 1)
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .grid import Grid, curvature, hinge_divergence, node_divergence
-from .params import RodParams
+from .rod_params import RodParams
 
 Q_BAR = np.array([0.0, 1.0])  # unshearable, unstretched reference strain (local b_2, b_3)
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_bvp
 
-from .params import RodParams
+from .rod_params import RodParams
 
 EB_BETA1_L = 1.8751040687119611  # first root of 1 + cos(x) cosh(x) = 0
 

@@ -3,8 +3,8 @@ parameter file and docs/parameters.md are made without importing a node)."""
 from __future__ import annotations
 
 from soft_arm_common.schema import Section
-from soft_arm_sim.config import CONTROL_PERIOD, ROD
-from soft_arm_sim.lockstep import MARKER_EVERY
+from soft_arm_common.timing import CONTROL_PERIOD, MARKER_EVERY
+from soft_arm_model.rod_params import ROD
 
 from .allocation import ALLOCATION
 from .gains import FILTER, INNER, LAWS, OUTER

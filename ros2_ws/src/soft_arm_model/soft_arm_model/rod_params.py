@@ -1,4 +1,5 @@
-"""Rod parameters as frozen, validated dataclasses (SI units).
+"""Rod parameters as frozen, validated dataclasses (SI units), and the scenario's `rod:` section
+(ROD: defaults, units, rules) that builds them (rod_from_dict).
 
 The planar model is paper eq. (task representation 2D). Its physical content is
     rho_sigma  [kg/m]    mass per unit length            (rho * sigma)
@@ -16,12 +17,38 @@ import math
 from dataclasses import dataclass, field, fields
 
 from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, Section
 
 # The largest grid the simulator takes. Its explicit step shrinks as 1/N (the stability limit,
 # stability.py), so one control period costs O(N^2): at N = 2001 a silicone arm (L = 0.25 m,
 # E = 1 MPa, r = 1 cm) needs 1529 sub-steps per 5 ms and runs 19x slower than real time; N = 5000
-# would be about 120x.
+# would be about 120x. ROD's n_nodes rule is made from it, and RodParams checks that rule.
 MAX_NODES = 2001
+
+ROD = Section("rod", (
+    Param("model", "paper", doc="'paper': the normalised K_3, K_4, K_5; 'physical': from material data",
+          choices=("paper", "physical")),
+    Param("n_nodes", 11, doc="N: nodes of the grid (N - 1 elements)", integer=True, low=3, high=MAX_NODES,
+          note="(MAX_NODES: a control period costs O(N^2) sub-step work)"),
+    Param("length", 0.5, "m", "l: undeformed length", low=0.0, low_open=True),
+    Param("gravity", (0.0, 0.0), "m/s^2", "(g_y, g_z); +z along the straight arm"),
+    Param("k3", (1.0, 1.5), "m^2/s^2", "paper model: K_3 = K_1 / (rho sigma), (shear, axial)", low=0.0,
+          low_open=True),
+    Param("k4", 1.0, "m^2/s^2", "paper model: K_4 = K_2 / (rho J)", low=0.0, low_open=True),
+    Param("k5", 1.5, "1/s^2", "paper model: K_5 = K_1 / (rho J), read as k5_reading says (a pair for matrix)",
+          any_type=True, note="> 0 (each entry of a pair)"),
+    Param("k5_reading", "proportional", doc="paper model: how the scalar K_5 is read (RodParams.paper)",
+          choices=("proportional", "isotropic", "matrix")),
+    Param("density", 1070.0, "kg/m^3", "physical model: rho", low=0.0, low_open=True),
+    Param("youngs_modulus", 1.0e6, "Pa", "physical model: E", low=0.0, low_open=True),
+    Param("poisson_ratio", 0.5, "-", "physical model: nu (G = E / (2 (1 + nu)))", low=-1.0, low_open=True,
+          high=0.5),
+    Param("radius", 0.01, "m", "physical model: solid circular cross-section", low=0.0, low_open=True),
+    Param("viscous_linear", 0.0, "1/s", "viscous damping of V: force -c rho sigma V", low=0.0),
+    Param("viscous_angular", 0.0, "1/s", "viscous damping of w: moment -c rho J w", low=0.0),
+    Param("kelvin_voigt", 0.0, "s", "Kelvin-Voigt retardation time eta: n += eta K_1 q_t, m += eta K_2 u_t",
+          low=0.0),
+), "The rod (the rules are RodParams' own)")
 
 
 def _require(cond: bool, name: str, value, rule: str) -> None:
@@ -75,12 +102,7 @@ class RodParams:
     name: str = "custom"
 
     def __post_init__(self):
-        _require(isinstance(self.n_nodes, int) and not isinstance(self.n_nodes, bool), "n_nodes", self.n_nodes,
-                 "must be an integer")
-        _require(self.n_nodes >= 3, "n_nodes", self.n_nodes, "must be >= 3 (two elements at least)")
-        _require(self.n_nodes <= MAX_NODES, "n_nodes", self.n_nodes,
-                 f"must be <= {MAX_NODES} (params.MAX_NODES: a control period costs O(N^2) sub-step work; "
-                 f"N = 2001 already runs 19x slower than real time)")
+        ROD["n_nodes"].check(self.n_nodes, "n_nodes")
         for name in ("length", "rho_sigma", "rho_j", "k2"):
             v = getattr(self, name)
             _finite(name, v)
@@ -201,3 +223,19 @@ def _pair(name: str, value, positive: bool) -> tuple[float, float]:
         if positive:
             _require(v > 0, f"{name}[{i}]", v, "must be > 0")
     return (a, b)
+
+
+def rod_from_dict(d: dict) -> RodParams:
+    """A scenario's `rod:` section (or the rod.* parameters) as RodParams."""
+    v = ROD.check(ROD.merge(d))
+    damping = Damping(viscous_linear=v["viscous_linear"], viscous_angular=v["viscous_angular"],
+                      kelvin_voigt=v["kelvin_voigt"])
+    try:
+        if v["model"] == "paper":
+            return RodParams.paper(n_nodes=v["n_nodes"], length=v["length"], k3=v["k3"], k4=v["k4"], k5=v["k5"],
+                                   k5_reading=v["k5_reading"], gravity=v["gravity"], damping=damping)
+        return RodParams.physical(n_nodes=v["n_nodes"], length=v["length"], density=v["density"],
+                                  youngs_modulus=v["youngs_modulus"], radius=v["radius"],
+                                  poisson_ratio=v["poisson_ratio"], gravity=v["gravity"], damping=damping)
+    except ParameterError as e:   # RodParams names its own field: say which section it is in
+        raise ParameterError(f"rod.{e}") from None

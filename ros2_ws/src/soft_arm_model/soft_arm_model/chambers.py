@@ -1,0 +1,151 @@
+"""Fluidic chambers on the rod (paper eq. (actuator model)), and the segments they act on.
+
+The rod is cut into n_seg segments; every segment has the same alpha chambers, chamber i at offset
+r_i [m] along the local b_2 axis with area A_i [m^2]. With gauge pressures P_i [Pa] a segment
+produces, in the local frame,
+    n_c = sum_i P_i A_i             (axial, b_3)        [N]
+    m_c = sum_i P_i A_i r_i         (about x: r^ e_3)   [N m]
+constant over the segment (ChamberGeometry.segment_values). SegmentProjection maps grid fields
+onto piecewise-constant segment values and back, on the cells the simulator applies them on: the
+chamber allocation (soft_arm_control/allocation.py) and the physical law (physical.py) share it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from soft_arm_common.errors import ParameterError
+
+from .grid import Grid
+
+ATM = 101_325.0  # [Pa]
+N_C_MODES = ("cancel", "account", "design")
+
+
+@dataclass(frozen=True)
+class ChamberGeometry:
+    """n_segments equal segments over [0, length] (or explicit `boundaries`), chambers per segment."""
+
+    length: float
+    n_segments: int
+    offsets: tuple             # r_i [m], alpha entries
+    areas: tuple               # A_i [m^2], alpha entries
+    p_min: float = -0.9 * ATM  # [Pa] gauge
+    p_max: float = 100e3       # [Pa] gauge
+    boundaries: tuple | None = None   # [m] n_segments + 1 increasing values from 0 to length
+    n_c_mode: str = "cancel"   # "cancel", "account" or "design"
+    cancel_weight: float = 1e4  # weight of the n_c error against the m_c one in "cancel" and "design" [1/m^2]
+    pressure_weight: float = 0.0  # weight of |P|^2, relative to |M|^2 [-]: > 0 avoids co-contraction
+
+    def __post_init__(self):
+        def bad(name, value, rule):
+            raise ParameterError(f"allocation.{name} = {value!r}: {rule}")
+        if not (isinstance(self.length, (int, float)) and self.length > 0):
+            bad("length", self.length, "must be > 0")
+        if isinstance(self.n_segments, bool) or not isinstance(self.n_segments, int) or self.n_segments < 1:
+            bad("n_segments", self.n_segments, "must be an integer >= 1")
+        offsets, areas = tuple(float(x) for x in self.offsets), tuple(float(x) for x in self.areas)
+        object.__setattr__(self, "offsets", offsets)
+        object.__setattr__(self, "areas", areas)
+        if len(offsets) == 0 or len(offsets) != len(areas):
+            bad("areas", self.areas, f"needs one area per chamber offset ({len(offsets)} offsets)")
+        if len(offsets) > 6:
+            bad("offsets", self.offsets, "at most 6 chambers per segment")
+        for i, a in enumerate(areas):
+            if not (math.isfinite(a) and a > 0):
+                bad(f"areas[{i}]", a, "must be > 0")
+        for i, r in enumerate(offsets):
+            if not math.isfinite(r):
+                bad(f"offsets[{i}]", r, "must be finite")
+        if not all(abs(r) > 0 for r in offsets) and all(r == 0 for r in offsets):
+            bad("offsets", self.offsets, "at least one chamber must be off the centreline to make a moment")
+        if not (math.isfinite(self.p_min) and math.isfinite(self.p_max)):
+            bad("p_min", self.p_min, "pressure bounds must be finite")
+        if self.p_min >= self.p_max:
+            bad("p_min", self.p_min, f"must be < p_max = {self.p_max!r}")
+        if self.p_min < -ATM:
+            bad("p_min", self.p_min, f"vacuum is bounded by -1 atm = {-ATM} Pa (gauge)")
+        if not (math.isfinite(self.pressure_weight) and self.pressure_weight >= 0):
+            bad("pressure_weight", self.pressure_weight, "must be a finite number >= 0")
+        if self.n_c_mode not in N_C_MODES:
+            bad("n_c_mode", self.n_c_mode, f"must be one of {', '.join(map(repr, N_C_MODES))}")
+        if self.boundaries is None:
+            object.__setattr__(self, "boundaries", equal_segments(self.length, self.n_segments))
+        b = tuple(float(x) for x in self.boundaries)
+        object.__setattr__(self, "boundaries", b)
+        if len(b) != self.n_segments + 1:
+            bad("boundaries", b, f"needs n_segments + 1 = {self.n_segments + 1} values")
+        if abs(b[0]) > 1e-12 or abs(b[-1] - self.length) > 1e-9 * self.length:
+            bad("boundaries", b, f"must run from 0 to the rod length {self.length}")
+        if any(b1 <= b0 for b0, b1 in zip(b, b[1:], strict=False)):
+            bad("boundaries", b, "segments must not overlap: boundaries must increase strictly")
+
+    @property
+    def moment_arm(self) -> np.ndarray:
+        """M (alpha,): m_c per unit pressure [m^3]."""
+        return np.asarray(self.areas) * np.asarray(self.offsets)
+
+    @property
+    def force_area(self) -> np.ndarray:
+        """N (alpha,): n_c per unit pressure [m^2]."""
+        return np.asarray(self.areas)
+
+    def segment_values(self, pressures: np.ndarray):
+        """(m_seg, n_seg) [N m], [N] per segment for pressures (n_seg, alpha) [Pa]."""
+        return pressures @ self.moment_arm, pressures @ self.force_area
+
+    def overlap(self, edges: np.ndarray) -> np.ndarray:
+        """W (cells, n_seg): fraction of each cell [edges[k], edges[k+1]] that lies in each segment."""
+        return overlap(self.boundaries, edges)
+
+
+def overlap(boundaries, edges: np.ndarray) -> np.ndarray:
+    """W (cells, n_seg): fraction of each cell [edges[k], edges[k+1]] [m] that lies in each segment
+    [boundaries[i], boundaries[i+1]] [m]."""
+    b = np.asarray(boundaries)
+    lo = np.maximum(edges[:-1, None], b[None, :-1])
+    hi = np.minimum(edges[1:, None], b[None, 1:])
+    return np.clip(hi - lo, 0.0, None) / (edges[1:] - edges[:-1])[:, None]
+
+
+def equal_segments(length: float, n_segments: int) -> tuple:
+    """n_segments + 1 boundaries [m] of equal segments over [0, length]."""
+    return tuple(float(x) for x in np.linspace(0.0, length, n_segments + 1))
+
+
+class SegmentProjection:
+    """Piecewise-constant segment values on a rod grid. Hinge fields (m_c, curvature) live on the
+    hinges' cells [s_i - ds/2, s_i + ds/2] (hinge 0: [0, ds/2]), element fields (n_c) on the
+    elements; a jump between segments acts on the cell it falls in.
+
+        spread       (N-1, n_seg)  segment values -> hinge field (cell averages)
+        mean         (n_seg, N-1)  hinge field -> segment values: the L2 projection (cell-length
+                                   weights), exact for a realisable field, the segment mean otherwise
+        elem_spread  (N-1, n_seg)  segment values -> element field
+        elem_mean    (n_seg, N-1)  element field -> segment values (the same projection)
+
+    With `modes`, `mean` smooths the segment values too: least squares onto Legendre polynomials of
+    degree < modes in s (a spatial low-pass, physical.py)."""
+
+    def __init__(self, grid: Grid, boundaries, modes: int | None = None):
+        b = tuple(float(x) for x in boundaries)
+        n_seg = len(b) - 1
+        s_h = grid.s_hinges
+        hinge_edges = np.concatenate([[0.0], s_h[1:] - 0.5 * grid.ds, [s_h[-1] + 0.5 * grid.ds]])
+        self.spread = overlap(b, hinge_edges)                                 # (N-1, n_seg)
+        self.elem_spread = overlap(b, grid.s_nodes)                           # (N-1, n_seg)
+        # m_seg = (W^T D W)^-1 W^T D m, D the cell lengths.
+        cell = np.diff(hinge_edges)
+        wd = self.spread.T * cell[None, :]
+        gram = wd @ self.spread
+        if np.linalg.matrix_rank(gram) < n_seg:
+            raise ParameterError(f"allocation.n_segments = {n_seg}: more segments than the grid "
+                                 f"resolves (N = {grid.n_nodes}); some segment holds no hinge cell")
+        self.mean = np.linalg.solve(gram, wd)
+        wd_e = self.elem_spread.T * grid.ds   # every segment holds elements
+        self.elem_mean = np.linalg.solve(wd_e @ self.elem_spread, wd_e)
+        if modes is not None and modes < n_seg:
+            x = (np.asarray(b[:-1]) + np.asarray(b[1:])) / grid.length - 1.0      # segment centres in [-1, 1]
+            v = np.polynomial.legendre.legvander(x, modes - 1)
+            self.mean = v @ np.linalg.pinv(v) @ self.mean
