@@ -6,11 +6,11 @@ import time
 
 import numpy as np
 from soft_arm_bringup.closed_loop import run_closed_loop
+from soft_arm_bringup.scenario import load_scenario
 from soft_arm_control.gains import OuterLoopGains
 from soft_arm_control.outer_loop import OuterLoop
 from soft_arm_control.outer_loop_baseline import BaselineOuterLoop
 from soft_arm_control.targets import TargetSample, build_target
-from soft_arm_sim.scenario import load_scenario
 
 from .common import CONFIG, repeat, save
 

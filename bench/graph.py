@@ -14,7 +14,7 @@ from pathlib import Path
 
 import domain_coordinator
 import numpy as np
-from soft_arm_sim.scenario import load_scenario
+from soft_arm_bringup.scenario import load_scenario
 
 from .common import CONFIG, save
 

@@ -7,8 +7,8 @@ import time
 from pathlib import Path
 
 from soft_arm_bringup.closed_loop import run_closed_loop
+from soft_arm_bringup.scenario import load_scenario
 from soft_arm_model.stability import substeps_for
-from soft_arm_sim.scenario import load_scenario
 
 from .common import CONFIG, repeat, save
 from .graph import graph_run

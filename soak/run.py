@@ -16,7 +16,7 @@ import domain_coordinator
 from soft_arm_bringup.bag.read import read_bag
 from soft_arm_bringup.launch_graph import log_counts
 from soft_arm_bringup.launcher import Launcher
-from soft_arm_sim.scenario import load_scenario
+from soft_arm_bringup.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from soft_arm_bringup.closed_loop import run_closed_loop  # noqa: E402
-from soft_arm_sim.scenario import load_scenario  # noqa: E402
+from soft_arm_bringup.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from soft_arm_bringup.closed_loop import run_closed_loop
-from soft_arm_sim.scenario import load_scenario
+from soft_arm_bringup.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"

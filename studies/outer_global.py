@@ -23,8 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from soft_arm_bringup.closed_loop import run_closed_loop  # noqa: E402
+from soft_arm_bringup.scenario import load_scenario  # noqa: E402
 from soft_arm_control.controller import controller_settings  # noqa: E402
-from soft_arm_sim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
@@ -55,16 +55,16 @@ def run_variant(sc, mode: str, duration: float = 10.0) -> dict:
     - "perfect_inner": theta := theta*, omega := theta*_t before every step (a perfect inner loop);
     - "feedforward": theta* held at the target shape's own theta (no outer loop).
     """
-    from soft_arm_control.controller import Controller, OuterCommand, controller_settings
-    from soft_arm_control.targets import build_target
+    from soft_arm_control.controller import Controller, OuterCommand
+    from soft_arm_control.targets import Target
     from soft_arm_model.statics import solve_static
     from soft_arm_sim.stepper import BlowUpError, Simulator
 
     cfg, params = sc.sim, sc.sim.rod
     dt = cfg.control_period
-    sim = Simulator(params, dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
-    target = build_target(sc.sections.get("target"), params, None)
-    ctl = Controller(params, dt, controller_settings(sc.sections.get("controller")))
+    sim = Simulator.from_scenario(sc)
+    target = Target.from_scenario(sc)
+    ctl = Controller.from_scenario(sc)
     curvature = (sc.sections.get("target") or {}).get("curvature", 2.0)
     theta_target = solve_static(params, m_c=np.full(params.n_nodes - 1, params.k2 * curvature)).theta
     zero = np.zeros_like(theta_target)
@@ -85,7 +85,7 @@ def run_variant(sc, mode: str, duration: float = 10.0) -> dict:
             scale.append(cmd.result.residual_abs / max(cmd.result.residual_rel, 1e-300))
         if mode == "perfect_inner":
             st.theta[:], st.omega[:] = cmd.theta_star, cmd.theta_star_t
-            sim._acc = None   # the cached accelerations belong to the old theta
+            sim.state_modified()   # the cached accelerations belong to the old theta
         act = ctl.inner.step(st, cmd)
         try:
             sim.step(act.m_c, act.n_c)
@@ -102,17 +102,16 @@ def run_variant(sc, mode: str, duration: float = 10.0) -> dict:
 def discontinuity(sc, run: dict, size: float = 1e-6, every: int = 100, seed: int = 0) -> dict:
     """How far theta* moves when the measured velocity moves by `size` [m/s] with a random sign
     pattern (the independent implementation's test), on the states of `run`'s times."""
-    from soft_arm_control.controller import controller_settings
+    from soft_arm_control.controller import Controller, controller_settings
     from soft_arm_control.outer_loop import OuterLoop
-    from soft_arm_control.targets import build_target
+    from soft_arm_control.targets import Target
     from soft_arm_sim.stepper import Simulator
 
     params, dt = sc.sim.rod, sc.sim.control_period
     settings = controller_settings(sc.sections.get("controller"))
-    sim = Simulator(params, dt, sc.sim.substeps, sc.sim.cfl, actuator_tau=sc.sim.actuator_tau)
-    target = build_target(sc.sections.get("target"), params, None)
-    from soft_arm_control.controller import Controller
-    ctl = Controller(params, dt, settings)
+    sim = Simulator.from_scenario(sc)
+    target = Target.from_scenario(sc)
+    ctl = Controller.from_scenario(sc)
     rng = np.random.default_rng(seed)
     jumps, vel = [], []
     for k in range(len(run["t"]) - 1):

@@ -46,6 +46,15 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
      "controller.outer.solver = 'axial' designs an axial force n_c: with chambers, set allocation.n_c_mode: design"),
     ("allocation: {n_c_mode: both}\n", [],
      "allocation.n_c_mode = 'both': must be one of 'cancel', 'account', 'design'"),
+    # Each of these three ran to the end with exit 0 and no word (a straight start, m_c = 0, a
+    # section nothing reads):
+    ("initial: {tpye: static}\n", [], "initial: unknown field(s) ['tpye']; known: ['type']"),
+    ("actuation: {type: constant, m_cc: 5}\n", [], "actuation: unknown field(s) ['m_cc']; known: ['m_c', 'type']"),
+    ("graph: {anything: 1}\n", [], "unknown section(s) ['graph']"),
+    ("output: {dri: x}\n", [], "output: unknown field(s) ['dri']; known: ['dir', 'trajectory']"),
+    ("controller: {model: {youngs_modulus: -1.0}}\n", [], "controller.model.youngs_modulus = -1.0: must be > 0"),
+    ("controller: {model: {lenght: 0.4}}\n", [], "controller.model: unknown field(s) ['lenght']"),
+    ("target: {type: pressure_shape}\n", [], "target.type = pressure_*: needs the chambers (an allocation: section)"),
 ]
 
 
@@ -80,7 +89,7 @@ def test_a_missing_bag_is_named_in_one_line(tmp_path, cmd):
 def test_without_out_a_run_goes_to_the_scenarios_output_dir():
     """Step 12 item 8: output.dir is honoured (with the start time appended)."""
     from soft_arm_bringup.launch_graph import default_out
-    from soft_arm_sim.scenario import load_scenario
+    from soft_arm_bringup.scenario import load_scenario
 
     sc = load_scenario({"name": "x", "output": {"dir": "somewhere/else/x_runs"}})
     out = default_out(sc)
@@ -105,3 +114,21 @@ def test_make_run_names_launch_graphs_own_exit_code():
     assert "make run: launch_graph exited with code 2: refused before any node started" in res.stderr, res.stderr
     res = subprocess.run([str(LAUNCH), "--explain-exit", "3"], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0 and res.stdout.startswith("the run ended early")
+
+
+SILENT_BEFORE = [b for b in BAD_SCENARIOS
+                 if isinstance(b[0], str) and b[0].split(":")[0] in ("initial", "actuation", "graph")]
+
+
+@pytest.mark.parametrize("text, sets, shown", SILENT_BEFORE, ids=[b[2][:30] for b in SILENT_BEFORE])
+@pytest.mark.parametrize("tool", ["inprocess", "run_scenario"])
+def test_the_in_process_tools_refuse_what_the_graph_refuses(tmp_path, tool, text, sets, shown):
+    """One scenario layer: the in-process closed loop and the open-loop runner refuse a scenario in
+    the same line as the launcher's pre-flight check (inprocess skipped half of the checks)."""
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: bad\n" + text)
+    res = subprocess.run([str(ROOT / "scripts/with_env.sh"), tool, str(path), "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
+    assert shown in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert not (tmp_path / "run").exists()

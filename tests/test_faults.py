@@ -43,7 +43,7 @@ def _wait_running(launcher, timeout=60.0):
 def test_killed_outer_loop_pauses_the_run_and_a_restart_resumes_it(tmp_path):
     from soft_arm_bringup.graph import OUTER_NODE
     from soft_arm_bringup.launcher import Launcher, executable
-    from soft_arm_sim.scenario import load_scenario
+    from soft_arm_bringup.scenario import load_scenario
 
     sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 8.0, "sim.command_timeout": 0.5,
                                                       "sim.timeout_policy": "pause"})
@@ -76,7 +76,7 @@ def test_killed_outer_loop_pauses_the_run_and_a_restart_resumes_it(tmp_path):
 
 def test_zero_policy_keeps_the_simulation_running_without_the_inner_loop(tmp_path):
     from soft_arm_bringup.launcher import Launcher
-    from soft_arm_sim.scenario import load_scenario
+    from soft_arm_bringup.scenario import load_scenario
 
     sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 6.0, "sim.command_timeout": 0.02,
                                                       "sim.timeout_policy": "zero"})
@@ -103,8 +103,8 @@ def test_blow_up_stops_the_simulator_with_a_clear_message_and_a_closed_bag(tmp_p
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from soft_arm_bringup.launcher import Launcher
+    from soft_arm_bringup.scenario import load_scenario
     from soft_arm_msgs.msg import Actuation, RodState
-    from soft_arm_sim.scenario import load_scenario
 
     sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 100.0, "safety.m_c_max": "unlimited",
                                                       "safety.m_c_rate_max": "unlimited"})

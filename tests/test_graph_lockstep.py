@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from soft_arm_bringup.closed_loop import run_closed_loop
 from soft_arm_bringup.launcher import Launcher
-from soft_arm_sim.scenario import load_scenario
+from soft_arm_bringup.scenario import load_scenario
 
 pytestmark = pytest.mark.ros
 CONFIG = Path(__file__).resolve().parents[1] / "ros2_ws/src/soft_arm_bringup/config"

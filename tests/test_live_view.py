@@ -105,8 +105,8 @@ def test_the_simulator_waits_for_the_live_view_and_the_recorder_both(tmp_path):
     import yaml
     from soft_arm_bringup.graph import LIVE_NODE, NODES, wait_for
     from soft_arm_bringup.launcher import Launcher
+    from soft_arm_bringup.scenario import load_scenario
     from soft_arm_common import names
-    from soft_arm_sim.scenario import load_scenario
 
     sc = load_scenario(ROOT / "ros2_ws/src/soft_arm_bringup/config/paper_damped.yaml", {})
     counts = {}

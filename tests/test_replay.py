@@ -155,7 +155,7 @@ def test_the_axial_solver_runs_through_the_graph_and_replays_exactly(tmp_path):
     from soft_arm_bringup.bag.typestore import typestore_of
     from soft_arm_bringup.closed_loop import run_closed_loop
     from soft_arm_bringup.replay import regression
-    from soft_arm_sim.scenario import load_scenario
+    from soft_arm_bringup.scenario import load_scenario
 
     root = Path(__file__).resolve().parents[1]
     out = tmp_path / "run"

@@ -30,6 +30,7 @@ setup(
             "soft_arm_bag = soft_arm_bringup.bag.cli:main",
             "inprocess = soft_arm_bringup.inprocess:main",
             "replay = soft_arm_bringup.replay:main",
+            "run_scenario = soft_arm_bringup.open_loop:main",
         ],
     },
 )

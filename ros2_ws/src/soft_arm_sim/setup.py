@@ -25,7 +25,6 @@ setup(
     entry_points={
         "console_scripts": [
             "sim_node = soft_arm_sim.sim_node:main",
-            "run_scenario = soft_arm_sim.runner:main",
         ],
     },
 )

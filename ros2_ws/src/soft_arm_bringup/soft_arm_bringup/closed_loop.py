@@ -1,5 +1,6 @@
 """In-process closed loop: simulator core + controller core, no ROS. The node graph runs the
-same computations in separate processes; this is the reference it must reproduce."""
+same computations in separate processes; this is the reference it must reproduce. Both build
+them with the same factories (Simulator, Target and Controller.from_scenario)."""
 from __future__ import annotations
 
 import time
@@ -7,14 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from soft_arm_control import metrics
-from soft_arm_control.allocation import allocation_geometry, geometry_from_section
-from soft_arm_control.controller import Controller, controller_rod, controller_settings
-from soft_arm_control.targets import build_target
-from soft_arm_model.rod_params import rod_from_dict
-from soft_arm_model.statics import solve_static
-from soft_arm_sim.safety import SAFETY, Envelope
-from soft_arm_sim.scenario import Scenario
+from soft_arm_control.controller import Controller
+from soft_arm_control.targets import Target
+from soft_arm_sim.safety import Envelope
 from soft_arm_sim.stepper import BlowUpError, Simulator
+
+from .scenario import Scenario
 
 
 @dataclass
@@ -63,23 +62,17 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     cfg = scenario.sim
     params = cfg.rod
     dt = cfg.control_period
-    sim = Simulator(params, dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
-    if scenario.initial == "static":
-        sim.state = solve_static(params)
+    sim = Simulator.from_scenario(scenario)
     if initial_offset is not None:
         offset = np.asarray(initial_offset, dtype=float)
         if offset.shape != sim.state.p.shape or np.any(offset[0]) or not np.all(np.isfinite(offset)):
             raise ValueError(f"initial_offset: must be finite, of shape {sim.state.p.shape} with row 0 (the "
                              f"clamped base) zero, got shape {offset.shape}")
-        sim.state.p += offset   # before the first step, when the simulator has nothing cached
-    alloc_section = scenario.sections.get("allocation")
-    chambers = None if not alloc_section else geometry_from_section(alloc_section, params.length)
-    target = build_target(scenario.sections.get("target"), params, chambers)   # the true arm's shapes
-    geometry = allocation_geometry(alloc_section, params.length)
-    ctl_section = scenario.sections.get("controller")
-    model = rod_from_dict(controller_rod(scenario.sections.get("rod"), ctl_section))  # the controller's rod
-    ctl = Controller(model, dt, controller_settings(ctl_section), geometry)
-    envelope = Envelope.of(SAFETY.merge(scenario.sections.get("safety")), params)   # as the sim node applies it
+        sim.state.p += offset
+        sim.state_modified()
+    target = Target.from_scenario(scenario)      # on the true arm's shapes
+    ctl = Controller.from_scenario(scenario)     # on the controller's own rod
+    envelope = Envelope.from_scenario(scenario)  # as the sim node applies it
     applied = None
     n_steps = round((cfg.duration if duration is None else duration) / dt)
     n = params.n_nodes

@@ -111,15 +111,16 @@ def _nest(flat: list) -> dict:
 
 def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=None, params_file=None,
                check: bool = False, extra_subscribers: tuple = ()) -> dict:
-    """The graph's parameter file for a loaded scenario (soft_arm_sim.scenario.Scenario): every
+    """The graph's parameter file for a loaded scenario (soft_arm_bringup.scenario.Scenario): every
     parameter of every node, typed as the node declares it. Keys: the nodes' fully qualified names.
     check: every value against its rule too (ParameterError naming the first bad one)."""
     d = sc.sections
     ctl = d.get("controller") or {}
     alloc = d.get("allocation") or {}
-    given = {ROD: d.get("rod"), SIM: d.get("sim"), TARGET: d.get("target"), OUTER: ctl.get("outer"),
-             FILTER: ctl.get("filter"), INNER: ctl.get("inner"), ALLOCATION: {"enabled": bool(alloc), **alloc},
-             LAWS: {"law": ctl.get("law", "paper")}, PHYSICAL: ctl.get("physical"), SAFETY: d.get("safety")}
+    given = {ROD.name: d.get("rod"), SIM.name: d.get("sim"), TARGET.name: d.get("target"),
+             OUTER.name: ctl.get("outer"), FILTER.name: ctl.get("filter"), INNER.name: ctl.get("inner"),
+             ALLOCATION.name: {"enabled": bool(alloc), **alloc}, LAWS.name: {"law": ctl.get("law", "paper")},
+             PHYSICAL.name: ctl.get("physical"), SAFETY.name: d.get("safety")}
     model = controller_rod(d.get("rod"), ctl)  # the controllers' own rod (model mismatch)
     node_own = {
         SIM_NODE.name: {"initial": sc.initial,
@@ -132,10 +133,12 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     out = {}
     for node in NODES if record else NODES[1:]:
         own = node_own[node.name]
-        mine = {**given, ROD: model} if node in (OUTER_NODE, INNER_NODE) else given
+        mine = {**given, ROD.name: model} if node in (OUTER_NODE, INNER_NODE) else given
         flat = []
         for sec in node.sections:
-            given_here = {k: v for k, v in own.items() if k in sec.names()} if sec.name == "" else mine.get(sec)
+            # a node may declare part of a section (node_sections.py): it gets that part
+            source = own if sec.name == "" else mine.get(sec.name)
+            given_here = None if source is None else {k: v for k, v in source.items() if k in sec.names()}
             if check:
                 sec.check(sec.merge(given_here))
             flat.append((sec.name, sec.to_ros(given_here)))
@@ -146,23 +149,18 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
 def check_scenario(sc) -> None:
     """Everything a node would refuse, refused before any node starts (ParameterError naming the
     field and the value): every node's parameters against their rules, then what the nodes build
-    from them, with the same functions: the simulator (stability limit), the target (its static
-    solve and envelope), the controllers on their model rod, and the chamber geometry."""
-    from soft_arm_control.allocation import allocation_geometry, geometry_from_section
-    from soft_arm_control.controller import Controller, controller_settings
-    from soft_arm_control.targets import build_target
-    from soft_arm_model.rod_params import rod_from_dict
+    from them, with the factories the in-process loop uses: the simulator (stability limit), its
+    envelope, the target (its static solve and envelope), the controllers on their model rod and
+    the chamber geometry."""
+    from soft_arm_control.controller import Controller
+    from soft_arm_control.targets import Target
     from soft_arm_sim.stepper import Simulator
 
     parameters(sc, record=True, check=True)
-    d, cfg = sc.sections, sc.sim
-    Envelope.of(SAFETY.merge(d.get("safety")), cfg.rod)
-    Simulator(cfg.rod, cfg.control_period, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
-    alloc = d.get("allocation")
-    build_target(d.get("target"), cfg.rod, geometry_from_section(alloc or {}, cfg.rod.length))
-    model = rod_from_dict(controller_rod(d.get("rod"), d.get("controller")))
-    Controller(model, cfg.control_period, controller_settings(d.get("controller")),
-               allocation_geometry(alloc, model.length))
+    Envelope.from_scenario(sc)
+    Simulator.from_scenario(sc, initial_state=False)
+    Target.from_scenario(sc)
+    Controller.from_scenario(sc)
 
 
 class _NoAliasDumper(yaml.SafeDumper):
@@ -262,7 +260,7 @@ def main(argv=None) -> int:
         print(parameters_doc(), end="")
         return 0
     if args[:1] == ["params"] and len(args) >= 2:
-        from soft_arm_sim.scenario import load_scenario
+        from soft_arm_bringup.scenario import load_scenario
         try:
             print(dump(parameters(load_scenario(args[1]), record="--record" in args)), end="")
         except ParameterError as e:

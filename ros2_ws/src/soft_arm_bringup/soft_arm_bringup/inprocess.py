@@ -11,11 +11,10 @@ from pathlib import Path
 
 import numpy as np
 from soft_arm_common.errors import ParameterError
-from soft_arm_sim.runner import parse_overrides
-from soft_arm_sim.scenario import load_scenario
 
 from . import plots
 from .closed_loop import run_closed_loop
+from .scenario import load_scenario, parse_overrides
 
 
 def write_outputs(log, out: Path, name: str) -> dict:

@@ -23,13 +23,12 @@ from pathlib import Path
 
 from soft_arm_common import names
 from soft_arm_common.errors import ParameterError
-from soft_arm_sim.runner import parse_overrides
-from soft_arm_sim.scenario import load_scenario
 
 from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
 from .graph import LIVE, LIVE_NODE, NODES, check_scenario
 from .launcher import Launcher, forward_signals
+from .scenario import load_scenario, parse_overrides
 
 # What launch_graph's exit code says (README; `make run` prints the line, since GNU make itself
 # exits with 2 whenever a recipe fails).

@@ -39,11 +39,9 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         state_fields,
         target_fields,
     )
-    from soft_arm_control.allocation import allocation_geometry
-    from soft_arm_control.controller import Controller, controller_settings
+    from soft_arm_control.controller import Controller
     from soft_arm_control.targets import TargetSample
     from soft_arm_model.rod import RodKinematics
-    from soft_arm_model.rod_params import rod_from_dict
 
     from .bag.read import ACTUATION, COMMAND, STATE, TARGET, graph_messages, read_messages
     from .bag.typestore import typestore_of
@@ -51,11 +49,11 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
 
     params = graph_params_of(bag)
     outer_p, inner_p = node_parameters(params, names.OUTER_LOOP), node_parameters(params, names.INNER_LOOP)
-    rod = rod_from_dict(outer_p["rod"])
-    settings = controller_settings({**outer_p["controller"], **inner_p["controller"]})
-    ctl = Controller(rod, outer_p["control_period"], settings,
-                     allocation_geometry(inner_p.get("allocation"), rod.length))
-    n = rod.n_nodes
+    controller = {**outer_p["controller"], **inner_p["controller"]}   # each declares part of physical
+    controller["physical"] = {**outer_p["controller"].get("physical", {}),
+                              **inner_p["controller"].get("physical", {})}
+    ctl = Controller.from_sections(outer_p["rod"], controller, inner_p.get("allocation"), outer_p["control_period"])
+    n = ctl.model.n_nodes
     with Reader(bag) as reader:
         _, picked = graph_messages(bag, read_messages(reader, typestore_of(reader.connections)))
     msgs = {topic: {k: m for k, (m, _) in by_step.items()} for topic, by_step in picked.items()}

@@ -146,6 +146,10 @@ class Section:
     def __iter__(self):
         return iter(self.params)
 
+    def only(self, names, doc: str = "") -> Section:
+        """The same section with these parameters only (a node declares what it applies)."""
+        return Section(self.name, tuple(self[n] for n in names), doc or self.doc)
+
     def names(self) -> list[str]:
         return [p.name for p in self.params]
 
@@ -155,18 +159,18 @@ class Section:
     def defaults(self) -> dict:
         return {p.name: p.default for p in self.params}
 
-    def refuse_unknown(self, d: dict) -> None:
+    def refuse_unknown(self, d: dict, where: str | None = None) -> None:
         unknown = set(d) - set(self._by_name)
         if unknown:
-            raise ParameterError(f"{self.name or 'parameters'}: unknown field(s) {sorted(unknown)}; "
-                                 f"known: {sorted(self._by_name)}")
+            raise ParameterError(f"{where or self.name or 'parameters'}: unknown field(s) "
+                                 f"{sorted(map(str, unknown))}; known: {sorted(self._by_name)}")
 
     def merge(self, d: dict | None, where: str | None = None) -> dict:
         """d over the defaults, unknown keys refused, every value cast to its declared type."""
         d = {} if d is None else d
         if not isinstance(d, dict):
             raise ParameterError(f"{where or self.name}: must be a mapping, got {d!r}")
-        self.refuse_unknown(d)
+        self.refuse_unknown(d, where)
         out = self.defaults()
         for k, v in d.items():
             out[k] = self[k].cast(v, self.label(k))

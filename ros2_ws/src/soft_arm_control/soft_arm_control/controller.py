@@ -9,13 +9,13 @@ and their settings from a scenario's `controller:` section (the schema sections 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from soft_arm_common.errors import ParameterError
-from soft_arm_model.rod_params import RodParams
+from soft_arm_model.rod_params import ROD, RodParams, rod_from_dict
 
-from .allocation import AllocationResult, Allocator, ChamberGeometry, allocate
+from .allocation import AllocationResult, Allocator, ChamberGeometry, allocate, allocation_geometry
 from .derivative_filter import DerivativeFilter
 from .gains import FILTER, INNER, LAWS, OUTER, FilterParams, InnerLoopGains, OuterLoopGains
 from .inner_loop import InnerLoop
@@ -49,6 +49,8 @@ class ControllerSettings:
 
 
 SECTION_KEYS = ("law", "outer", "inner", "filter", "physical", "model")
+# controller.model: the controller's own rod, any field of rod: (its errors say controller.model.<field>)
+MODEL = replace(ROD, name="controller.model", doc="The controller's own rod model (overrides of rod:)")
 
 
 def controller_settings(section: dict | None) -> ControllerSettings:
@@ -76,7 +78,15 @@ def controller_rod(rod_section: dict | None, controller_section: dict | None) ->
     model = (controller_section or {}).get("model") or {}
     if not isinstance(model, dict):
         raise ParameterError(f"controller.model: must be a mapping of rod fields, got {model!r}")
+    MODEL.refuse_unknown(model)
     return {**(rod_section or {}), **model}
+
+
+def check_controller_section(section: dict | None) -> None:
+    """A scenario's `controller:` section against its schema: every subsection's keys and values,
+    and the model's fields (rod fields), refused by name (ParameterError)."""
+    controller_settings(section)
+    MODEL.check(MODEL.merge(controller_rod({}, section)))
 
 
 @dataclass
@@ -204,15 +214,33 @@ class InnerStage:
 
 
 class Controller:
-    """The two stages in process, one control step at a time."""
+    """The two stages in process, one control step at a time. Built from a scenario with
+    from_scenario: the controller's own rod (controller_rod) and its chambers on that rod."""
 
     def __init__(self, params: RodParams, dt: float, settings: ControllerSettings = ControllerSettings(),
                  geometry: ChamberGeometry | None = None):
         if settings.solver == "axial" and settings.law == "paper" and not realises_n_c(geometry):
             raise ParameterError(AXIAL_NEEDS_DESIGN)
+        self.model = params   # the controller's own rod
         self.outer = OuterStage.from_settings(params, dt, settings)
         self.inner = InnerStage.from_settings(params, dt, settings, geometry)
 
     def step(self, state, target: TargetSample) -> tuple[OuterCommand, Actuation]:
         cmd = self.outer.step(state, target)
         return cmd, self.inner.step(state, cmd)
+
+    @classmethod
+    def from_sections(cls, rod: dict | None, controller: dict | None, allocation: dict | None,
+                      control_period: float) -> Controller:
+        """The controller of a scenario's rod:, controller: and allocation: sections (or of the
+        nodes' parameters, as replay reads them from a bag): its model is the rod with controller.model
+        applied, and its chambers are laid out on the model's length (the controller knows no other)."""
+        model = rod_from_dict(controller_rod(rod, controller))
+        geometry = allocation_geometry(allocation, model.length)
+        return cls(model, control_period, controller_settings(controller), geometry)
+
+    @classmethod
+    def from_scenario(cls, scenario) -> Controller:
+        """The controller a loaded scenario (soft_arm_bringup.scenario.Scenario) describes."""
+        d = scenario.sections
+        return cls.from_sections(d.get("rod"), d.get("controller"), d.get("allocation"), scenario.sim.control_period)

@@ -20,8 +20,7 @@ from .allocation import ALLOCATION, allocation_geometry
 from .controller import AXIAL_NEEDS_DESIGN, InnerStage, OuterCommand, controller_settings
 from .controller_node import ControllerNode
 from .gains import INNER, LAWS
-from .node_sections import INNER_NODE_SECTIONS
-from .physical import PHYSICAL
+from .node_sections import INNER_NODE_SECTIONS, PHYSICAL_INNER
 
 
 class InnerLoopNode(ControllerNode):
@@ -34,7 +33,7 @@ class InnerLoopNode(ControllerNode):
 
     def configure(self, overrides):
         settings = controller_settings({**self.values(LAWS, overrides), "inner": self.values(INNER, overrides),
-                                        "physical": self.values(PHYSICAL, overrides)})
+                                        "physical": self.values(PHYSICAL_INNER, overrides)})
         geometry = allocation_geometry(self.values(ALLOCATION, overrides), self.rod.length)
         return InnerStage.from_settings(self.rod, self.control_period, settings, geometry)
 

@@ -12,8 +12,16 @@ from .physical import PHYSICAL
 from .targets import TARGET
 
 TARGET_MARKERS = Section("", (MARKER_EVERY,), "The target node's marker rate (as the simulator's)")
-# The target node takes the true arm (the scenario's rod) and its chambers (pressure_* targets);
-# the controllers take the controller's own rod model (the scenario's rod with controller.model).
-TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS, ALLOCATION)
-OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL)
-INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL, ALLOCATION)
+# Each node declares only what it applies (a test sets every parameter at run time):
+# - the target node takes the true arm (the scenario's rod) and the chambers' geometry, which the
+#   pressure_* targets are made of (not the allocation's settings, which shape no target);
+# - the controllers take the controller's own rod model (the scenario's rod with controller.model);
+#   of the physical law, the outer loop applies the ramp and the inner loop the rest.
+CHAMBERS = ALLOCATION.only(("n_segments", "offsets", "areas", "p_max", "boundaries", "n_c_mode"),
+                           "The chambers a pressure_* target is made of (allocation's geometry)")
+PHYSICAL_OUTER = PHYSICAL.only(("ramp",), "The physical law's theta* ramp (physical.py)")
+PHYSICAL_INNER = PHYSICAL.only(tuple(n for n in PHYSICAL.names() if n != "ramp"),
+                               "The physical law's inner loop (physical.py)")
+TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS, CHAMBERS)
+OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER)
+INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL_INNER, ALLOCATION)

@@ -18,8 +18,7 @@ from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
 from .controller import OuterStage, controller_settings
 from .controller_node import ControllerNode
 from .gains import FILTER, LAWS, OUTER
-from .node_sections import OUTER_NODE_SECTIONS
-from .physical import PHYSICAL
+from .node_sections import OUTER_NODE_SECTIONS, PHYSICAL_OUTER
 
 
 class OuterLoopNode(ControllerNode):
@@ -34,7 +33,7 @@ class OuterLoopNode(ControllerNode):
     def configure(self, overrides):
         return controller_settings({**self.values(LAWS, overrides), "outer": self.values(OUTER, overrides),
                                     "filter": self.values(FILTER, overrides),
-                                    "physical": self.values(PHYSICAL, overrides)})
+                                    "physical": self.values(PHYSICAL_OUTER, overrides)})
 
     def apply(self, settings):
         self.stage.solver.gains = settings.outer  # the dynamic ones: gains apply from the next step

@@ -23,9 +23,9 @@ from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Target
 from visualization_msgs.msg import MarkerArray
 
-from .allocation import ALLOCATION, geometry_from_section
+from .allocation import geometry_from_section
 from .controller_node import ControllerNode
-from .node_sections import TARGET_MARKERS, TARGET_NODE_SECTIONS
+from .node_sections import CHAMBERS, TARGET_MARKERS, TARGET_NODE_SECTIONS
 from .targets import TARGET, build_target, target_of_type
 
 
@@ -39,7 +39,7 @@ class TargetNode(ControllerNode):
         self.next_step = 0
 
     def configure(self, overrides):
-        geometry = geometry_from_section(self.values(ALLOCATION, overrides), self.rod.length)
+        geometry = geometry_from_section(self.values(CHAMBERS, overrides), self.rod.length)
         target = build_target(target_of_type(self.values(TARGET, overrides)), self.rod, geometry)
         return target, TARGET_MARKERS.check(self.values(TARGET_MARKERS, overrides))["marker_every"]
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from soft_arm_common.errors import InputError, ParameterError
 from soft_arm_common.schema import Param, Section
+from soft_arm_model.chambers import SegmentProjection
 from soft_arm_model.grid import Grid
 from soft_arm_model.rod_params import RodParams
 from soft_arm_model.statics import StaticSolveError, solve_static
@@ -54,7 +55,30 @@ class TargetSample:
     p_tt: np.ndarray   # [m/s^2]  (N, 2)
 
 
-class StaticShapeTarget:
+class Target:
+    """A task-space target p*(s, t): called with t [s], it gives the TargetSample at t. Built from a
+    scenario with from_scenario (the true arm's rod, and its chambers for the pressure_* types)."""
+
+    def __call__(self, t: float) -> TargetSample:
+        raise NotImplementedError
+
+    @staticmethod
+    def from_sections(target: dict | None, rod: RodParams, allocation: dict | None) -> Target:
+        """The target of a scenario's target: section on the arm `rod`, with the chambers of its
+        allocation: section (validated whether or not allocation is on; the pressure_* types need
+        one)."""
+        from .allocation import geometry_from_section
+
+        return build_target(target, rod, None if not allocation else geometry_from_section(allocation, rod.length))
+
+    @classmethod
+    def from_scenario(cls, scenario) -> Target:
+        """The target a loaded scenario (soft_arm_bringup.scenario.Scenario) describes."""
+        d = scenario.sections
+        return cls.from_sections(d.get("target"), scenario.sim.rod, d.get("allocation"))
+
+
+class StaticShapeTarget(Target):
     def __init__(self, p: np.ndarray):
         self.p = np.asarray(p, dtype=float).copy()
         self._zero = np.zeros_like(self.p)
@@ -63,7 +87,7 @@ class StaticShapeTarget:
         return TargetSample(self.p, self._zero, self._zero)
 
 
-class ArcSweepTarget:
+class ArcSweepTarget(Target):
     """Arc of curvature u(t) = u0 + u1 sin(2 pi f t) [1/m], arc length parametrised (unstretched)."""
 
     def __init__(self, s_nodes: np.ndarray, u0: float, u1: float = 0.0, frequency: float = 0.0, order: int = 24):
@@ -95,8 +119,6 @@ class ArcSweepTarget:
 def pressure_shape(params: RodParams, geometry, fraction: float, chamber: int) -> np.ndarray:
     """p (N, 2) [m]: the arm's static equilibrium with `chamber` of every segment at fraction *
     p_max (the others vented), the realised m_c and n_c applied as the simulator applies them."""
-    from .allocation import Allocator
-
     if geometry is None:
         raise ParameterError("target.type = pressure_*: needs the chambers (an allocation: section)")
     alpha = len(geometry.offsets)
@@ -105,15 +127,15 @@ def pressure_shape(params: RodParams, geometry, fraction: float, chamber: int) -
     grid = Grid(params.length, params.n_nodes)
     pressures = np.zeros((geometry.n_segments, alpha))
     pressures[:, chamber] = fraction * geometry.p_max
-    a = Allocator(geometry, grid)
+    cells = SegmentProjection(grid, geometry.boundaries)
     m_seg, n_seg = geometry.segment_values(pressures)
     n_c = np.zeros((params.n_nodes - 1, 2))
     if geometry.n_c_mode == "account":
-        n_c[:, 1] = a.w_elem @ n_seg
-    return solve_static(params, m_c=a.w_hinge @ m_seg, n_c=n_c if n_c.any() else None).p
+        n_c[:, 1] = cells.elem_spread @ n_seg
+    return solve_static(params, m_c=cells.spread @ m_seg, n_c=n_c if n_c.any() else None).p
 
 
-class BlendTarget:
+class BlendTarget(Target):
     """p*(t) = p_a + (p_b - p_a) (1 - cos(2 pi f t)) / 2: a smooth sweep between two shapes."""
 
     def __init__(self, p_a: np.ndarray, p_b: np.ndarray, frequency: float):
@@ -145,17 +167,25 @@ def _check_turn(label: str, u: float, length: float) -> None:
                              f"(one full turn over l = {length:g} m)")
 
 
-def build_target(section: dict | None, params: RodParams, geometry=None):
-    """A scenario's `target:` section (the fields of its type only) as a target p*(t); the
-    pressure_* types need the chamber geometry (allocation.geometry_from_section)."""
-    d = dict(section or {"type": "static_shape", "curvature": 2.0})
+def check_target_section(section: dict | None) -> dict:
+    """A scenario's `target:` section against its schema: only the fields of its type (a field of
+    another type is refused by name), each against its rule; returns all of TARGET's values."""
+    d = dict(section or {})
     kind = d.get("type", "static_shape")
     TARGET["type"].check(kind, "target.type")
     unknown = set(d) - set(TARGET_FIELDS[kind])
     if unknown:
-        raise ParameterError(f"target: unknown field(s) {sorted(unknown)} for type {kind}; "
+        raise ParameterError(f"target: unknown field(s) {sorted(map(str, unknown))} for type {kind}; "
                              f"known: {sorted(TARGET_FIELDS[kind])}")
-    v = TARGET.check(TARGET.merge(d))
+    return TARGET.check(TARGET.merge(d))
+
+
+def build_target(section: dict | None, params: RodParams, geometry=None) -> Target:
+    """A scenario's `target:` section (the fields of its type only) as a target p*(t); the
+    pressure_* types need the chamber geometry (allocation.geometry_from_section)."""
+    d = dict(section or {"type": "static_shape", "curvature": 2.0})
+    v = check_target_section(d)
+    kind = v["type"]
     target = _build(kind, v, params, geometry)
     period = 1.0 / v["frequency"] if "frequency" in TARGET_FIELDS[kind] and v["frequency"] > 0 else 0.0
     check = (0.0,) if period == 0.0 else period * np.arange(8) / 8   # a sweep: over one period

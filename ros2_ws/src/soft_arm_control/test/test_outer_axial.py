@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from soft_arm_bringup.closed_loop import run_closed_loop
+from soft_arm_bringup.scenario import load_scenario
 from soft_arm_common.errors import ParameterError
 from soft_arm_control.controller import Controller, ControllerSettings
 from soft_arm_control.inner_loop import InnerLoop
@@ -12,7 +13,6 @@ from soft_arm_control.outer_axial import rotation_and_axial_force, tip_forces
 from soft_arm_control.sweep_kernel import element_force
 from soft_arm_model.rod import Rod, RodKinematics
 from soft_arm_model.rod_params import RodParams
-from soft_arm_sim.scenario import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_bringup" / "config"
 

@@ -12,9 +12,9 @@ CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_bringup/config"
 def recorded():
     """(outer loop, [(p, v, target)] every 10th step of 1 s of paper_damped, sweep target)."""
     from soft_arm_bringup.closed_loop import run_closed_loop
+    from soft_arm_bringup.scenario import load_scenario
     from soft_arm_control.outer_loop import OuterLoop
     from soft_arm_control.targets import build_target
-    from soft_arm_sim.scenario import load_scenario
 
     cases = []
     for name in ("paper_damped", "sweep"):
@@ -79,7 +79,7 @@ def test_the_closed_loop_start_can_be_moved_for_sensitivity_studies_and_a_bad_of
     an offset that moves the clamped base is refused by name."""
     import numpy as np
     from soft_arm_bringup.closed_loop import run_closed_loop
-    from soft_arm_sim.scenario import load_scenario
+    from soft_arm_bringup.scenario import load_scenario
 
     sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 0.5})
     n = sc.sim.rod.n_nodes

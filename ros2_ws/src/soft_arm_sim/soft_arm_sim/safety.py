@@ -44,6 +44,11 @@ class Envelope:
     p_max: float         # [Pa]
 
     @classmethod
+    def from_scenario(cls, scenario) -> Envelope:
+        """The envelope of a loaded scenario's `safety:` section on its rod."""
+        return cls.of(SAFETY.merge(scenario.sections.get("safety")), scenario.sim.rod)
+
+    @classmethod
     def of(cls, values: dict, rod: RodParams) -> Envelope:
         """The envelope of SAFETY's values for this rod ("auto" from the rod, "unlimited" = inf)."""
         turn = rod.k2 * 2.0 * math.pi / rod.length

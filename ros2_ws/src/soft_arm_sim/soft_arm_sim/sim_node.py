@@ -38,11 +38,7 @@ class SimNode(SoftArmNode):
     def __init__(self, **kwargs):
         super().__init__(names.SIM, SIM_NODE_SECTIONS, **kwargs)
         config, timing, node, envelope = self.configure({})
-        sim = Simulator(config.rod, config.control_period, config.substeps, config.cfl,
-                        actuator_tau=config.actuator_tau)
-        if node["initial"] == "static":
-            from .statics import solve_static
-            sim.state = solve_static(config.rod)
+        sim = Simulator.from_config(config, node["initial"])
         self.driver = LockstepDriver(sim, config, self, timing, envelope=envelope)
         self.apply((config, timing, node, envelope))
         self.done = Future()  # completes when the run is over

@@ -7,13 +7,15 @@ controller applies them). The sub-step count is the smallest that keeps dt_sub b
 from __future__ import annotations
 
 import numpy as np
+from soft_arm_model import kernels as model_kernels
 from soft_arm_model.rod import Rod, RodKinematics, clamp_base
 from soft_arm_model.rod_params import RodParams
 from soft_arm_model.stability import max_frequency, max_stable_dt, substeps_for
+from soft_arm_model.statics import solve_static
 
 from . import kernels
 from .actuator import FirstOrderLag
-from .config import SIM
+from .config import SIM, SimConfig
 
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
 
@@ -58,6 +60,27 @@ class Simulator:
             w, inputs = self.state.copy(), self._input_arrays(None, None, None)
             acc = self._accelerations(w, inputs)
             kernels.verlet(w.p, w.v, w.theta, w.omega, *acc, 1, self.dt, *inputs, *self._consts)
+
+    @classmethod
+    def from_config(cls, config: SimConfig, initial: str = "straight") -> Simulator:
+        """The simulator of a validated SimConfig (config.py), starting straight (paper eq. (IC)) or,
+        with initial "static", from the rod's equilibrium under gravity (statics.solve_static)."""
+        sim = cls(config.rod, config.control_period, config.substeps, config.cfl, actuator_tau=config.actuator_tau)
+        if initial == "static":
+            sim.state = solve_static(config.rod)
+        return sim
+
+    @classmethod
+    def from_scenario(cls, scenario, initial_state: bool = True) -> Simulator:
+        """The simulator a loaded scenario describes (soft_arm_bringup.scenario.Scenario: its `sim`
+        config and `initial` type). initial_state=False skips the equilibrium solve (a check of
+        the settings only)."""
+        return cls.from_config(scenario.sim, scenario.initial if initial_state else "straight")
+
+    def state_modified(self) -> None:
+        """Call after changing `state` in place between steps: the accelerations cached for the old
+        state are recomputed at the next step."""
+        self._acc = None
 
     def step(self, m_c=None, n_c=None, loads=None) -> RodKinematics:
         """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads
@@ -140,7 +163,7 @@ class Simulator:
         return mc, m_c is not None, nc, n_c is not None, f, tau, True
 
     def _accelerations(self, st: RodKinematics, arrays: tuple):
-        return kernels.accelerations(st.p, st.v, st.theta, st.omega, *arrays, *self._consts)
+        return model_kernels.accelerations(st.p, st.v, st.theta, st.omega, *arrays, *self._consts)
 
     def energy(self, m_c=None, n_c=None) -> dict:
         return self.rod.energy(self.state, m_c, n_c)

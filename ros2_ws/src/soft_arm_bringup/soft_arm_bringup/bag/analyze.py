@@ -131,6 +131,10 @@ def info(bag: Path) -> str:
 # Fields that hold wall-clock time: they differ between any two runs of the same scenario.
 WALL_TIME_FIELDS = {"soft_arm_msgs/msg/OuterLoopCommand": ("solve_time",),
                     "soft_arm_msgs/msg/Actuation": ("compute_time",)}
+# Events whose number depends on the wall clock (DDS discovery at start-up), not on the scenario:
+# counted apart by diff, as repeats are.
+WALL_TIME_EVENTS = ("start_retry",)
+EVENT_TYPE = "soft_arm_msgs/msg/SimEvent"
 
 
 def _fields(msg, skip=()) -> dict:
@@ -190,7 +194,13 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
         # repeated bit for bit at its stamp (state 0 offered again at start-up until the graph
         # answers, and the answers from the nodes' caches: lockstep.py) carries nothing new, and
         # how often it repeats depends on discovery: repeats are counted apart.
-        (xa, rep_a), (xb, rep_b) = (_unique(sorted(m.get(topic, []), key=_order)) for m in (ma, mb))
+        side_msgs, wall_events = [], []
+        for m, store in zip((ma, mb), stores, strict=True):
+            kept = [x for x in m.get(topic, []) if x[1] != EVENT_TYPE
+                    or store.deserialize_cdr(x[2], x[1]).code not in WALL_TIME_EVENTS]
+            wall_events.append(len(m.get(topic, [])) - len(kept))
+            side_msgs.append(kept)
+        (xa, rep_a), (xb, rep_b) = (_unique(sorted(m, key=_order)) for m in side_msgs)
         differing, first = 0, None
         for (sa, ta, ra), (sb, tb, rb) in zip(xa, xb, strict=False):
             if sa == sb and ra == rb:
@@ -202,7 +212,7 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
             differing += 1
             first = first or sa
         topics[topic] = {"a": len(xa), "b": len(xb), "differing": differing, "first_differing_stamp_ns": first,
-                         "repeats_a": rep_a, "repeats_b": rep_b}
+                         "repeats_a": rep_a, "repeats_b": rep_b, "wall_clock_events": wall_events}
     metadata = {key: sorted(t for t in set(meta_a[key]) | set(meta_b[key]) if meta_a[key].get(t) != meta_b[key].get(t))
                 for key in ("types", "schemas", "custom_data")}
     equal = all(t["a"] == t["b"] and t["differing"] == 0 for t in topics.values())

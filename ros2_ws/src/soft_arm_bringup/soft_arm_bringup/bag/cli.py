@@ -45,17 +45,21 @@ def recover(args) -> int:
 
 
 def diff(args) -> int:
+    from .analyze import WALL_TIME_EVENTS
     from .analyze import diff as run
     r = run(args.bag_a, args.bag_b)
     for topic, t in r["topics"].items():
         repeats = f" (+ {t['repeats_a']} / {t['repeats_b']} repeated bit for bit)" if t["repeats_a"] or t[
             "repeats_b"] else ""
+        wall = t["wall_clock_events"]
+        if any(wall):
+            repeats += f" (+ {wall[0]} / {wall[1]} start-up retries)"
         print(f"  {topic:<28} {t['a']:>7} / {t['b']:>7} msgs, {t['differing']} differing{repeats}")
     for key, which in r["metadata_differs"].items():
         if which:
             print(f"  metadata {key} differs: {', '.join(which)}")
     print(f"{'equal' if r['equal'] else 'DIFFERENT'} message for message (ignoring wall-clock fields "
-          f"{sorted(f for v in r['ignored_fields'].values() for f in v)})")
+          f"{sorted(f for v in r['ignored_fields'].values() for f in v)} and events {list(WALL_TIME_EVENTS)})")
     return 0 if r["equal"] else 1
 
 

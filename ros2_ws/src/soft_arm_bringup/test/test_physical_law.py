@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from soft_arm_bringup.closed_loop import run_closed_loop
+from soft_arm_bringup.scenario import load_scenario
 from soft_arm_control.physical import tangent_rotation, target_rotation
 from soft_arm_control.targets import TargetSample
-from soft_arm_sim.scenario import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_bringup/config"
 

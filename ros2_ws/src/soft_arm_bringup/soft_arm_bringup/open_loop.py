@@ -1,4 +1,5 @@
-"""Headless runner: run a scenario in-process (no ROS) and write the trajectory.
+"""Headless open-loop runner: run a scenario's simulator in process (no ROS, no controller) with
+its prescribed actuation (soft_arm_sim.prescribed) and write the trajectory.
 
     run_scenario SCENARIO.yaml [--out DIR] [--set section.key=value ...]
 
@@ -15,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 from soft_arm_common.errors import ParameterError
-from soft_arm_model.statics import solve_static
+from soft_arm_sim.prescribed import moment_fn
+from soft_arm_sim.stepper import BlowUpError, Simulator
 
-from .scenario import ScenarioError, load_scenario
-from .stepper import BlowUpError, Simulator
+from .scenario import load_scenario, parse_overrides
 
 
 class Trajectory:
@@ -53,12 +54,10 @@ class Trajectory:
 
 def run(scenario, progress=print) -> tuple[Trajectory, Simulator]:
     cfg = scenario.sim
-    sim = Simulator(cfg.rod, cfg.control_period, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
-    if scenario.initial == "static":
-        sim.state = solve_static(cfg.rod)
+    sim = Simulator.from_scenario(scenario)
     n_steps = round(cfg.duration / cfg.control_period)
     traj = Trajectory(n_steps, cfg.rod.n_nodes)
-    fn = scenario.moment_fn()
+    fn = moment_fn(scenario.actuation)
     hinges = sim.rod.grid.s_hinges
     m_c = None if fn is None else np.broadcast_to(fn(hinges, 0.0), hinges.shape).astype(float)
     traj.record(sim.state, sim.energy(m_c)["total"], m_c)
@@ -78,20 +77,6 @@ def run(scenario, progress=print) -> tuple[Trajectory, Simulator]:
                      f"real-time factor {sim.state.t / wall:6.1f}")
             next_log += max(1.0, cfg.duration / 10)
     return traj, sim
-
-
-def parse_overrides(items):
-    out = {}
-    for item in items or []:
-        key, sep, value = item.partition("=")
-        if not sep or "." not in key:
-            raise ScenarioError(f"--set {item!r}: expected section.key=value")
-        try:
-            out[key] = yaml.safe_load(value)
-        except yaml.YAMLError as e:
-            why = getattr(e, "problem", None) or str(e).splitlines()[0]
-            raise ScenarioError(f"--set {key}={value}: not a YAML value ({why})") from None
-    return out
 
 
 def main(argv=None) -> int:

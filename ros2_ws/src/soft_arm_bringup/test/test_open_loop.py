@@ -1,13 +1,13 @@
-"""Scenario files and the headless runner (no ROS)."""
+"""The headless open-loop runner (run_scenario, open_loop.py) and scenario files (no ROS)."""
 from pathlib import Path
 
 import numpy as np
 import pytest
+from soft_arm_bringup.open_loop import main as run_main
+from soft_arm_bringup.scenario import load_scenario
 from soft_arm_common.errors import ParameterError
-from soft_arm_sim.runner import main as run_main
-from soft_arm_sim.scenario import load_scenario
 
-CONFIG = Path(__file__).resolve().parents[1] / "config"
+CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_sim" / "config"
 
 
 def test_runner_writes_a_complete_trajectory(tmp_path):
