@@ -338,6 +338,7 @@ def test_the_same_scenario_gives_the_same_bag(graph_run, tmp_path):
     for topic, t in r["topics"].items():
         if topic != "/soft_arm/events":
             assert t["a"] == t["b"] > 0 and t["differing"] == 0, (topic, t)
+    assert r["equal"], r["topics"]["/soft_arm/events"]   # start-up retries are counted apart
     assert r["metadata_differs"]["types"] == [] and r["metadata_differs"]["schemas"] == []
     codes = [[e["code"] for e in json.loads((run / "metrics.json").read_text())["events"] if e["code"] != "start_retry"]
              for run in (first, again)]
@@ -367,7 +368,7 @@ def test_diff_counts_bit_for_bit_repeats_apart_and_names_a_changed_message(tmp_p
     a, b, c = bag("a", [0, 0, 0, 1, 2]), bag("b", [0, 1, 2]), bag("c", [0, 1, 3])
     r = diff(a, b)
     assert r["equal"] and r["topics"]["/clock"] == {"a": 3, "b": 3, "differing": 0, "first_differing_stamp_ns": None,
-                                                    "repeats_a": 2, "repeats_b": 0}
+                                                    "repeats_a": 2, "repeats_b": 0, "wall_clock_events": [0, 0]}
     r = diff(b, c)
     assert not r["equal"] and r["topics"]["/clock"]["differing"] == 1
 

@@ -99,3 +99,155 @@ def test_benchmarks_page_is_made_from_the_results():
     from bench.common import DOCS_MD, RESULTS_MD, benchmarks_doc
 
     assert DOCS_MD.read_text() == benchmarks_doc(RESULTS_MD.read_text())
+
+
+# --- every declared parameter, set at run time to another valid value ---------------------------
+# Scenarios that between them run every code path a parameter can act on: the paper's law, the
+# physical law with chambers (account), antagonistic chambers (cancel), an arc sweep, a pressure sweep.
+# The silicone arm on N = 11 keeps the static solves behind its pressure targets short.
+SMALL = {"rod.n_nodes": 11}
+BASES = {"paper_damped": {}, "silicone_hanging": SMALL, "paper_chambers": {}, "sweep": {},
+         "silicone_hanging pressure_sweep": {**SMALL, "target.type": "pressure_sweep"}}
+SPECIAL = {  # parameters whose valid alternatives depend on others, or must be picked to act
+    "controller.outer.k_v_max": lambda v, ps: [0.5], "controller.outer.k_v_min": lambda v, ps: [3.0],
+    "controller.outer.tolerance": lambda v, ps: [1e-14, 0.5], "target.chamber": lambda v, ps: [1 - v],
+    "target.chamber_b": lambda v, ps: [1 - v], "allocation.p_min": lambda v, ps: [-60000.0, 0.0],
+    "allocation.p_max": lambda v, ps: [0.5 * v], "allocation.n_segments": lambda v, ps: [v // 2],
+    "allocation.boundaries": lambda v, ps: [_unequal(ps)],
+    "wait_for": lambda v, ps: [[*v, "events:0:1"]],
+}
+
+
+def _unequal(ps):
+    n, length = ps["allocation.n_segments"], ps["rod.length"]
+    b = [length * k / n for k in range(n + 1)]
+    b[1] = 0.5 * b[1]
+    return b
+
+
+def _alternatives(p, value):
+    """Other valid values of schema parameter p, whose current value is `value`."""
+    if p.choices is not None:
+        return [c for c in p.choices if c != value]
+    if isinstance(value, bool):
+        return [not value]
+    if isinstance(value, list):
+        if value and isinstance(value[0], str):
+            return [[*value, value[0]]]
+        return [[1.5 * x if x else 0.5 for x in value]]
+    if isinstance(value, int):
+        return [value + 1]
+    if isinstance(value, float):
+        alt = 2.0 * value if value else 0.5
+        return [alt if p.high is None or alt <= p.high else 0.5 * (value + (p.low or 0.0))]
+    if isinstance(value, str):
+        return [value + "_other"]
+    raise AssertionError(f"no alternative for {p.name} = {value!r}")
+
+
+def _flat(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _fingerprint(node):
+    """What the node computes next, from a copy of its core (its own state is left alone)."""
+    import copy
+
+    import numpy as np
+    from soft_arm_control.controller import OuterCommand
+    from soft_arm_control.targets import Target
+    from soft_arm_model.rod import RodKinematics
+
+    kind = type(node).__name__
+    if kind == "TargetNode":
+        return np.concatenate([np.concatenate([s.p.ravel(), s.p_t.ravel()]) for s in map(node.target, (0.0, 0.3, 1.1))]
+                              + [np.array([node.marker_every])])
+    if kind == "SimNode":   # the run policy the lockstep driver applies
+        c, t = node.driver.config, node.driver.timing
+        return (c.duration, c.command_timeout, c.timeout_policy, t.settle_time, t.start_retry, t.log_every,
+                node.node_params["marker_every"], tuple(node.node_params["wait_for"]))
+    if kind == "RecorderNode":
+        return ()
+    rod, grid = node.rod, node.grid
+    state = RodKinematics.straight(grid)
+    state.p[:, 0] += 0.02 * rod.length * (grid.s_nodes / rod.length) ** 2
+    state.v[:, 0] += 0.01 * grid.s_nodes
+    state.theta[:] = -0.05 * grid.s_elements / rod.length
+    stage = copy.deepcopy(node.stage)
+    if kind == "OuterLoopNode":
+        target = Target.from_sections({"type": "static_shape", "curvature": 1.0}, rod, None)(0.0)
+        out = []
+        for k in range(2):
+            state.t = k * node.control_period
+            cmd = stage.step(state, target)
+            out += [cmd.theta_star, cmd.theta_star_t, cmd.result.k_v.ravel(), [cmd.result.status]]
+        return np.concatenate(out)
+    theta_star = -0.2 * grid.s_elements / rod.length
+    cmd = OuterCommand(None, theta_star, 0.1 * theta_star, 0.01 * theta_star)
+    out = []
+    for _ in range(2):
+        act = stage.step(state, cmd)
+        out += [act.m_c, act.m_c_design] + ([] if act.n_c is None else [act.n_c.ravel()])
+        out += [] if act.allocation is None else [act.allocation.pressures.ravel()]
+    return np.concatenate(out)
+
+
+def _same(a, b) -> bool:
+    import numpy as np
+
+    if isinstance(a, tuple):
+        return a == b
+    return a.shape == b.shape and np.array_equal(a, b)
+
+
+def test_every_parameter_set_at_run_time_is_refused_by_name_or_changes_what_the_node_computes(ros_context,
+                                                                                             tmp_path):
+    """Nodes declare only what they apply: each declared parameter of each node, set by another
+    process's `ros2 param set` to another valid value, is either read-only and refused by name, or
+    accepted and changes what the node computes next, in at least one of the scenarios BASES."""
+    from soft_arm_bringup.graph import NODES, parameters
+    from soft_arm_bringup.launch_graph import resolve
+    from soft_arm_bringup.scenario import load_scenario
+
+    classes = _node_classes()
+    acts, refused, checked = {}, {}, 0
+    for base, sets in BASES.items():
+        params = parameters(load_scenario(resolve(base.split()[0]), sets), record=True, bag=tmp_path / base)
+        for spec in NODES:
+            given = _flat(params[spec.fqn]["ros__parameters"])
+            node = classes[spec.name](context=ros_context, parameter_overrides=[
+                Parameter(k, value=v) for k, v in given.items()])
+            try:
+                for sec in spec.sections:
+                    for p in sec:
+                        name = sec.label(p.name)
+                        value = node.get_parameter(name).value
+                        value = list(value) if not isinstance(value, (bool, int, float, str)) else value
+                        key = (spec.name, name)
+                        before = _fingerprint(node)
+                        alts = SPECIAL[name](value, given) if name in SPECIAL else _alternatives(p, value)
+                        for alt in alts:
+                            res = node.set_parameters([Parameter(name, value=alt)])[0]
+                            checked += 1
+                            if not p.dynamic:
+                                assert not res.successful and f"read-only parameter: {name}" in res.reason, key
+                                refused[key] = True
+                                continue
+                            assert res.successful, (key, alt, res.reason)
+                            acts[key] = acts.get(key, False) or not _same(_fingerprint(node), before)
+                            assert node.set_parameters([Parameter(name, value=value)])[0].successful, key
+            finally:
+                if hasattr(node, "bag"):
+                    node.close()
+                node.destroy_node()
+    idle = sorted(k for k, v in acts.items() if not v)
+    print(f"\n{checked} run-time sets: {len(refused)} read-only parameters refused by name, "
+          f"{len(acts) - len(idle)} dynamic ones applied")
+    assert not idle, f"declared dynamic, accepted, and changing nothing the node computes: {idle}"
+    assert len(acts) > 30 and len(refused) > 40

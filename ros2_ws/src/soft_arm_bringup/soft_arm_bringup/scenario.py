@@ -35,7 +35,7 @@ from soft_arm_control.controller import check_controller_section
 from soft_arm_control.targets import check_target_section
 from soft_arm_model.rod_params import ROD, RodParams
 from soft_arm_sim.config import SIM, SimConfig, sim_config_from_dicts
-from soft_arm_sim.prescribed import ACTUATION
+from soft_arm_sim.prescribed import moment_fn
 from soft_arm_sim.safety import SAFETY
 
 INITIAL = Section("initial", (
@@ -55,9 +55,10 @@ def _schema(section: Section):
     return check
 
 
-# Each section's validator: refuses unknown keys and bad values by name (ParameterError).
+# Each section's validator: refuses unknown keys and bad values by name (ParameterError). sim's
+# rules are SimConfig's own (substeps "auto" or an integer; the stability limit), built right after.
 SECTIONS = {
-    "rod": _schema(ROD), "sim": _schema(SIM), "initial": _schema(INITIAL), "actuation": _schema(ACTUATION),
+    "rod": _schema(ROD), "sim": SIM.merge, "initial": _schema(INITIAL), "actuation": moment_fn,
     "safety": _schema(SAFETY), "target": check_target_section, "controller": check_controller_section,
     "allocation": _schema(ALLOCATION), "output": _schema(OUTPUT),
 }

@@ -39,7 +39,8 @@ class InnerLoopNode(ControllerNode):
 
     def apply(self, stage: InnerStage):
         old = getattr(self, "stage", None)
-        if old is not None and hasattr(old.inner, "integral") and hasattr(stage.inner, "integral"):
+        if (old is not None and hasattr(old.inner, "integral") and hasattr(stage.inner, "integral")
+                and old.inner.integral.shape == stage.inner.integral.shape):
             stage.inner.integral = old.inner.integral  # a change of gains keeps what the integral learnt
         self.stage = stage
 
