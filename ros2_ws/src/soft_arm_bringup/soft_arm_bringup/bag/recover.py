@@ -57,7 +57,12 @@ def recover(bag: Path, out: Path | None = None):
                             f"another disk with `soft_arm_bag recover {bag} --out <dir>`") from None
 
 
-def _copy(files, writer: BagWriter) -> dict:
+def _copy(files, bag: BagWriter) -> dict:
+    with bag as writer:
+        return _copy_into(files, writer)
+
+
+def _copy_into(files, writer: BagWriter) -> dict:
     topics = {}
     for f in files:
         schemas, channels, messages = read_records(f)

@@ -98,6 +98,14 @@ def _dump_qos(profiles) -> tuple[object, str]:
 
 
 class BagWriter:
+    """A rosbag2 bag (MCAP) written to a new directory. A context manager: leaving the `with`
+    block closes the bag (also on an exception, so that what was written stays readable).
+
+        with BagWriter(path) as bag:
+            bag.add_topic("/soft_arm/state", "soft_arm_msgs/msg/RodState")
+            bag.write("/soft_arm/state", stamp_ns, cdr_bytes)
+    """
+
     def __init__(self, path: Path):
         self.path = Path(path)
         if self.path.exists():
@@ -116,6 +124,12 @@ class BagWriter:
         self._arrival = 0
         self.first = self.last = None
         self.closed = False
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def set_custom_data(self, key: str, value: str) -> None:
         """A string in metadata.yaml's custom_data (rosbag2 keeps it with the bag)."""

@@ -1,0 +1,84 @@
+"""The bag library on its own (soft_arm_bringup.bag): no ROS runtime, no graph. Bags are made
+with the library's own writer from messages the typestore serialises."""
+import subprocess
+import sys
+
+import pytest
+from soft_arm_bringup import bag as bag_library
+from soft_arm_bringup.bag import BagWriter, diff, recover, typestore
+
+
+def _clock(ts, sec: int) -> bytes:
+    msg = ts.types["rosgraph_msgs/msg/Clock"](clock=ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=0))
+    return ts.serialize_cdr(msg, "rosgraph_msgs/msg/Clock")
+
+
+def _write(path, stamps, changed: int | None = None):
+    ts = typestore()
+    with BagWriter(path) as w:
+        w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        for sec in stamps:
+            w.write("/clock", sec * 10**9, _clock(ts, sec + (1000 if sec == changed else 0)))
+    return path
+
+
+def test_the_writer_is_a_context_manager_and_its_bag_reads_back(tmp_path):
+    from rosbags.rosbag2 import Reader
+
+    path = _write(tmp_path / "a", [0, 1, 2, 3])
+    assert (path / "metadata.yaml").exists()
+    with Reader(path) as reader:
+        assert [c.msgtype for c in reader.connections] == ["rosgraph_msgs/msg/Clock"]
+        assert [t for _, t, _ in reader.messages()] == [0, 10**9, 2 * 10**9, 3 * 10**9]
+    assert "/clock" in bag_library.info(path)
+
+
+def test_a_with_block_that_raises_still_closes_a_readable_bag(tmp_path):
+    from rosbags.rosbag2 import Reader
+
+    ts = typestore()
+    with pytest.raises(RuntimeError, match="stop"), BagWriter(tmp_path / "b") as w:
+        w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+        w.write("/clock", 5, _clock(ts, 0))
+        raise RuntimeError("stop")
+    with Reader(tmp_path / "b") as reader:
+        assert reader.message_count == 1
+
+
+def test_diff_finds_equal_and_changed_bags(tmp_path):
+    a, b, c = (_write(tmp_path / n, [0, 1, 2], changed=ch) for n, ch in (("a", None), ("b", None), ("c", 1)))
+    assert diff(a, b)["equal"]
+    r = diff(a, c)
+    assert not r["equal"] and r["topics"]["/clock"]["differing"] == 1
+    assert r["topics"]["/clock"]["first_differing_stamp_ns"] == 10**9
+
+
+def test_recover_keeps_what_was_flushed_before_a_hard_stop(tmp_path):
+    ts = typestore()
+    w = BagWriter(tmp_path / "killed")
+    w.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+    for sec in range(10):
+        w.write("/clock", sec * 10**9, _clock(ts, sec))
+    w.flush()   # the 3 newest stamps stay buffered (writer.flush); then the process "dies"
+    assert not (tmp_path / "killed" / "metadata.yaml").exists()
+    out, counts = recover(tmp_path / "killed")
+    assert counts == {"/clock": 7}
+
+
+def test_every_public_name_resolves_and_the_library_needs_no_ros_runtime(tmp_path):
+    for name in bag_library.__all__:
+        assert getattr(bag_library, name) is not None, name
+    code = ("import sys\n"
+            "from soft_arm_bringup.bag import BagWriter, typestore\n"
+            f"p = {str(tmp_path / 'x')!r}\n"
+            "ts = typestore()\n"
+            "with BagWriter(p) as w:\n"
+            "    w.add_topic('/t', 'std_msgs/msg/String')\n"
+            "    w.write('/t', 1, ts.serialize_cdr(ts.types['std_msgs/msg/String'](data='x'), 'std_msgs/msg/String'))\n"
+            "print('matplotlib' in sys.modules)\n"   # writing does not load the plotting stack
+            "from soft_arm_bringup.bag import diff, info\n"
+            "assert diff(p, p)['equal'] and '/t' in info(p)\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rcl_interfaces', 'rcl')))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["False", "[]"], res.stdout   # no ROS runtime at all
