@@ -90,7 +90,7 @@ def test_bad_inputs_are_named_and_survived(ros_context):
         far = Target(step=4, s=np.linspace(0, 0.5, 11), p_y=np.full(11, 1e6), p_z=np.zeros(11), v_y=np.zeros(11),
                      v_z=np.zeros(11), a_y=np.zeros(11), a_z=np.zeros(11))
         far.header.stamp.nanosec = 20_000_000
-        cases.append(("target", far, "Target.p[0] = (1e+06, 0) m: outside the envelope"))   # Step 12 item 11
+        cases.append(("target", far, "Target.p[0] = (1e+06, 0) m: outside the envelope"))
         jump = Clock()
         jump.clock.sec = 4000
         cases.append(("clock", jump, "Clock.clock = 4000000000000 ns jumps"))

@@ -181,7 +181,7 @@ def test_recorder_sigkill_is_recoverable_up_to_the_last_flush(tmp_path):
 
 
 def test_fuzz_the_recorder_with_random_stamps_sizes_and_types(tmp_path):
-    """Step 12: 1400 random messages of all seven of the graph's types on their topics: random
+    """A fuzzed recorder: 1400 random messages of all seven of the graph's types on their topics: random
     stamps (negative, far future, any nanosecond), random array sizes and values (NaN, inf). The
     recorder survives, the bag holds every message, `soft_arm_bag info` reads it, and the mcap
     library decodes every message of it with its CRCs checked."""
@@ -273,7 +273,7 @@ print("sent", sent, flush=True)
 
 
 def test_bags_are_written_as_jazzy_writes_them(graph_run, ros_context):
-    """Step 13 item 5: chunk, data and summary CRCs computed and verified by the mcap reader,
+    """Bags as Jazzy writes them: chunk, data and summary CRCs computed and verified by the mcap reader,
     ros_distro jazzy, the RIHS01 type hash in metadata.yaml and in the channel metadata (the hash
     rclpy itself reports for the type), and the CDR padding after the last field declared."""
     import rclpy

@@ -1,5 +1,5 @@
 """launch_graph refuses what it cannot run before any node starts: one line naming the field and
-the value, exit code 2, no traceback (Step 12 items 5 and 14)."""
+the value, exit code 2, no traceback, and nothing started or written."""
 import subprocess
 from pathlib import Path
 
@@ -87,7 +87,7 @@ def test_a_missing_bag_is_named_in_one_line(tmp_path, cmd):
 
 
 def test_without_out_a_run_goes_to_the_scenarios_output_dir():
-    """Step 12 item 8: output.dir is honoured (with the start time appended)."""
+    """A scenario's output.dir is honoured (with the start time appended)."""
     from soft_arm_bringup.launch_graph import default_out
     from soft_arm_bringup.scenario import load_scenario
 
@@ -97,7 +97,7 @@ def test_without_out_a_run_goes_to_the_scenarios_output_dir():
 
 
 def test_replay_names_a_topic_the_bag_does_not_hold(graph_run):
-    """Step 12 item 10: `--topics /nonexistent` used to replay only /clock, silently."""
+    """replay --topics names a topic the bag does not have (it used to replay only /clock, silently)."""
     out, _ = graph_run
     exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/replay"
     res = subprocess.run([str(exe), str(out / "bag"), "--topics", "/nonexistent", "/soft_arm/state"],
@@ -107,7 +107,7 @@ def test_replay_names_a_topic_the_bag_does_not_hold(graph_run):
 
 
 def test_make_run_names_launch_graphs_own_exit_code():
-    """Step 12 item 17: GNU make exits with 2 whatever failed; the line before says what did."""
+    """GNU make exits with 2 whatever failed; the line before names launch_graph's own code."""
     res = subprocess.run(["make", "-s", "run", "ARGS=paper_damped --duration nan"], cwd=ROOT, capture_output=True,
                          text=True, timeout=600)
     assert res.returncode == 2

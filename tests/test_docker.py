@@ -45,8 +45,11 @@ def test_the_compose_log_splits_into_the_launchers_node_logs(tmp_path):
         'Creating soft_arm_docker_test_sim_1 ... done',
     ])
     split_compose_log(text, tmp_path / "logs")
-    assert sorted(p.name for p in (tmp_path / "logs").iterdir()) == [
+    assert sorted(p.name for p in (tmp_path / "logs").glob("*.log")) == [
         "soft_arm_inner_loop.log", "soft_arm_outer_loop.log", "soft_arm_recorder.log", "soft_arm_sim.log",
         "soft_arm_target.log"]
+    # each container's report, from the line it logged (no report folder is shared with it)
+    assert sorted(p.name for p in (tmp_path / "logs").glob("*.json")) == [
+        "soft_arm_inner_loop.json", "soft_arm_outer_loop.json", "soft_arm_sim.json", "soft_arm_target.json"]
     published, silent = published_counts(tmp_path / "logs")
     assert silent == [] and published["/soft_arm/outer_command"] == 5 and published["/soft_arm/state"] == 5

@@ -172,13 +172,13 @@ def test_sigint_on_the_launcher_stops_every_node_and_closes_the_bag(tmp_path):
     n_states = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert n_states["/soft_arm/state"] > 50
     from soft_arm_bringup.bag.read import read_bag
-    from soft_arm_bringup.launch_graph import log_counts
+    from soft_arm_common.report import read_report
     d = read_bag(out / "bag")
     # The summary agrees with what is in the file; read_bag keeps one state per step, and each
     # start-up retry re-offered state 0 once more.
     retries = sum(1 for _, _, _, code, _ in d.events if code == "start_retry")
     assert len(d.t) + retries == n_states["/soft_arm/state"]
-    published = log_counts(out / "logs" / "soft_arm_sim.log", "published counts")
+    published = read_report(out / "logs", "soft_arm_sim")["published"]
     print(f"\nSIGINT: sim published {published}, bag holds {n_states}")
     for topic in ("/soft_arm/state", "/clock"):
         assert n_states[topic] == published[topic], topic  # complete: nothing published was lost
@@ -233,7 +233,7 @@ def test_two_concurrent_runs_do_not_cross_talk(tmp_path):
 
 
 def test_a_full_disk_is_named_and_what_was_flushed_is_recoverable_elsewhere(tmp_path):
-    """Step 12 item 4: --out on a 2 MB tmpfs. The launcher warns before the start, names the full
+    """A full disk: --out on a 2 MB tmpfs. The launcher warns before the start, names the full
     disk when the recorder stops (exit 3), `info` points to `recover`, `recover` on the same disk
     fails in one line and leaves nothing, and `recover --out` elsewhere gets the flushed steps."""
     import subprocess
@@ -269,7 +269,7 @@ def test_a_full_disk_is_named_and_what_was_flushed_is_recoverable_elsewhere(tmp_
 
 
 def test_the_run_never_shares_a_domain_with_live_participants(tmp_path):
-    """Step 12 item 3 (second half): a node left alive in the domain the launcher would take next
+    """Domain isolation: a node left alive in the domain the launcher would take next
     (as an orphan of a killed run would be) makes it skip that domain, say so, and run clean."""
     import sys
 

@@ -55,9 +55,10 @@ def test_sigterm_is_forwarded_too(launcher):
 
 
 def test_a_killed_node_leaves_its_topics_uncounted_not_negative(tmp_path):
-    """Step 12 item 18: the simulator SIGKILLed writes no published counts. Its topics (state,
-    clock, and the markers and events it shares with others) are then left out of the comparison
-    with the bag, instead of giving negative MISSING counts; the node is named."""
+    """A killed node's counts are unknown, not zero: the simulator SIGKILLed writes no report
+    (soft_arm_common/report.py). Its topics (state, clock, and the markers and events it shares
+    with others) are then left out of the comparison with the bag, instead of giving negative
+    MISSING counts; the node is named."""
     import json
 
     from soft_arm_bringup.launch_graph import published_counts
@@ -68,8 +69,8 @@ def test_a_killed_node_leaves_its_topics_uncounted_not_negative(tmp_path):
               "soft_arm_outer_loop": {"/soft_arm/outer_command": 11, "/soft_arm/events": 1},
               "soft_arm_inner_loop": {"/soft_arm/actuation": 11, "/soft_arm/events": 0}}
     for node, c in counts.items():
-        (logs / f"{node}.log").write_text(f"[INFO] [1.0] [{node}]: published counts: {json.dumps(c)}\n")
-    (logs / "soft_arm_sim.log").write_text("[INFO] [1.0] [soft_arm_sim]: t = 0.05 s sim\n")   # killed: no counts
+        (logs / f"{node}.json").write_text(json.dumps({"node": node, "published": c, "rejected": 0}))
+    (logs / "soft_arm_sim.log").write_text("[INFO] [1.0] [soft_arm_sim]: t = 0.05 s sim\n")   # killed: no report
     published, silent = published_counts(logs)
     assert silent == ["soft_arm_sim"]
     assert published == {"/soft_arm/target": 12, "/soft_arm/outer_command": 11, "/soft_arm/actuation": 11}

@@ -96,7 +96,7 @@ def test_compare_keeps_both_runs_apart(graph_run, tmp_path):
 
 
 def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, tmp_path):
-    """Step 12 item 2: a foreign RodState and Target with N = 21 in the run's bag (one of them at a
+    """A stranger's RodState and Target with N = 21 in the run's bag (one of them at a
     step the run also has, written before the run's own): info, analyze and replay --regression
     read the bag on the run's grid and report what they set aside."""
     import subprocess

@@ -38,6 +38,12 @@ def split_compose_log(text: str, logs: Path) -> None:
     logs.mkdir(parents=True, exist_ok=True)
     for node, lines in per.items():
         (logs / f"{node}.log").write_text("\n".join(lines) + "\n")
+        # A container has no report folder of the launcher's: its report is the JSON of the
+        # "published counts" line it logs when it stops (SoftArmNode.close).
+        found = [re.search(r"published counts: (\{.*\})", line) for line in lines]
+        found = [f.group(1) for f in found if f]
+        if found:
+            (logs / f"{node}.json").write_text(json.dumps({"node": node, "published": json.loads(found[-1])}))
 
 
 def check(bag: Path, compose_log: Path, host_run: Path) -> list[str]:

@@ -1,4 +1,5 @@
-"""A ROS_DOMAIN_ID of the run's own (Step 12 item 3): domain_coordinator reserves a domain among
+"""A ROS_DOMAIN_ID of the run's own, which no stranger's node shares: domain_coordinator reserves
+a domain among
 cooperating launchers (a port lock per domain), and a probe makes sure nothing else lives there,
 e.g. the nodes of a run whose launcher was killed before parent-death signals existed, or a
 stranger's graph. A domain with other participants is skipped, with a line saying which.

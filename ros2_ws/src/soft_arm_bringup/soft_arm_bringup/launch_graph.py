@@ -15,7 +15,6 @@ import faulthandler
 import json
 import math
 import os
-import re
 import signal
 import sys
 import time
@@ -23,6 +22,7 @@ from pathlib import Path
 
 from soft_arm_common import names
 from soft_arm_common.errors import ParameterError
+from soft_arm_common.report import read_report
 
 from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
@@ -64,24 +64,19 @@ def resolve(name: str) -> Path:
     raise ParameterError(f"scenario {name!r}: no such file, and not one of {known}")
 
 
-def log_counts(log: Path, key: str) -> dict:
-    text = log.read_text() if log.exists() else ""
-    found = re.findall(rf"{key}: (\{{.*\}})", text)
-    return json.loads(found[-1]) if found else {}
-
-
-def published_counts(logs: Path) -> tuple[dict, list[str]]:
-    """({topic: messages published}, [nodes that logged no counts]) from the nodes' logs. A topic
-    of a node that logged none (it was killed) is left out: its count is not known."""
+def published_counts(reports: Path) -> tuple[dict, list[str]]:
+    """({topic: messages published}, [nodes that wrote no report]) from the nodes' JSON reports
+    (soft_arm_common/report.py) in the folder `reports`. A topic of a node that wrote none (it was
+    killed) is left out: its count is not known."""
     published, silent, unknown = {}, [], set()
     for node in NODES:
         if not node.publishes:
             continue
-        counts = log_counts(logs / f"{node.name}.log", "published counts")
+        counts = (read_report(reports, node.name) or {}).get("published")
         if not counts:
             silent.append(node.name)
             unknown.update(names.resolved(t) for t in node.publishes)
-        for topic, n in counts.items():
+        for topic, n in (counts or {}).items():
             published[topic] = published.get(topic, 0) + n
     return {t: n for t, n in published.items() if t not in unknown}, silent
 
@@ -172,9 +167,9 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     m = analyze(launcher.bag_path, out)  # also after a blow-up: the bag up to that point is complete
     m["run_status"] = reason
     published, silent = published_counts(out / "logs")
-    rtf = re.findall(r"real-time factor ([0-9.]+)", (out / "logs" / f"{names.SIM}.log").read_text())
+    sim_run = (read_report(out / "logs", names.SIM) or {}).get("run") or {}
     m.update(published=published, uncounted_nodes=silent, exit_codes=codes, wall_time=wall, out=str(out),
-             real_time_factor=float(rtf[-1]) if rtf else None, scenario=str(scenario_path))
+             real_time_factor=sim_run.get("real_time_factor"), scenario=str(scenario_path))
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     return m
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ament_index_python.packages import get_package_prefix
 from soft_arm_common import names
+from soft_arm_common.report import REPORT_DIR
 
 from .graph import BY_NAME, NODES, dump, parameters
 
@@ -92,6 +93,7 @@ class Launcher:
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         env["PYTHONUNBUFFERED"] = "1"
+        env[REPORT_DIR] = str(logs)   # every node writes logs/<node>.json when it stops (report.py)
         env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
         for name in self.nodes:
             node = BY_NAME[name]

@@ -21,6 +21,7 @@ from .convert import set_time
 from .counting import CountingPublisher
 from .errors import ParameterError
 from .qos import RELIABLE
+from .report import write_report
 from .schema import Section, ros_value
 
 
@@ -108,5 +109,11 @@ class SoftArmNode(Node):
         self.event(SimEvent.WARN, "invalid_input", text, stamp_ns)
 
     def close(self) -> None:
-        """Called by spin.run_node when the node stops: report what it published."""
+        """Called by spin.run_node when the node stops: report what it published (a JSON file for
+        the launcher, report.py, and a log line for a person)."""
+        write_report(self.get_name(), self.report())
         self.get_logger().info(f"published counts: {json.dumps(dict(self.published))}")
+
+    def report(self) -> dict:
+        """The node's end-of-run report (JSON): what it published and how much input it rejected."""
+        return {"node": self.get_name(), "published": dict(self.published), "rejected": self.rejected}

@@ -83,6 +83,7 @@ class LockstepDriver:
         self._held = (None, None)     # last applied (m_c, n_c)
         self._timed_out = False
         self._wall0 = self._ready_since = None
+        self._final_rtf = None
         self._awaiting_since = None   # wall time the current state was first offered (lockstep)
         self._last_offer = None       # wall time it was last offered
 
@@ -207,11 +208,23 @@ class LockstepDriver:
         if self.config.duration > 0 and self.stamp_ns() >= round(self.config.duration * 1e9):
             self.out.record("info", "end_of_run", f"reached duration {self.config.duration} s at step {self.step}")
             t = self.step * self.config.control_period
-            rtf = t / max(self.now() - self._wall0, 1e-9)
+            rtf = self._final_rtf = t / max(self.now() - self._wall0, 1e-9)
             self.out.log("info", f"run complete: {self.step} steps, t = {t:g} s, real-time factor {rtf:.2f}; "
                                  f"slowest step {1e3 * self.slowest_step:.1f} ms wall, {self.slow_steps} over 50 ms, "
                                  f"{self.start_retries} start retries")
             self._finish()
+
+    def summary(self) -> dict:
+        """The run so far, for the node's end-of-run report: steps, sim time [s], real-time factor,
+        the slowest lockstep round trip [s] and the counts of slow steps, start-up retries, stale
+        commands, timeouts and clipped steps."""
+        t = self.step * self.config.control_period
+        rtf = self._final_rtf   # at the end of the run (not at the process's)
+        if rtf is None and self._wall0 is not None:
+            rtf = t / max(self.now() - self._wall0, 1e-9)
+        return {"steps": self.step, "t": t, "real_time_factor": rtf, "slowest_step": self.slowest_step,
+                "slow_steps": self.slow_steps, "start_retries": self.start_retries,
+                "stale_commands": self.stale_commands, "timeouts": self.timeouts, "clipped_steps": self.clipped_steps}
 
     def _finish(self) -> None:
         self.finished = True

@@ -1,5 +1,5 @@
 """The simulator's safety envelope: whatever arrives on the actuation topic, the rod gets nothing
-outside it (Step 12 item 20). This is what keeps a stranger on the domain (or a controller gone
+outside it. This is what keeps a stranger on the domain (or a controller gone
 wrong) from driving a real arm beyond its limits; DDS Security is not available on the pip path.
 
 Per control period, on the inputs the simulator applies:

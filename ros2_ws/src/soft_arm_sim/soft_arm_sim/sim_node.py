@@ -118,6 +118,9 @@ class SimNode(SoftArmNode):
     def exit_code(self) -> int:
         return self.driver.exit_code
 
+    def report(self) -> dict:
+        return {**super().report(), "run": self.driver.summary()}
+
     def on_stopped(self, _executor, why: str):
         if why == "done":
             time.sleep(0.5)  # let DDS deliver the last messages before the participant goes

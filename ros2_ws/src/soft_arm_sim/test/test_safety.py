@@ -1,4 +1,4 @@
-"""The simulator's safety envelope (safety.py, Step 12 item 20): whatever actuation arrives, the
+"""The simulator's safety envelope (safety.py): whatever actuation arrives, the
 rod gets nothing beyond |m_c| <= m_c_max, a change of at most m_c_rate_max per period and
 |n_c| <= n_c_max, every clip is recorded as an event, and out-of-range pressures are refused."""
 import math
