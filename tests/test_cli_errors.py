@@ -86,6 +86,7 @@ def test_a_missing_bag_is_named_in_one_line(tmp_path, cmd):
     assert len(res.stderr.strip().splitlines()) == 1, res.stderr
 
 
+@pytest.mark.ros
 def test_without_out_a_run_goes_to_the_scenarios_output_dir():
     """A scenario's output.dir is honoured (with the start time appended)."""
     from soft_arm_bringup.launch_graph import default_out
@@ -96,6 +97,7 @@ def test_without_out_a_run_goes_to_the_scenarios_output_dir():
     assert out.parent == Path("somewhere/else") and out.name.startswith("x_runs-20"), out
 
 
+@pytest.mark.ros
 def test_replay_names_a_topic_the_bag_does_not_hold(graph_run):
     """replay --topics names a topic the bag does not have (it used to replay only /clock, silently)."""
     out, _ = graph_run

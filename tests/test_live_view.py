@@ -31,6 +31,7 @@ def client():
     return CLIENT / "client.mjs"
 
 
+@pytest.mark.ros
 def test_foxglove_client_receives_and_decodes_the_live_run(client, tmp_path):
     port = _free_port()
     run = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "4", "--live", str(port), "--out",

@@ -47,6 +47,7 @@ def _collect(context, timeout):
 
 
 @pytest.mark.ros
+@pytest.mark.ros
 def test_every_type_crosses_processes(ros_context):
     proc = _start_publisher(os.environ["ROS_DOMAIN_ID"], seed=11)
     try:
@@ -59,6 +60,7 @@ def test_every_type_crosses_processes(ros_context):
         assert_equal(make(t, seed=11), m)
 
 
+@pytest.mark.ros
 @pytest.mark.ros
 def test_runs_on_other_domains_are_invisible():
     """A publisher on another domain id is never seen here; on its own domain it is."""

@@ -73,7 +73,7 @@ def test_a_dynamic_change_is_applied_from_the_next_step(ros_context):
 @pytest.mark.parametrize("verb, path", [("docs", "docs/parameters.md"), ("compose", "docker/compose.yaml"),
                                         ("compose ros", "docker/compose.ros.yaml")])
 def test_files_made_from_the_graph_are_current(verb, path):
-    from soft_arm_bringup import graph
+    from soft_arm_bringup import graph_files as graph
 
     made = graph.parameters_doc() if verb == "docs" else graph.compose(*verb.split()[1:])
     assert (ROOT / path).read_text() == made, f"run: python -m soft_arm_bringup.graph {verb} > {path}"
