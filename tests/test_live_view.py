@@ -37,7 +37,7 @@ def test_foxglove_client_receives_and_decodes_the_live_run(client, tmp_path):
     run = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "4", "--live", str(port), "--out",
                             str(tmp_path / "run")], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        res = subprocess.run(["node", str(client), f"ws://127.0.0.1:{port}", "14"], capture_output=True, text=True,
+        res = subprocess.run(["node", str(client), f"ws://127.0.0.1:{port}", "90"], capture_output=True, text=True,
                              timeout=120)
         out, _ = run.communicate(timeout=300)
     finally:

@@ -2,6 +2,8 @@
 // subscribes to /live/scene and /live/metrics, decodes every message (protobuf SceneUpdate with
 // the schema the server advertises, JSON metrics) and prints a JSON summary.
 //   node client.mjs ws://127.0.0.1:8765 SECONDS
+// It tries to connect until SECONDS have passed, and prints when the server closes the connection
+// (the run is over) or at SECONDS, whichever comes first: a slow start-up costs no data.
 import wsProtocol from "@foxglove/ws-protocol";
 import protobuf from "protobufjs";
 import descriptor from "protobufjs/ext/descriptor/index.js";
@@ -23,7 +25,10 @@ function connect() {
   const client = new FoxgloveClient({ ws });
   client.on("open", () => { out.connected = true; });
   client.on("error", () => {});
-  ws.on("close", () => { if (!out.connected && Date.now() < deadline) setTimeout(connect, 200); });
+  ws.on("close", () => {
+    if (out.connected) finish();
+    else if (Date.now() < deadline) setTimeout(connect, 200);
+  });
   ws.on("open", () => { out.subprotocol = ws.protocol; });
   client.on("advertise", (channels) => {
     for (const ch of channels) {
@@ -65,10 +70,12 @@ function connect() {
   return client;
 }
 
-connect();
-setTimeout(() => {
+function finish() {
   const pick = (a) => [a.length, a.slice(0, 3), a.slice(-3)];
   console.log(JSON.stringify({ ...out, rod_points: pick(out.rod_points), target_points: pick(out.target_points),
                                p_err: pick(out.p_err), m_c_len: pick(out.m_c_len) }));
   process.exit(0);
-}, seconds * 1000);
+}
+
+connect();
+setTimeout(finish, seconds * 1000);
