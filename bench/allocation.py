@@ -4,7 +4,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from soft_arm_control.allocation import ATM, Allocator, ChamberGeometry, allocate
+from soft_arm_control.allocation import Allocator, allocate
+from soft_arm_model.chambers import ATM, ChamberGeometry
 from soft_arm_model.grid import Grid
 
 from .common import repeat, save

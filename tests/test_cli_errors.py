@@ -55,6 +55,9 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     ("controller: {model: {youngs_modulus: -1.0}}\n", [], "controller.model.youngs_modulus = -1.0: must be > 0"),
     ("controller: {model: {lenght: 0.4}}\n", [], "controller.model: unknown field(s) ['lenght']"),
     ("target: {type: pressure_shape}\n", [], "target.type = pressure_*: needs the chambers (an allocation: section)"),
+    # the chambers' rules live in the schema (soft_arm_model/chambers.py): a negative weight made NaN pressures
+    ("rod: {n_nodes: 41}\nallocation: {cancel_weight: -1.0}\n", [], "allocation.cancel_weight = -1.0: must be >= 0"),
+    ("rod: {n_nodes: 41}\nallocation: {p_min: -2.0e+5}\n", [], "allocation.p_min = -200000.0: must be >= -101325"),
 ]
 
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_model.chambers import ATM, N_C_MODES, ChamberGeometry, SegmentProjection
+from soft_arm_model.chambers import CHAMBER_PARAMS, ChamberGeometry, SegmentProjection
 from soft_arm_model.grid import Grid
 
 
@@ -126,20 +126,7 @@ class Allocator:
 ALLOCATION = Section("allocation", (
     Param("enabled", False, doc="allocate m_c to chamber pressures (a scenario's allocation: section turns it on)",
           dynamic=True),
-    Param("n_segments", 8, doc="actuated segments along the rod", dynamic=True),
-    Param("offsets", (0.01, -0.01), "m", "r_i: chamber offsets along the local b_2 axis (alpha entries)",
-          dynamic=True),
-    Param("areas", (1e-4, 1e-4), "m^2", "A_i: chamber areas (alpha entries)", dynamic=True),
-    Param("p_min", -0.9 * ATM, "Pa", "lower gauge pressure bound (vacuum is bounded by -1 atm)", dynamic=True),
-    Param("p_max", 100e3, "Pa", "upper gauge pressure bound", dynamic=True),
-    Param("boundaries", (-1.0,), "m", "segment boundaries, n_segments + 1 values from 0 to l; [-1] or []: equal",
-          dynamic=True),
-    Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c; design: n_c "
-          "realises the outer loop's n_c* (controller.outer.solver: axial)", choices=N_C_MODES, dynamic=True),
-    Param("cancel_weight", 1e4, "1/m^2", "cancel and design modes: weight of the n_c error (n_c, or n_c - n_c*) "
-          "against the m_c one", dynamic=True),
-    Param("pressure_weight", 0.0, "-", "weight of |P|^2 relative to |M|^2: > 0 prefers the lowest pressures (no "
-          "co-contraction)", dynamic=True, low=0.0),
+    *CHAMBER_PARAMS.values(),   # the chambers' rules: soft_arm_model/chambers.py
 ), "Fluidic chamber allocation (eq. actuator model)")
 
 

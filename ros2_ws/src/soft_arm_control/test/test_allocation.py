@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 from soft_arm_common.errors import ParameterError
-from soft_arm_control.allocation import ATM, Allocator, ChamberGeometry, allocate
+from soft_arm_control.allocation import Allocator, allocate
+from soft_arm_model.chambers import ATM, ChamberGeometry
 from soft_arm_model.grid import Grid
 from soft_arm_model.rod_params import RodParams
 from soft_arm_model.statics import solve_static

@@ -11,16 +11,36 @@ chamber allocation (soft_arm_control/allocation.py) and the physical law (physic
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param
 
 from .grid import Grid
 
 ATM = 101_325.0  # [Pa]
 N_C_MODES = ("cancel", "account", "design")
+# The rules of the chamber fields, one home: ChamberGeometry checks them, and the scenario's
+# allocation: section (soft_arm_control/allocation.py ALLOCATION) declares these same Params.
+CHAMBER_PARAMS = {p.name: p for p in (
+    Param("n_segments", 8, doc="actuated segments along the rod", dynamic=True, integer=True, low=1),
+    Param("offsets", (0.01, -0.01), "m", "r_i: chamber offsets along the local b_2 axis (alpha entries)",
+          dynamic=True, low=-1.0, high=1.0, note="(at most 6 chambers, one off the centreline)"),
+    Param("areas", (1e-4, 1e-4), "m^2", "A_i: chamber areas (alpha entries)", dynamic=True, low=0.0,
+          low_open=True),
+    Param("p_min", -0.9 * ATM, "Pa", "lower gauge pressure bound", dynamic=True, low=-ATM,
+          note="(vacuum is bounded by -1 atm; below p_max)"),
+    Param("p_max", 100e3, "Pa", "upper gauge pressure bound", dynamic=True, low=-ATM, high=1e8),
+    Param("boundaries", (-1.0,), "m", "segment boundaries, n_segments + 1 values from 0 to l; [-1] or []: equal",
+          dynamic=True),
+    Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c; design: n_c "
+          "realises the outer loop's n_c* (controller.outer.solver: axial)", choices=N_C_MODES, dynamic=True),
+    Param("cancel_weight", 1e4, "1/m^2", "cancel and design modes: weight of the n_c error (n_c, or n_c - n_c*) "
+          "against the m_c one", dynamic=True, low=0.0),
+    Param("pressure_weight", 0.0, "-", "weight of |P|^2 relative to |M|^2: > 0 prefers the lowest pressures (no "
+          "co-contraction)", dynamic=True, low=0.0),
+)}
 
 
 @dataclass(frozen=True)
@@ -43,33 +63,20 @@ class ChamberGeometry:
             raise ParameterError(f"allocation.{name} = {value!r}: {rule}")
         if not (isinstance(self.length, (int, float)) and self.length > 0):
             bad("length", self.length, "must be > 0")
-        if isinstance(self.n_segments, bool) or not isinstance(self.n_segments, int) or self.n_segments < 1:
-            bad("n_segments", self.n_segments, "must be an integer >= 1")
         offsets, areas = tuple(float(x) for x in self.offsets), tuple(float(x) for x in self.areas)
         object.__setattr__(self, "offsets", offsets)
         object.__setattr__(self, "areas", areas)
+        for name in ("n_segments", "offsets", "areas", "p_min", "p_max", "n_c_mode", "cancel_weight",
+                     "pressure_weight"):
+            CHAMBER_PARAMS[name].check(getattr(self, name), f"allocation.{name}")
         if len(offsets) == 0 or len(offsets) != len(areas):
             bad("areas", self.areas, f"needs one area per chamber offset ({len(offsets)} offsets)")
         if len(offsets) > 6:
             bad("offsets", self.offsets, "at most 6 chambers per segment")
-        for i, a in enumerate(areas):
-            if not (math.isfinite(a) and a > 0):
-                bad(f"areas[{i}]", a, "must be > 0")
-        for i, r in enumerate(offsets):
-            if not math.isfinite(r):
-                bad(f"offsets[{i}]", r, "must be finite")
-        if not all(abs(r) > 0 for r in offsets) and all(r == 0 for r in offsets):
+        if all(r == 0 for r in offsets):
             bad("offsets", self.offsets, "at least one chamber must be off the centreline to make a moment")
-        if not (math.isfinite(self.p_min) and math.isfinite(self.p_max)):
-            bad("p_min", self.p_min, "pressure bounds must be finite")
         if self.p_min >= self.p_max:
             bad("p_min", self.p_min, f"must be < p_max = {self.p_max!r}")
-        if self.p_min < -ATM:
-            bad("p_min", self.p_min, f"vacuum is bounded by -1 atm = {-ATM} Pa (gauge)")
-        if not (math.isfinite(self.pressure_weight) and self.pressure_weight >= 0):
-            bad("pressure_weight", self.pressure_weight, "must be a finite number >= 0")
-        if self.n_c_mode not in N_C_MODES:
-            bad("n_c_mode", self.n_c_mode, f"must be one of {', '.join(map(repr, N_C_MODES))}")
         if self.boundaries is None:
             object.__setattr__(self, "boundaries", equal_segments(self.length, self.n_segments))
         b = tuple(float(x) for x in self.boundaries)
