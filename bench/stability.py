@@ -1,4 +1,4 @@
-"""Benchmark of the stability limit (soft_arm_sim/stability.py): the O(N) path (coloured
+"""Benchmark of the stability limit (soft_arm_model/stability.py): the O(N) path (coloured
 Jacobian, LAPACK's banded solver for the top eigenvalue) against a dense eigenvalue solve of the
 same Jacobian, on the silicone rod of the cantilever case, and their relative difference."""
 from __future__ import annotations
@@ -43,4 +43,4 @@ def run(repeats: int = 5) -> None:
           ("rel", "relative difference of omega_max")],
          notes=f"Silicone rod L = 0.25 m, r = 1 cm, E = 1 MPa; both include the coloured Jacobian (15 evaluations "
                f"of the accelerations). {repeats} banded and {max(1, repeats // 2)} dense runs per N in one process. "
-               f"N above {MAX_NODES} is refused (params.MAX_NODES).")
+               f"N above {MAX_NODES} is refused (soft_arm_model.rod_params.MAX_NODES).")
