@@ -58,6 +58,13 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     # the chambers' rules live in the schema (soft_arm_model/chambers.py): a negative weight made NaN pressures
     ("rod: {n_nodes: 41}\nallocation: {cancel_weight: -1.0}\n", [], "allocation.cancel_weight = -1.0: must be >= 0"),
     ("rod: {n_nodes: 41}\nallocation: {p_min: -2.0e+5}\n", [], "allocation.p_min = -200000.0: must be >= -101325"),
+    # read strictly: a second section must not drop the first silently, and an alias bomb (a small
+    # file that expands to gigabytes) is refused before it expands
+    ("rod: {n_nodes: 11, kelvin_voigt: 0.1}\nsim: {duration: 1.0}\nrod: {n_nodes: 11}\n", [],
+     "line 4: duplicate key 'rod'; each key may appear once"),
+    ("description: [&a [x, x, x, x, x, x, x, x, x], &b [*a, *a, *a, *a, *a, *a, *a, *a, *a],\n"
+     "              &c [*b, *b, *b, *b, *b, *b, *b, *b, *b], [*c, *c, *c, *c, *c, *c, *c, *c, *c]]\n", [],
+     "line 2: YAML aliases (*a) are not accepted in a scenario; write the value out"),
 ]
 
 
