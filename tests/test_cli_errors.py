@@ -21,6 +21,12 @@ def test_a_duration_without_an_end_is_refused(tmp_path, value, shown):
     assert "Traceback" not in res.stderr and not (tmp_path / "run").exists()
 
 
+def test_an_output_folder_name_too_long_for_the_file_system_is_named(tmp_path):
+    res = launch("--out", str(tmp_path / ("x" * 300)))
+    assert res.returncode == 2 and "is 300 bytes long; a file system takes at most 255" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
 def test_an_unwritable_output_folder_is_named(tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
@@ -62,6 +68,9 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     # file that expands to gigabytes) is refused before it expands
     ("rod: {n_nodes: 11, kelvin_voigt: 0.1}\nsim: {duration: 1.0}\nrod: {n_nodes: 11}\n", [],
      "line 4: duplicate key 'rod'; each key may appear once"),
+    # the name names the run's folder: neither outside runs/ nor longer than a file system takes
+    ("name: ../../escaped\n", [], "name = '../../escaped': must be 1 to 120 characters without '/'"),
+    ("name: " + "n" * 300 + "\n", [], "name = 'nnnnnnnnnn"),
     ("description: [&a [x, x, x, x, x, x, x, x, x], &b [*a, *a, *a, *a, *a, *a, *a, *a, *a],\n"
      "              &c [*b, *b, *b, *b, *b, *b, *b, *b, *b], [*c, *c, *c, *c, *c, *c, *c, *c, *c]]\n", [],
      "line 2: YAML aliases (*a) are not accepted in a scenario; write the value out"),
@@ -74,7 +83,7 @@ def test_a_bad_scenario_is_named_before_any_node_starts(tmp_path, text, sets, sh
     if isinstance(text, bytes):
         path.write_bytes(text)
     else:
-        path.write_text("name: bad\n" + text)
+        path.write_text(text if text.startswith("name:") else "name: bad\n" + text)
     cmd = [str(LAUNCH), str(path), "--duration", "0.1", "--out", str(tmp_path / "run")]
     for item in sets:
         cmd += ["--set", item]

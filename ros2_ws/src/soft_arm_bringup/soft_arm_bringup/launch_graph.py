@@ -99,6 +99,10 @@ def check_duration(duration: float) -> None:
 
 def make_run_dir(out: Path) -> None:
     """Create the run directory now, before any node starts, so that an unwritable --out is named."""
+    for part in out.parts:
+        if len(os.fsencode(part)) > 255:
+            raise ParameterError(f"--out: the folder name {part[:40]!r}... is {len(os.fsencode(part))} bytes long; "
+                                 f"a file system takes at most 255")
     if out.exists():
         raise ParameterError(f"--out {out}: exists; bags are written to new directories")
     try:

@@ -167,6 +167,18 @@ class Scenario:
         return self.sim.rod
 
 
+MAX_NAME = 120   # [characters] a scenario's name names its run folder (runs/<name>-<time>)
+
+
+def check_name(name: str) -> str:
+    """A scenario's name, which names its run's folder: at most MAX_NAME characters, no path
+    separator, not starting with a dot (so that it cannot point outside runs/)."""
+    if not name or len(name) > MAX_NAME or "/" in name or "\\" in name or "\0" in name or name.startswith("."):
+        raise ScenarioError(f"name = {short(name)}: must be 1 to {MAX_NAME} characters without '/' and not "
+                            f"starting with '.' (it names the run's folder)")
+    return name
+
+
 def validate(data: dict, origin: str) -> None:
     """Every section against its schema (ScenarioError naming the section, field and value)."""
     unknown = set(data) - set(SECTIONS) - set(STRINGS)
@@ -198,7 +210,7 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
         data, origin = read_yaml(Path(path_or_dict)), str(path_or_dict)
     apply_overrides(data, overrides)
     validate(data, origin)
-    name = str(data.get("name", Path(origin).stem))
+    name = check_name(str(data.get("name", Path(origin).stem)))
     sim = sim_config_from_dicts(data.get("rod") or {}, data.get("sim") or {})
     initial = INITIAL.merge(data.get("initial"))["type"]
     out = OUTPUT.merge(data.get("output"))
