@@ -105,6 +105,15 @@ def test_a_missing_bag_is_named_in_one_line(tmp_path, cmd):
     assert len(res.stderr.strip().splitlines()) == 1, res.stderr
 
 
+@pytest.mark.parametrize("rate", ["1e-300", "0", "nan", "-2"])
+def test_a_replay_rate_out_of_range_is_named(tmp_path, rate):
+    """--rate 1e-300 raised OverflowError in a sleep; every rate below 0.001 is refused by name."""
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/replay"
+    res = subprocess.run([str(exe), str(tmp_path), "--rate", rate], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and f"--rate {float(rate)}: must be a finite number >= 0.001" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr
+
+
 @pytest.mark.ros
 def test_without_out_a_run_goes_to_the_scenarios_output_dir():
     """A scenario's output.dir is honoured (with the start time appended)."""

@@ -23,6 +23,7 @@ from soft_arm_common import names
 from .bag.errors import BagContentError, BagError, require_bag
 from .bag.read import graph_params_of
 
+MIN_RATE = 1e-3   # the slowest playback replay takes
 FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "n_c_star", "m_c_design", "m_c", "n_c", "pressures")
 
 
@@ -155,8 +156,9 @@ def main(argv=None) -> int:
     ap.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                     help="wait (up to 10 s) until every topic has N subscribers before starting")
     args = ap.parse_args(argv)
-    if not args.rate > 0 or not math.isfinite(args.rate):  # nan included
-        ap.error(f"--rate {args.rate}: must be a finite number > 0")
+    if not (math.isfinite(args.rate) and args.rate >= MIN_RATE):  # nan included; 1e-300 overflowed a sleep
+        ap.error(f"--rate {args.rate}: must be a finite number >= {MIN_RATE:g} (a thousand times slower than "
+                 f"recorded)")
     try:
         require_bag(args.bag)
         if args.topics is not None:
