@@ -105,6 +105,19 @@ def test_a_missing_bag_is_named_in_one_line(tmp_path, cmd):
     assert len(res.stderr.strip().splitlines()) == 1, res.stderr
 
 
+def test_a_live_port_in_use_is_named_before_any_node_starts(tmp_path):
+    """--live on a taken port ended the run with 3, the reason only in the live view's log."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        res = launch("--duration", "0.1", "--live", str(port), "--out", str(tmp_path / "run"))
+    assert res.returncode == 2 and f"--live {port}: the port is taken on 127.0.0.1" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr and not (tmp_path / "run").exists()
+
+
 @pytest.mark.parametrize("rate", ["1e-300", "0", "nan", "-2"])
 def test_a_replay_rate_out_of_range_is_named(tmp_path, rate):
     """--rate 1e-300 raised OverflowError in a sleep; every rate below 0.001 is refused by name."""

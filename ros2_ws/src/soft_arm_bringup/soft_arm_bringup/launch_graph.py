@@ -132,6 +132,23 @@ def check_free_space(out: Path, need: int) -> str | None:
     return None
 
 
+def check_live_port(port: int) -> None:
+    """--live PORT must be free on the live view's address (else the node fails after the start,
+    its reason in its log only, and the run ends with 3). 0 asks for any free port."""
+    import socket
+
+    LIVE["port"].check(port, "--live")
+    if port == 0:
+        return
+    host = LIVE["host"].default
+    with socket.socket() as s:
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            raise ParameterError(f"--live {port}: the port is taken on {host} ({e.strerror}); pick another, "
+                                 f"or 0 for any free one") from None
+
+
 def default_out(sc) -> Path:
     """The run directory when --out is not given: the scenario's output.dir with the start time."""
     return sc.output_dir.parent / f"{sc.output_dir.name}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -142,6 +159,8 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     sc = load_scenario(scenario_path, overrides)
     check_duration(sc.sim.duration)
     check_scenario(sc)   # what a node would refuse, before any node starts
+    if live is not None:
+        check_live_port(live)
     out = out or default_out(sc)
     make_run_dir(out)
     warning = check_free_space(out, bag_size_estimate(sc))
@@ -151,7 +170,6 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         extra = {}
         if live is not None:
-            LIVE["port"].check(live, "--live")
             extra = {"nodes": (*Launcher.nodes, LIVE_NODE.name), "extra_params": {LIVE_NODE.name: {"port": live}}}
         launcher = Launcher(sc, out, env=env, **extra)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
