@@ -118,6 +118,27 @@ def test_a_live_port_in_use_is_named_before_any_node_starts(tmp_path):
     assert "Traceback" not in res.stderr and not (tmp_path / "run").exists()
 
 
+def test_ctrl_c_during_the_pre_start_check_is_one_line_and_130(tmp_path):
+    """A large grid's pre-start check takes a while, says so, and Ctrl-C during it gives one line and
+    128 + SIGINT, not a KeyboardInterrupt traceback."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([str(LAUNCH), "silicone_hanging", "--set", "rod.n_nodes=1001", "--out",
+                             str(tmp_path / "run")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()   # the check says that it runs (the process is past its imports)
+        assert "checking silicone_hanging before any node starts: at N = 1001" in line, line
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert err.strip() == "launch_graph: stopped by SIGINT (Ctrl-C)", err
+
+
 @pytest.mark.parametrize("rate", ["1e-300", "0", "nan", "-2"])
 def test_a_replay_rate_out_of_range_is_named(tmp_path, rate):
     """--rate 1e-300 raised OverflowError in a sleep; every rate below 0.001 is refused by name."""

@@ -132,6 +132,9 @@ def check_free_space(out: Path, need: int) -> str | None:
     return None
 
 
+SLOW_CHECK_NODES = 500   # from this grid size on, the pre-start check says that it runs
+
+
 def check_live_port(port: int) -> None:
     """--live PORT must be free on the live view's address (else the node fails after the start,
     its reason in its log only, and the run ends with 3). 0 asks for any free port."""
@@ -158,6 +161,9 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         live: int | None = None) -> dict:
     sc = load_scenario(scenario_path, overrides)
     check_duration(sc.sim.duration)
+    if sc.sim.rod.n_nodes >= SLOW_CHECK_NODES:
+        print(f"[main] checking {sc.name} before any node starts: at N = {sc.sim.rod.n_nodes} the stability limit "
+              f"and the equilibria take a while (about a minute at N = 1001)", flush=True)
     check_scenario(sc)   # what a node would refuse, before any node starts
     if live is not None:
         check_live_port(live)
@@ -229,6 +235,9 @@ def main(argv=None) -> int:
     except Interrupted as e:
         print(f"launch_graph: {e}", file=sys.stderr)
         return 128 + e.signum
+    except KeyboardInterrupt:   # Ctrl-C outside the run itself (the pre-start check, the analysis)
+        print("launch_graph: stopped by SIGINT (Ctrl-C)", file=sys.stderr)
+        return 130
     if m["run_status"] != "finished":
         errors = [e["text"] for e in m["events"] if e["level"] >= 2]
         print(f"launch_graph: the simulator stopped: {m['run_status']}; {'; '.join(errors)}", file=sys.stderr)
