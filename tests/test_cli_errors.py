@@ -139,6 +139,21 @@ def test_ctrl_c_during_the_pre_start_check_is_one_line_and_130(tmp_path):
     assert err.strip() == "launch_graph: stopped by SIGINT (Ctrl-C)", err
 
 
+@pytest.mark.ros
+@pytest.mark.parametrize("verb", ["analyze", "compare"])
+def test_an_analysis_folder_that_cannot_be_made_is_named_in_one_line(graph_run, tmp_path, verb):
+    """analyze and compare gave tracebacks where they could not write. A folder under a file cannot
+    be made, not even by root (CI runs as root, to whom a read-only folder is writable)."""
+    (tmp_path / "file").write_text("")
+    bag = graph_run[0] / "bag"
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/soft_arm_bag"
+    res = subprocess.run([str(exe), verb, str(bag), *([str(bag)] if verb == "compare" else []), "--out",
+                          str(tmp_path / "file" / "x")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, (res.returncode, res.stderr)
+    assert f"soft_arm_bag {verb}: cannot write" in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+
+
 @pytest.mark.parametrize("rate", ["1e-300", "0", "nan", "-2"])
 def test_a_replay_rate_out_of_range_is_named(tmp_path, rate):
     """--rate 1e-300 raised OverflowError in a sleep; every rate below 0.001 is refused by name."""

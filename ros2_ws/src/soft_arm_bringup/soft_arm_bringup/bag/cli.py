@@ -96,6 +96,10 @@ def main(argv=None) -> int:
     except BagError as e:
         print(f"soft_arm_bag {args.cmd}: {e}", file=sys.stderr)
         return 2
+    except OSError as e:   # e.g. a read-only --out: the file and the reason, in one line
+        where = f" {e.filename}" if e.filename else ""
+        print(f"soft_arm_bag {args.cmd}: cannot write{where} ({e.strerror or e})", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
