@@ -163,15 +163,16 @@ def test_a_replay_rate_out_of_range_is_named(tmp_path, rate):
     assert "Traceback" not in res.stderr
 
 
-@pytest.mark.ros
-def test_without_out_a_run_goes_to_the_scenarios_output_dir():
-    """A scenario's output.dir is honoured (with the start time appended)."""
+def test_without_out_a_run_goes_to_the_scenarios_output_dir_and_never_shares_it(tmp_path):
+    """A scenario's output.dir is honoured (with the start time appended); two runs started in the
+    same second used to collide (1 s resolution): the second gets a folder of its own."""
     from soft_arm_bringup.launch_graph import default_out
     from soft_arm_bringup.scenario import load_scenario
 
-    sc = load_scenario({"name": "x", "output": {"dir": "somewhere/else/x_runs"}})
-    out = default_out(sc)
-    assert out.parent == Path("somewhere/else") and out.name.startswith("x_runs-20"), out
+    sc = load_scenario({"name": "x", "output": {"dir": str(tmp_path / "somewhere/else/x_runs")}})
+    outs = [default_out(sc) for _ in range(3)]
+    assert all(o.parent == tmp_path / "somewhere/else" and o.name.startswith("x_runs-20") for o in outs), outs
+    assert len(set(outs)) == 3 and all(o.is_dir() for o in outs), outs
 
 
 @pytest.mark.ros

@@ -59,17 +59,18 @@ def test_the_readme_shows_make_run_commands():
 
 @pytest.mark.parametrize("command", MAKE_RUNS)
 def test_a_shown_make_run_runs_as_written(command):
-    """As written, from the repository's root: it writes runs/<scenario>-<time>/, removed after."""
-    runs = ROOT / "runs"
-    before = set(runs.iterdir()) if runs.is_dir() else set()
+    """As written, from the repository's root: it writes runs/<scenario>-<time>/, which is removed
+    after; only the folder this run names is removed (a user's run beside it is left alone)."""
+    import shutil
+
+    made = []
     try:
         done = subprocess.run(shlex.split(command), cwd=ROOT, capture_output=True, text=True, timeout=600)
-        made = (set(runs.iterdir()) if runs.is_dir() else set()) - before
+        made = [ROOT / m for m in re.findall(r"^\[main\] scenario .*, output (\S+)$", done.stdout, re.M)]
         assert done.returncode == 0, (command, done.stdout[-2000:], done.stderr[-2000:])
         assert "messages published / recorded" in done.stdout, (command, done.stdout[-2000:])
-        assert any((d / "metrics.json").is_file() and (d / "bag").is_dir() for d in made), (command, made)
+        assert len(made) == 1 and (made[0] / "metrics.json").is_file() and (made[0] / "bag").is_dir(), (command, made)
     finally:
-        import shutil
-
-        for d in (set(runs.iterdir()) if runs.is_dir() else set()) - before:
-            shutil.rmtree(d, ignore_errors=True)
+        for d in made:
+            if d.resolve().parent == (ROOT / "runs").resolve():
+                shutil.rmtree(d, ignore_errors=True)

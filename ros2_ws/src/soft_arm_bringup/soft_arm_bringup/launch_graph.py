@@ -97,16 +97,17 @@ def check_duration(duration: float) -> None:
                              "(a run until stopped: start the nodes yourself, or stop this one with Ctrl-C)")
 
 
-def make_run_dir(out: Path) -> None:
-    """Create the run directory now, before any node starts, so that an unwritable --out is named."""
+def make_run_dir(out: Path, made: bool = False) -> None:
+    """Create the run directory now, before any node starts, so that an unwritable --out is named
+    (made: default_out made it already)."""
     for part in out.parts:
         if len(os.fsencode(part)) > 255:
             raise ParameterError(f"--out: the folder name {part[:40]!r}... is {len(os.fsencode(part))} bytes long; "
                                  f"a file system takes at most 255")
-    if out.exists():
+    if out.exists() and not made:
         raise ParameterError(f"--out {out}: exists; bags are written to new directories")
     try:
-        out.mkdir(parents=True)
+        out.mkdir(parents=True, exist_ok=made)
         probe = out / ".write_check"
         probe.write_text("")
         probe.unlink()
@@ -153,8 +154,21 @@ def check_live_port(port: int) -> None:
 
 
 def default_out(sc) -> Path:
-    """The run directory when --out is not given: the scenario's output.dir with the start time."""
-    return sc.output_dir.parent / f"{sc.output_dir.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    """The run directory when --out is not given: the scenario's output.dir with the start time,
+    made now (empty); a run started in the same second as another gets -2, -3, ... (mkdir is
+    atomic, so two launchers never share a folder)."""
+    base = sc.output_dir.parent / f"{sc.output_dir.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    base.parent.mkdir(parents=True, exist_ok=True)
+    for k in range(1, 1000):
+        out = base if k == 1 else base.with_name(f"{base.name}-{k}")
+        try:
+            out.mkdir()
+        except FileExistsError:
+            continue
+        except OSError as e:
+            raise ParameterError(f"output.dir {sc.output_dir}: cannot write there ({e.strerror or e})") from None
+        return out
+    raise ParameterError(f"output.dir {sc.output_dir}: 999 runs started in one second")
 
 
 def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None,
@@ -167,8 +181,9 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     check_scenario(sc)   # what a node would refuse, before any node starts
     if live is not None:
         check_live_port(live)
+    made = out is None
     out = out or default_out(sc)
-    make_run_dir(out)
+    make_run_dir(out, made)
     warning = check_free_space(out, bag_size_estimate(sc))
     if warning:
         print(f"launch_graph: warning: {warning}", file=sys.stderr, flush=True)
