@@ -82,3 +82,65 @@ def test_every_public_name_resolves_and_the_library_needs_no_ros_runtime(tmp_pat
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["False", "[]"], res.stdout   # no ROS runtime at all
+
+
+def _three_chunk_bag(path):
+    """A closed bag of 3 chunks x 300 String messages (~40 kB a chunk); its chunk indexes."""
+    from mcap.reader import make_reader
+
+    ts = typestore()
+    with BagWriter(path) as w:
+        w.add_topic("/t", "std_msgs/msg/String")
+        for chunk in range(3):
+            for k in range(300):
+                stamp = (chunk * 1000 + k) * 10**6
+                w.write("/t", stamp, ts.serialize_cdr(ts.types["std_msgs/msg/String"](data="x" * 100),
+                                                      "std_msgs/msg/String"))
+            w.flush()
+    mcap_file = next(path.glob("*.mcap"))
+    with open(mcap_file, "rb") as f:
+        chunks = sorted(make_reader(f).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    return mcap_file, chunks
+
+
+def _messages(mcap_file):
+    """(log_time of every message the mcap library reads, with CRC checks)."""
+    from mcap.reader import make_reader
+
+    with open(mcap_file, "rb") as f:
+        return [m.log_time for _, _, m in make_reader(f, validate_crcs=True).iter_messages()]
+
+
+@pytest.mark.parametrize("where", ["inside", "header"])
+def test_recover_keeps_every_chunk_whose_crc_holds_and_says_what_it_dropped(tmp_path, where):
+    """4 KiB zeroed inside chunk 1 of 3 (its CRC fails), or over its record header (the scan must
+    find chunk 2 again): recover keeps the messages of the chunks that pass their CRCs, counted
+    with the mcap library, and names the damage. It recovered 0 messages before."""
+    from soft_arm_bringup.bag.recover import Damage
+
+    mcap_file, chunks = _three_chunk_bag(tmp_path / "bag")
+    assert len(chunks) >= 3, chunks
+    first = chunks[0]
+    in_first = {t for t in _messages(mcap_file) if first.message_start_time <= t <= first.message_end_time}
+    raw = bytearray(mcap_file.read_bytes())
+    at = first.chunk_start_offset + (first.chunk_length // 2 if where == "inside" else 0)
+    raw[at:at + 4096] = bytes(4096)
+    mcap_file.write_bytes(bytes(raw))
+    damage = Damage()
+    out, counts = recover(tmp_path / "bag", tmp_path / "out", damage)
+    kept = _messages(next(out.glob("*.mcap")))
+    good = 900 - len(in_first)   # (flush holds the 3 newest stamps back: chunk 1 has 297)
+    assert len(in_first) > 250 and counts == {"/t": good} and len(kept) == good
+    assert not set(kept) & in_first                                     # nothing of the damaged chunk
+    assert damage.chunks_dropped == (1 if where == "inside" else 0) and bool(damage), damage
+    # a damaged header: from chunk 1 to chunk 2 (its message indexes too) is skipped
+    assert damage.bytes_skipped == (0 if where == "inside" else chunks[1].chunk_start_offset - at), damage
+
+
+def test_recover_of_an_intact_bag_keeps_everything_and_reports_no_damage(tmp_path):
+    from soft_arm_bringup.bag.recover import Damage
+
+    mcap_file, _ = _three_chunk_bag(tmp_path / "bag")
+    damage = Damage()
+    _, counts = recover(tmp_path / "bag", tmp_path / "out", damage)
+    assert counts == {"/t": 900} and not damage, damage

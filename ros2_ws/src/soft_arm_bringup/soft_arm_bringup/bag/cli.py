@@ -38,9 +38,13 @@ def compare(args) -> int:
 
 
 def recover(args) -> int:
+    from .recover import Damage
     from .recover import recover as run
-    out, counts = run(args.bag, args.out)
+    damage = Damage()
+    out, counts = run(args.bag, args.out, damage)
     print(f"recovered {sum(counts.values())} messages into {out}: {counts}")
+    if damage:
+        print(f"soft_arm_bag recover: not recovered: {damage.text()}", file=sys.stderr)
     return 0
 
 
