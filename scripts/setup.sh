@@ -27,7 +27,11 @@ done
 hash_of() { sha256sum "$@" | sha256sum | cut -c1-64; }
 
 # --- stage 1: virtual environment with pinned dependencies -----------------------------------
-deps_hash="$( { echo "$py_version $(readlink -f "$(command -v "$PYTHON")")"; cat "$ROOT/requirements/requirements.txt" "$ROOT/requirements/constraints.txt"; } | sha256sum | cut -c1-64)"
+# The interpreter's identity: its version and the installation it runs from. Not the path of the
+# `python3` command: a pyenv shim outside the venv and the venv's own python3 inside it (as when a
+# test runs `make run` in scripts/with_env.sh) are the same interpreter under two paths.
+py_identity="$("$PYTHON" -c 'import sys; print(sys.version.replace(chr(10), " "), sys.base_prefix)')"
+deps_hash="$( { echo "$py_version $py_identity"; cat "$ROOT/requirements/requirements.txt" "$ROOT/requirements/constraints.txt"; } | sha256sum | cut -c1-64)"
 deps_stamp="$VENV/.soft_arm_deps.sha256"
 if [ -f "$deps_stamp" ] && [ "$(cat "$deps_stamp")" = "$deps_hash" ] && [ -x "$VENV/bin/python" ]; then
   log "venv up to date ($VENV, Python $py_version)"
