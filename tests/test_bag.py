@@ -47,8 +47,11 @@ RECORDER = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/recorde
 
 
 def _recorder(bag, flush=0.2, take=0.05):
+    """The recorder alone; the test's publisher is outside any graph, so its messages are recorded
+    on their topics (graph_sources false; tests/test_strangers.py has the graph's case)."""
     return subprocess.Popen([str(RECORDER), "--ros-args", "-p", f"output:={bag}", "-p", f"flush_period:={flush}",
-                             "-p", f"take_period:={take}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             "-p", f"take_period:={take}", "-p", "graph_sources:=false"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 @pytest.mark.parametrize("take", [0.05, 0.0], ids=["taken every 50 ms", "callback per message"])

@@ -111,7 +111,8 @@ def test_blow_up_stops_the_simulator_with_a_clear_message_and_a_closed_bag(tmp_p
     launcher = Launcher(sc, tmp_path / "run", nodes=("soft_arm_recorder", "soft_arm_sim"), echo=False,
                         extra_params={"soft_arm_sim": {"wait_for": ["/soft_arm/state:2:1", "/soft_arm/actuation:2:1",
                                                                     "/clock:1:1", "/soft_arm/events:1:1",
-                                                                    "/soft_arm/markers:1:1"]}})
+                                                                    "/soft_arm/markers:1:1"],
+                                                       "accept_foreign": True}})   # the wild controller
     node = rclpy.create_node("wild_controller", context=ros_context)
     pub = node.create_publisher(Actuation, "/soft_arm/actuation", 100)
 

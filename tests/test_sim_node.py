@@ -20,7 +20,8 @@ def _run_graph(ctx, steps, bad_every=None, ignore_first=0, start_retry=0.5):
     from soft_arm_sim.sim_node import SimNode
 
     sim = SimNode(context=ctx, parameter_overrides=[Parameter("sim.duration", value=steps * 0.005),
-                                                    Parameter("start_retry", value=start_retry)])
+                                                    Parameter("start_retry", value=start_retry),
+                                                    Parameter("accept_foreign", value=True)])  # the fake controller
     ctl = rclpy.create_node("fake_controller", context=ctx)
     pub = ctl.create_publisher(Actuation, "/soft_arm/actuation", 100)
     states = []
@@ -140,7 +141,7 @@ def test_realtime_mode_holds_the_latest_command_and_counts_stale_ones(ros_contex
 
     sim = SimNode(context=ros_context, parameter_overrides=[
         Parameter("sim.mode", value="realtime"), Parameter("sim.rate_factor", value=2.0),
-        Parameter("sim.duration", value=1.0)])
+        Parameter("sim.duration", value=1.0), Parameter("accept_foreign", value=True)])
     ctl = rclpy.create_node("quarter_controller", context=ros_context)
     pub = ctl.create_publisher(Actuation, "/soft_arm/actuation", 100)
     seen = []

@@ -32,6 +32,17 @@ from soft_arm_sim.config import SIM
 from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
 from soft_arm_sim.safety import SAFETY, Envelope
 
+# What a foreign topic (one the graph does not publish: a stranger's) may cost the bag; a
+# scenario's `recording:` section, given to the recorder node (recorder_node.py).
+RECORDING = Section("recording", (
+    Param("foreign_max_topics", 20, doc="foreign topics recorded at most; the rest are set aside with an event",
+          integer=True, low=0),
+    Param("foreign_max_messages", 10000, doc="messages of one foreign topic recorded at most (then an event)",
+          integer=True, low=0),
+    Param("foreign_max_bytes", 50_000_000, "B", "bytes of one foreign topic recorded at most (then an event)",
+          integer=True, low=0),
+), "What a foreign topic may cost the bag (launch_graph's recorder)")
+
 RECORDER = Section("", (
     Param("output", "soft_arm_bag", doc="bag directory (must not exist)"),
     Param("topics", ("all",), doc="[all]: every topic in the graph's namespace and /clock; or a list of names"),
@@ -41,6 +52,9 @@ RECORDER = Section("", (
     Param("take_period", 0.0, "s", "take queued messages in batches this often", low=0.0, any_type=True,
           note="(0: a callback per message)"),
     Param("params_file", "", doc="a parameter file stored in the bag's metadata (soft_arm.graph_params)"),
+    Param("graph_sources", True, doc="a graph topic's messages from a publisher outside the graph are recorded "
+          "apart, on <namespace>/foreign/<topic> (false: on the topic, as they come; so does take_period > 0)"),
+    *RECORDING.params,
 ), "The recorder node")
 
 
@@ -126,7 +140,8 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
         SIM_NODE.name: {"initial": sc.initial,
                         "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers)},
         TARGET_NODE.name: {}, OUTER_NODE.name: {}, INNER_NODE.name: {},
-        RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or "")},
+        RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or ""),
+                             **RECORDING.merge(d.get("recording"))},
     }
     for n in (TARGET_NODE, OUTER_NODE, INNER_NODE):  # the controllers run at the simulator's period
         node_own[n.name]["control_period"] = SIM.merge(d.get("sim"))["control_period"]

@@ -37,6 +37,8 @@ EXIT_CODES = {
     2: "refused before any node started (bad scenario, flag or --out; the line above names it)",
     3: "the run ended early: the rod blew up, a node failed or the run timed out (the line above says which)",
     4: "finished, but messages were published and not recorded (MISSING in the summary)",
+    5: "finished, but not the graph's run alone: input from a publisher outside the graph was refused, or the "
+       "safety envelope clipped commands (REFUSED / CLIPPED in the summary)",
     130: "stopped by SIGINT (Ctrl-C); 143: by SIGTERM (128 + the signal)",
 }
 
@@ -78,7 +80,19 @@ def published_counts(reports: Path) -> tuple[dict, list[str]]:
             unknown.update(names.resolved(t) for t in node.publishes)
         for topic, n in (counts or {}).items():
             published[topic] = published.get(topic, 0) + n
+    for topic, n in ((read_report(reports, names.RECORDER) or {}).get("published") or {}).items():
+        published[topic] = published.get(topic, 0) + n   # the recorder's own events, written into the bag
     return {t: n for t, n in published.items() if t not in unknown}, silent
+
+
+def refused_input(reports: Path) -> list[tuple[str, str, str, int]]:
+    """[(node, topic, publisher, messages)] the graph's nodes refused because a publisher outside
+    the graph sent them (soft_arm_common/sources.py), from their JSON reports."""
+    out = []
+    for node in NODES:
+        for topic, by in ((read_report(reports, node.name) or {}).get("foreign") or {}).items():
+            out += [(node.name, topic, who, n) for who, n in by.items()]
+    return out
 
 
 class Interrupted(Exception):
@@ -211,8 +225,11 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     m["run_status"] = reason
     published, silent = published_counts(out / "logs")
     sim_run = (read_report(out / "logs", names.SIM) or {}).get("run") or {}
+    recorder = read_report(out / "logs", names.RECORDER) or {}
     m.update(published=published, uncounted_nodes=silent, exit_codes=codes, wall_time=wall, out=str(out),
-             real_time_factor=sim_run.get("real_time_factor"), scenario=str(scenario_path))
+             real_time_factor=sim_run.get("real_time_factor"), scenario=str(scenario_path),
+             refused_input=refused_input(out / "logs"), clipped_steps=sim_run.get("clipped_steps", 0),
+             foreign_topics=recorder.get("foreign_topics", {}), set_aside=recorder.get("set_aside", {}))
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     return m
 
@@ -273,13 +290,26 @@ def main(argv=None) -> int:
     if m["uncounted_nodes"]:
         print(f"  not counted                         the topics of {', '.join(m['uncounted_nodes'])} (no published "
               f"counts in the log: killed?); {sum(recorded.values())} messages recorded in all")
+    for node, topic, who, n in m["refused_input"]:
+        print(f"  REFUSED input                       {n} messages on {topic} from {who}, refused by {node} "
+              f"(not the graph's publisher of it)")
+    if m["clipped_steps"]:
+        print(f"  CLIPPED                             the safety envelope clipped the commands of "
+              f"{m['clipped_steps']} steps (safety_clip events in the bag)")
+    for topic, t in m["foreign_topics"].items():
+        print(f"  foreign topic                       {topic} [{t['type']}] from {', '.join(t['publishers'])}: "
+              f"{t['messages']} messages, {t['bytes']} bytes recorded" + (f"; {t['capped']}" if t["capped"] else ""))
+    for topic, why in m["set_aside"].items():
+        print(f"  not recorded                        {topic}: {why}")
     print(f"  bag                                 {out / 'bag'}")
     for k, v in m["figures"].items():
         print(f"  figure {k:<28} {v}")
     print(f"  metrics                             {out / 'metrics.json'}")
     if m["run_status"] != "finished":
         return 3
-    return 0 if not lost else 4
+    if lost:
+        return 4
+    return 5 if m["refused_input"] or m["clipped_steps"] else 0
 
 
 if __name__ == "__main__":

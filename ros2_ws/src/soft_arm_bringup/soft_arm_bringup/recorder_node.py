@@ -7,7 +7,17 @@ The bag is closed cleanly at the end of the run and on SIGINT or SIGTERM; every 
 seconds the open chunk is written and flushed, which bounds what a SIGKILL can lose.
 
 Parameters: output (bag directory, must not exist), topics (["all"] or names), flush_period [s],
-discovery_period [s], take_period [s] (how often queued messages are taken; 0: on arrival).
+discovery_period [s], take_period [s] (how often queued messages are taken; 0: on arrival), and
+the bounds on foreign topics (foreign_max_topics, foreign_max_messages, foreign_max_bytes).
+
+What the domain offers never stops the recording:
+- a topic whose type this process does not know (a stranger's own message package) is set aside:
+  not recorded, with a `topic_set_aside` event naming the topic and the type;
+- a foreign topic (one the graph does not publish) is recorded within its bounds; past them its
+  subscription goes, with a `foreign_topic_capped` event. The report (logs/soft_arm_recorder.json)
+  names every foreign topic with its publishers, messages and bytes, and launch_graph's summary
+  prints them.
+The recorder's own events go into the bag on the events topic, stamped with the newest sim time.
 """
 from __future__ import annotations
 
@@ -16,16 +26,21 @@ import sys
 from pathlib import Path
 
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from soft_arm_common import names
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.node import declare_section, message_class, read_section
+from soft_arm_common.qos import EVENTS_QOS
+from soft_arm_common.report import write_report
+from soft_arm_common.sources import TWIN_SUFFIX, UNKNOWN_NODE, SourceCheck
 from soft_arm_common.spin import run_node
 
 from .bag.errors import BagError, write_error
 from .bag.writer import BagWriter, qos_from_rclpy, stamp_of
-from .graph import RECORDER
+from .graph import NODES, RECORDER
+
+EVENT_TYPE = "soft_arm_msgs/msg/SimEvent"
 
 # A message stamped further than this ahead of the newest sim time seen is not taken at its word:
 # lockstep nodes stamp at most one control period ahead (the target node).
@@ -52,6 +67,17 @@ class RecorderNode(Node):
         declare_section(self, RECORDER)
         p = RECORDER.check(read_section(self, RECORDER))
         self.wanted = list(p["topics"])
+        self.bounds = {k: p[f"foreign_max_{k}"] for k in ("topics", "messages", "bytes")}
+        ns = self.get_namespace()
+        # Each graph topic and the graph's nodes that publish it (the recorder's own events aside).
+        self.graph_topics: dict[str, tuple] = {}
+        for n in NODES:
+            for t in n.publishes:
+                self.graph_topics[names.resolved(t, ns)] = (*self.graph_topics.get(names.resolved(t, ns), ()), n.name)
+        self.foreign: dict[str, dict] = {}     # foreign topic -> {type, publishers, messages, bytes, capped}
+        self.set_aside: dict[str, str] = {}    # topic -> why it is not recorded
+        self.own_events = 0
+        self.subs_apart: dict = {}             # <ns>/foreign/<topic> -> its writer callback
         self.bag = BagWriter(p["output"])
         if p["params_file"]:
             # The graph's parameter file in the bag's metadata (custom_data "soft_arm.graph_params"):
@@ -70,6 +96,11 @@ class RecorderNode(Node):
         # executor callback per message.
         self.take_period = float(p["take_period"])
         self.reader = Node("soft_arm_recorder_reader", context=self.context) if self.take_period > 0 else self
+        # With a callback per message, a graph topic's messages from a publisher outside the graph
+        # (sources.py tells them apart) are recorded apart, on <namespace>/foreign/<topic>, so that
+        # the run's own topics hold the run's messages only.
+        self.twins = (Node(f"{names.RECORDER}{TWIN_SUFFIX}", context=self.context, start_parameter_services=False,
+                           enable_rosout=False) if self.take_period == 0 and p["graph_sources"] else None)
         self._discover()
         self.create_timer(float(p["discovery_period"]), self._discover)
         if self.take_period > 0:
@@ -79,27 +110,131 @@ class RecorderNode(Node):
 
     def _discover(self):
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subs or not wanted(topic, self.wanted, self.get_namespace()) or not types:
+            known = topic in self.subs or topic in self.set_aside or topic in self.foreign
+            if known or not types or not wanted(topic, self.wanted, self.get_namespace()):
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
                 continue
             msgtype = types[0]
-            self.bag.add_topic(topic, msgtype, [qos_from_rclpy(i.qos_profile) for i in infos])
+            foreign = topic not in self.graph_topics
+            publishers = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos})
+            if foreign and any(i.node_name == UNKNOWN_NODE for i in infos):
+                continue   # discovery has the endpoint but not yet its node's name: at the next pass
+            if foreign and len(self.foreign) >= self.bounds["topics"]:
+                self.aside(topic, f"[{msgtype}] from {', '.join(publishers)}: a foreign topic past foreign_max_topics "
+                                  f"= {self.bounds['topics']}")
+                continue
+            try:
+                cls = message_class(msgtype)
+                self.add_topic(topic, msgtype, [qos_from_rclpy(i.qos_profile) for i in infos])
+            except (ImportError, AttributeError, KeyError, ValueError) as e:
+                self.aside(topic, f"[{msgtype}] from {', '.join(publishers)}: its type is not known to the recorder "
+                                  f"({type(e).__name__}: {e}), so it cannot be subscribed or described in the bag")
+                continue
             reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+            # transient local where every publisher keeps its history for late readers (events)
+            latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE if reliable
-                             else ReliabilityPolicy.BEST_EFFORT)
-            on_message = self._callback(topic, stamp_of(msgtype))
-            sub = self.reader.create_subscription(message_class(msgtype), topic, on_message, qos, raw=True)
+                             else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            if foreign:
+                self.foreign[topic] = {"type": msgtype, "publishers": publishers, "messages": 0, "bytes": 0,
+                                       "capped": ""}
+            on_message = self._callback(topic, stamp_of(msgtype), self.foreign.get(topic))
+            if not foreign and self.twins is not None:
+                sub = SourceCheck(self, self.twins, cls, topic, on_message, qos, self.graph_topics[topic],
+                                  self.foreign_message, raw=True).sub
+            else:
+                sub = self.reader.create_subscription(cls, topic, on_message, qos, raw=True)
             self.subs[topic] = (sub, on_message)
-            self.get_logger().info(f"recording {topic} [{msgtype}]")
+            self.get_logger().info(f"recording {topic} [{msgtype}]" + (f", a foreign topic from "
+                                                                       f"{', '.join(publishers)}" if foreign else ""))
 
-    def _callback(self, topic, stamp):
+    def add_topic(self, topic: str, msgtype: str, qos) -> None:
+        """The topic in the bag (the events topic may be there already: the recorder's own events)."""
+        if topic in self.bag.topics:
+            self.bag.set_offered_qos(topic, qos)
+            return
+        self.bag.add_topic(topic, msgtype, qos)
+
+    def own_event(self, level: int, code: str, text: str) -> None:
+        """An event of the recorder's, written into the bag on the events topic (it publishes nothing)."""
+        from rclpy.serialization import serialize_message
+        from soft_arm_common.convert import set_time
+        from soft_arm_msgs.msg import SimEvent
+
+        topic = names.resolved(names.EVENTS, self.get_namespace())
+        if topic not in self.bag.topics:
+            self.bag.add_topic(topic, EVENT_TYPE, [qos_from_rclpy(EVENTS_QOS)])
+        ev = SimEvent(level=level, source=self.get_name(), code=code, text=text[:1000])
+        set_time(ev.header.stamp, self.last_stamp)
+        if not self.done.done():
+            self.bag.write(topic, self.last_stamp, serialize_message(ev))
+            self.own_events += 1
+
+    def aside(self, topic: str, why: str) -> None:
+        """Do not record `topic`: say why in the log, in an event in the bag and in the report."""
+        self.set_aside[topic] = why
+        self.get_logger().warning(f"not recording {topic} {why}")
+        self.own_event(1, "topic_set_aside", f"{topic} {why}")
+
+    def _callback(self, topic, stamp, budget=None):
         def on_message(data):
             self.received += 1
-            if not self.done.done():
-                self.bag.write(topic, self.log_time(stamp(data), topic), data)
+            if self.done.done():
+                return
+            if budget is not None:
+                if budget["capped"]:
+                    return
+                if (budget["messages"] + 1 > self.bounds["messages"]
+                        or budget["bytes"] + len(data) > self.bounds["bytes"]):
+                    self.cap(topic, budget)
+                    return
+                budget["messages"] += 1
+                budget["bytes"] += len(data)
+            self.bag.write(topic, self.log_time(stamp(data), topic), data)
         return on_message
+
+    def foreign_message(self, topic: str, who: str, _n: int, data: bytes) -> None:
+        """A message on a graph topic from a publisher outside the graph: recorded apart, on
+        <namespace>/foreign/<topic> (within the foreign bounds), with a `foreign_publisher` event
+        the first time each publisher is seen there."""
+        ns = self.get_namespace().rstrip("/")
+        rel = topic[len(ns) + 1:] if topic.startswith(ns + "/") else topic.lstrip("/")
+        apart = f"{ns}/foreign/{rel}"
+        if apart in self.set_aside:
+            return
+        budget = self.foreign.get(apart)
+        if budget is None:
+            msgtype = self.bag.topics[topic]["type"]
+            if len(self.foreign) >= self.bounds["topics"]:
+                self.aside(apart, f"[{msgtype}] from {who}: a foreign topic past foreign_max_topics "
+                                  f"= {self.bounds['topics']}")
+                return
+            self.bag.add_topic(apart, msgtype, [])
+            budget = self.foreign[apart] = {"type": msgtype, "publishers": [], "messages": 0, "bytes": 0,
+                                            "capped": ""}
+            self.subs_apart[apart] = self._callback(apart, stamp_of(msgtype), budget)
+        if who not in budget["publishers"]:
+            budget["publishers"].append(who)
+            text = (f"{topic}: messages from {who}, which is not the graph's publisher of it, are recorded "
+                    f"apart on {apart}")
+            self.get_logger().warning(text)
+            self.own_event(1, "foreign_publisher", text)
+        self.subs_apart[apart](data)
+
+    def cap(self, topic: str, budget: dict) -> None:
+        """A foreign topic reached its bounds: what it sent so far stays in the bag; no more is taken."""
+        budget["capped"] = (f"capped at {budget['messages']} messages / {budget['bytes']} bytes "
+                            f"(foreign_max_messages = {self.bounds['messages']}, foreign_max_bytes = "
+                            f"{self.bounds['bytes']})")
+        self.get_logger().warning(f"{topic}: foreign topic {budget['capped']}")
+        self.own_event(1, "foreign_topic_capped", f"{topic} [{budget['type']}] from "
+                                                  f"{', '.join(budget['publishers'])}: {budget['capped']}")
+        if topic in self.subs:   # a foreign topic of its own (one recorded apart has none)
+            sub, _ = self.subs.pop(topic)
+            self.reader.destroy_subscription(sub)
 
     def failed(self, e: OSError) -> None:
         """The bag cannot be written (e.g. the disk is full): say so in one line on stderr (the log
@@ -159,6 +294,8 @@ class RecorderNode(Node):
         reader = getattr(self, "reader", self)
         if reader is not self:
             reader.destroy_node()
+        if getattr(self, "twins", None) is not None:
+            self.twins.destroy_node()
         return super().destroy_node()
 
     def on_stopped(self, executor, _why: str) -> None:
@@ -186,6 +323,10 @@ class RecorderNode(Node):
                 self.failed(e)
             return {}
         self.get_logger().info(f"bag closed: {self.bag.path}; recorded counts: {json.dumps(counts)}")
+        write_report(self.get_name(), {"node": self.get_name(), "recorded": counts, "foreign_topics": self.foreign,
+                                       "set_aside": self.set_aside,
+                                       "published": {names.resolved(names.EVENTS, self.get_namespace()):
+                                                     self.own_events}})
         return counts
 
 

@@ -38,6 +38,8 @@ from soft_arm_sim.config import SIM, SimConfig, sim_config_from_dicts
 from soft_arm_sim.prescribed import moment_fn
 from soft_arm_sim.safety import SAFETY
 
+from .graph import RECORDING
+
 INITIAL = Section("initial", (
     Param("type", "straight", doc="straight (paper eq. (IC)) or static (the equilibrium under gravity)",
           choices=("straight", "static")),
@@ -60,7 +62,7 @@ def _schema(section: Section):
 SECTIONS = {
     "rod": _schema(ROD), "sim": SIM.merge, "initial": _schema(INITIAL), "actuation": moment_fn,
     "safety": _schema(SAFETY), "target": check_target_section, "controller": check_controller_section,
-    "allocation": _schema(ALLOCATION), "output": _schema(OUTPUT),
+    "allocation": _schema(ALLOCATION), "output": _schema(OUTPUT), "recording": _schema(RECORDING),
 }
 
 

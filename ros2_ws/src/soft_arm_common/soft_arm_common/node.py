@@ -20,9 +20,10 @@ from . import names
 from .convert import set_time
 from .counting import CountingPublisher
 from .errors import ParameterError
-from .qos import RELIABLE
+from .qos import EVENTS_QOS, RELIABLE
 from .report import write_report
 from .schema import Section, ros_value
+from .sources import ACCEPT_FOREIGN, TWIN_SUFFIX, SourceCheck, announce
 
 
 def descriptor(section: Section, key: str) -> ParameterDescriptor:
@@ -64,10 +65,12 @@ class SoftArmNode(Node):
         super().__init__(name, **kwargs)
         self.published: Counter = Counter()
         self.rejected = 0
+        self.foreign: dict[str, dict[str, int]] = {}   # topic -> {publisher: messages refused}
+        self._source_reader = None
         self.sections = tuple(sections)
         for section in self.sections:
             declare_section(self, section)
-        self.pub_events = self.publisher(SimEvent, names.EVENTS)
+        self.pub_events = self.publisher(SimEvent, names.EVENTS, EVENTS_QOS)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
 
@@ -97,6 +100,38 @@ class SoftArmNode(Node):
         """A publisher whose messages are counted per topic (reported when the node stops)."""
         return CountingPublisher(self.create_publisher(msg_type, topic, qos), self.published)
 
+    def lockstep_input(self, msg_type, topic: str, callback, sources: tuple, qos=RELIABLE):
+        """A subscription whose callback gets only the messages that the graph's node(s) `sources`
+        publish (sources.py); with accept_foreign (SOURCES) every publisher's."""
+        if self.get_parameter(ACCEPT_FOREIGN.name).value:
+            return self.create_subscription(msg_type, topic, callback, qos)
+        if self._source_reader is None:   # the twins' node: no executor serves it
+            self._source_reader = Node(f"{self.get_name()}{TWIN_SUFFIX}", namespace=self.get_namespace(),
+                                       context=self.context, start_parameter_services=False, enable_rosout=False)
+        return SourceCheck(self, self._source_reader, msg_type, topic, callback, qos, sources, self.refuse_foreign)
+
+    def sim_time_ns(self) -> int:
+        """The newest sim time the node knows [ns] (events of a node that knows none stamp 0)."""
+        return 0
+
+    def refuse_foreign(self, topic: str, who: str, n: int, _data: bytes = b"") -> None:
+        """A message on `topic` from `who`, not the graph's publisher of it: counted (the report
+        names every such publisher), logged and recorded as a `foreign_input` event the first
+        times and then at 10, 100, 1000, ... messages."""
+        self.foreign.setdefault(topic, {})[who] = n
+        if announce(n):
+            text = (f"{topic}: refused {n} message{'s' if n > 1 else ''} from {who}, which is not the graph's "
+                    f"publisher of this topic (to swap in a node of your own, give it the graph's node name, "
+                    f"or set accept_foreign)")
+            self.get_logger().error(text)
+            self.event(SimEvent.WARN, "foreign_input", text, self.sim_time_ns())
+
+    def destroy_node(self):
+        if self._source_reader is not None:
+            self._source_reader.destroy_node()
+            self._source_reader = None
+        return super().destroy_node()
+
     def event(self, level: int, code: str, text: str, stamp_ns: int) -> None:
         ev = SimEvent(level=level, source=self.get_name(), code=code, text=text)
         set_time(ev.header.stamp, stamp_ns)
@@ -116,4 +151,5 @@ class SoftArmNode(Node):
 
     def report(self) -> dict:
         """The node's end-of-run report (JSON): what it published and how much input it rejected."""
-        return {"node": self.get_name(), "published": dict(self.published), "rejected": self.rejected}
+        return {"node": self.get_name(), "published": dict(self.published), "rejected": self.rejected,
+                "foreign": self.foreign}

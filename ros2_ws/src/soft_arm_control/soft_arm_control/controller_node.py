@@ -29,6 +29,9 @@ class ControllerNode(SoftArmNode):
         self.last_output = None   # the message published for last_stamp
         self.pub = None           # the node's output publisher (republished for a repeated stamp)
 
+    def sim_time_ns(self) -> int:
+        return max(self.last_stamp, 0)
+
     # --- conversions of the inputs --------------------------------------------------------------
     def state_of(self, msg) -> tuple[int, RodKinematics]:
         p, v, theta, omega = state_fields(msg, self.rod.n_nodes)

@@ -12,7 +12,6 @@ import sys
 
 from soft_arm_common import names
 from soft_arm_common.convert import InputError, actuation_to_msg, command_n_c
-from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState
 
@@ -28,8 +27,8 @@ class InnerLoopNode(ControllerNode):
         super().__init__(names.INNER_LOOP, INNER_NODE_SECTIONS, **kwargs)
         self.apply(self.configure({}))
         self.pub = self.publisher(Actuation, names.ACTUATION)
-        self.create_subscription(RodState, names.STATE, self._on_state, RELIABLE)
-        self.create_subscription(OuterLoopCommand, names.OUTER_COMMAND, self._on_command, RELIABLE)
+        self.lockstep_input(RodState, names.STATE, self._on_state, (names.SIM,))
+        self.lockstep_input(OuterLoopCommand, names.OUTER_COMMAND, self._on_command, (names.OUTER_LOOP,))
 
     def configure(self, overrides):
         settings = controller_settings({**self.values(LAWS, overrides), "inner": self.values(INNER, overrides),

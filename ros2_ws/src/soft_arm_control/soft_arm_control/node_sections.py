@@ -3,6 +3,7 @@ parameter file and docs/parameters.md are made without importing a node)."""
 from __future__ import annotations
 
 from soft_arm_common.schema import Section
+from soft_arm_common.sources import SOURCES
 from soft_arm_common.timing import CONTROL_PERIOD, MARKER_EVERY
 from soft_arm_model.rod_params import ROD
 
@@ -22,6 +23,6 @@ CHAMBERS = ALLOCATION.only(("n_segments", "offsets", "areas", "p_max", "boundari
 PHYSICAL_OUTER = PHYSICAL.only(("ramp",), "The physical law's theta* ramp (physical.py)")
 PHYSICAL_INNER = PHYSICAL.only(tuple(n for n in PHYSICAL.names() if n != "ramp"),
                                "The physical law's inner loop (physical.py)")
-TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS, CHAMBERS)
-OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER)
-INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL_INNER, ALLOCATION)
+TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS, CHAMBERS, SOURCES)
+OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER, SOURCES)
+INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL_INNER, ALLOCATION, SOURCES)

@@ -11,7 +11,6 @@ import sys
 
 from soft_arm_common import names
 from soft_arm_common.convert import command_to_msg
-from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import OuterLoopCommand, RodState, Target
 
@@ -26,8 +25,8 @@ class OuterLoopNode(ControllerNode):
         super().__init__(names.OUTER_LOOP, OUTER_NODE_SECTIONS, **kwargs)
         self.stage = OuterStage.from_settings(self.rod, self.control_period, self.configure({}))
         self.pub = self.publisher(OuterLoopCommand, names.OUTER_COMMAND)
-        self.create_subscription(RodState, names.STATE, self._on_state, RELIABLE)
-        self.create_subscription(Target, names.TARGET, self._on_target, RELIABLE)
+        self.lockstep_input(RodState, names.STATE, self._on_state, (names.SIM,))
+        self.lockstep_input(Target, names.TARGET, self._on_target, (names.TARGET_NODE,))
         self.get_logger().info(f"outer loop '{type(self.stage.solver).__name__}' for N={self.rod.n_nodes}")
 
     def configure(self, overrides):

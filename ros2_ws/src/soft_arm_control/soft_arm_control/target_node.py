@@ -18,7 +18,6 @@ from rosgraph_msgs.msg import Clock
 from soft_arm_common import names
 from soft_arm_common.convert import stamp_to_ns, target_to_msg
 from soft_arm_common.markers import target_markers
-from soft_arm_common.qos import RELIABLE
 from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import Target
 from visualization_msgs.msg import MarkerArray
@@ -35,7 +34,7 @@ class TargetNode(ControllerNode):
         self.apply(self.configure({}))
         self.pub = self.publisher(Target, names.TARGET)
         self.pub_markers = self.publisher(MarkerArray, names.MARKERS)
-        self.create_subscription(Clock, names.CLOCK, self._on_clock, RELIABLE)
+        self.lockstep_input(Clock, names.CLOCK, self._on_clock, (names.SIM,))
         self.next_step = 0
 
     def configure(self, overrides):

@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass
 
 from soft_arm_common.schema import Param, Section
+from soft_arm_common.sources import SOURCES
 from soft_arm_common.timing import MARKER_EVERY
 from soft_arm_model.rod_params import ROD
 
@@ -47,7 +48,7 @@ LOCKSTEP = Section("", (
     Param("initial", "straight", doc="straight (paper eq. (IC)) or static (equilibrium under gravity)",
           choices=("straight", "static")),
 ), "The simulator node's own: run policy (lockstep.py), markers, start condition, initial state")
-SIM_NODE_SECTIONS = (ROD, SIM, LOCKSTEP, SAFETY)
+SIM_NODE_SECTIONS = (ROD, SIM, LOCKSTEP, SAFETY, SOURCES)
 
 SLOW_STEP = 0.05  # [s] a lockstep round trip longer than this is counted as slow
 

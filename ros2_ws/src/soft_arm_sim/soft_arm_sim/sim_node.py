@@ -20,7 +20,7 @@ from soft_arm_common import names
 from soft_arm_common.convert import InputError, actuation_fields, set_time, stamp_to_ns, state_to_msg
 from soft_arm_common.markers import rod_markers
 from soft_arm_common.node import SoftArmNode
-from soft_arm_common.qos import RELIABLE
+from soft_arm_common.sources import subscriber_nodes
 from soft_arm_common.spin import run_node
 from soft_arm_model.rod_params import ROD
 from soft_arm_msgs.msg import Actuation, RodState, SimEvent
@@ -46,7 +46,7 @@ class SimNode(SoftArmNode):
         self.pub_state = self.publisher(RodState, names.STATE)
         self.pub_clock = self.publisher(Clock, names.CLOCK)
         self.pub_markers = self.publisher(MarkerArray, names.MARKERS)
-        self.create_subscription(Actuation, names.ACTUATION, self._on_actuation, RELIABLE)
+        self.lockstep_input(Actuation, names.ACTUATION, self._on_actuation, (names.INNER_LOOP,))
         self._start_timer = self.create_timer(0.05, self._try_start)
         self._rt_timer = None
         self.create_timer(0.05, self.driver.watchdog)
@@ -62,8 +62,12 @@ class SimNode(SoftArmNode):
     def apply(self, configured):
         self.driver.config, self.driver.timing, self.node_params, self.driver.envelope = configured
 
+    def sim_time_ns(self) -> int:
+        return self.driver.stamp_ns()
+
     def _try_start(self):
-        ready = all(self.count_subscribers(topic) >= int(subs) and self.count_publishers(topic) >= int(pubs)
+        ready = all(subscriber_nodes(self, self.resolve_topic_name(topic)) >= int(subs)
+                    and self.count_publishers(topic) >= int(pubs)
                     for topic, subs, pubs in (w.rsplit(":", 2) for w in self.node_params["wait_for"]))
         if self.driver.try_start(ready):
             self._start_timer.cancel()

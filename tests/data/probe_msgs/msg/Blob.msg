@@ -1,0 +1,3 @@
+# A stranger's message: a type only its own process knows.
+uint32 seq
+uint8[] data
