@@ -17,10 +17,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import Reader
 from soft_arm_common import names
 
-from .bag.errors import BagContentError, BagError, require_bag
+from .bag.errors import BagContentError, BagError, open_bag, require_bag
 from .bag.read import graph_params_of
 
 MIN_RATE = 1e-3   # the slowest playback replay takes
@@ -55,7 +54,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
                               **inner_p["controller"].get("physical", {})}
     ctl = Controller.from_sections(outer_p["rod"], controller, inner_p.get("allocation"), outer_p["control_period"])
     n = ctl.model.n_nodes
-    with Reader(bag) as reader:
+    with open_bag(bag) as reader:
         _, picked = graph_messages(bag, read_messages(reader, typestore_of(reader.connections)))
     msgs = {topic: {k: m for k, (m, _) in by_step.items()} for topic, by_step in picked.items()}
     worst = dict.fromkeys(FIELDS, 0.0)
@@ -86,7 +85,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
 
 def check_topics(bag: Path, topics: list[str]) -> None:
     """BagContentError naming every topic of `topics` that the bag does not hold."""
-    with Reader(bag) as reader:
+    with open_bag(bag) as reader:
         held = sorted({c.topic for c in reader.connections})
     missing = [t for t in topics if t not in held]
     if missing:
@@ -105,7 +104,7 @@ def republish(bag: Path, rate: float, topics: list[str] | None, clock: bool, wai
     rclpy.init()
     node = rclpy.create_node("soft_arm_replay")
     pubs, sent = {}, {}
-    with Reader(bag) as reader:
+    with open_bag(bag) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics or c.topic == "/clock"]
         has_clock = any(c.topic == "/clock" for c in conns)
         for c in conns:
@@ -165,6 +164,8 @@ def main(argv=None) -> int:
             check_topics(args.bag, args.topics)
         if args.regression:
             r = regression(args.bag)
+        else:
+            sent = republish(args.bag, args.rate, args.topics, not args.no_clock, args.wait_for_subscribers)
     except BagError as e:
         print(f"replay: {e}", file=sys.stderr)
         return 2
@@ -173,7 +174,6 @@ def main(argv=None) -> int:
             print(f"  {k:<14} max |recomputed - recorded| = {v:.3e}")
         print(f"regression over {r['steps']} steps: {'PASSED (bitwise equal)' if r['passed'] else 'FAILED'}")
         return 0 if r["passed"] else 1
-    sent = republish(args.bag, args.rate, args.topics, not args.no_clock, args.wait_for_subscribers)
     print(f"replayed {sum(sent.values())} messages: {sent}")
     return 0
 

@@ -84,12 +84,20 @@ def test_every_public_name_resolves_and_the_library_needs_no_ros_runtime(tmp_pat
     assert res.stdout.split() == ["False", "[]"], res.stdout   # no ROS runtime at all
 
 
-def _three_chunk_bag(path):
-    """A closed bag of 3 chunks x 300 String messages (~40 kB a chunk); its chunk indexes."""
+def _three_chunk_bag(path, graph_params: bool = False):
+    """A closed bag of 3 chunks x 300 String messages (~40 kB a chunk); its chunk indexes.
+    graph_params: with paper_damped's graph parameters in its metadata (as launch_graph's bags)."""
     from mcap.reader import make_reader
 
     ts = typestore()
     with BagWriter(path) as w:
+        if graph_params:
+            from pathlib import Path
+
+            from soft_arm_bringup.graph import dump, parameters
+            from soft_arm_bringup.scenario import load_scenario
+            config = Path(__file__).resolve().parents[1] / "config" / "paper_damped.yaml"
+            w.set_custom_data("soft_arm.graph_params", dump(parameters(load_scenario(config), 0, True)))
         w.add_topic("/t", "std_msgs/msg/String")
         for chunk in range(3):
             for k in range(300):
@@ -144,3 +152,33 @@ def test_recover_of_an_intact_bag_keeps_everything_and_reports_no_damage(tmp_pat
     damage = Damage()
     _, counts = recover(tmp_path / "bag", tmp_path / "out", damage)
     assert counts == {"/t": 900} and not damage, damage
+
+
+@pytest.mark.parametrize("tool", [["soft_arm_bringup.bag.cli", "info"], ["soft_arm_bringup.bag.cli", "analyze"],
+                                  ["soft_arm_bringup.replay"], ["soft_arm_bringup.replay", "--regression"]],
+                         ids=["info", "analyze", "replay", "replay --regression"])
+@pytest.mark.parametrize("damage", ["zeroed", "flipped byte", "cut off"])
+def test_every_reading_tool_names_a_damaged_bag_in_one_line_with_exit_2(tmp_path, tool, damage):
+    """4 KiB zeroed inside chunk 1 of 3, one byte flipped there, or the file cut off half-way:
+    each tool prints one line naming the bag, the damage and `recover` (it raised a traceback,
+    exit 1, before)."""
+    mcap_file, chunks = _three_chunk_bag(tmp_path / "bag", graph_params="--regression" in tool)
+    raw = bytearray(mcap_file.read_bytes())
+    at = chunks[0].chunk_start_offset + chunks[0].chunk_length // 2
+    if damage == "zeroed":
+        raw[at:at + 4096] = bytes(4096)
+    elif damage == "flipped byte":
+        raw[at] ^= 0xFF
+    else:
+        raw = raw[:len(raw) // 2]
+    mcap_file.write_bytes(bytes(raw))
+    args = [sys.executable, "-m", tool[0], *tool[1:2]]
+    if tool[0].endswith("cli") and tool[1] == "analyze":
+        args += [str(tmp_path / "bag"), "--out", str(tmp_path / "analysis")]
+    else:
+        args += [str(tmp_path / "bag"), *tool[1:]] if tool[0].endswith("replay") else [str(tmp_path / "bag")]
+    res = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr[-2000:]
+    assert f"{tmp_path / 'bag'}: the bag is damaged (" in lines[0] and "soft_arm_bag recover" in lines[0], lines[0]

@@ -11,7 +11,7 @@ import yaml
 from soft_arm_control import metrics as run_metrics
 
 from .. import plots
-from .errors import BagContentError, require_bag
+from .errors import BagContentError
 from .read import BagData, read_bag
 
 
@@ -169,14 +169,12 @@ def diff(a: Path, b: Path, ignore: dict = WALL_TIME_FIELDS) -> dict:
     """Message-for-message comparison of two bags: per topic, the count in each and the messages
     whose timestamps or fields differ (fields in `ignore` left out: wall-clock times), and the
     metadata that differs (schemas, custom_data). Equal runs of one scenario give no differences."""
-    from rosbags.rosbag2 import Reader
-
+    from .errors import open_bag
     from .typestore import typestore_of
 
     sides, stores = [], []
     for path in (a, b):
-        require_bag(path)
-        with Reader(path) as reader:
+        with open_bag(path) as reader:
             stores.append(typestore_of(reader.connections))
             msgs: dict[str, list] = {}
             for conn, stamp, raw in reader.messages():

@@ -40,6 +40,31 @@ def write_error(path, e: OSError) -> BagWriteError:
     return out
 
 
+class BagDamagedError(BagError):
+    """The bag's file is damaged (a chunk fails its CRC, the file is cut off, a record is bad)."""
+
+
+def open_bag(path):
+    """rosbags' Reader on the bag at path, as a context manager; a damaged file, found when it is
+    opened or while it is read, raises BagDamagedError: the path, what is wrong, and the command
+    that keeps every chunk whose CRC holds."""
+    from contextlib import contextmanager
+
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
+
+    @contextmanager
+    def reading():
+        require_bag(path)
+        try:
+            with Reader(path) as reader:
+                yield reader
+        except ReaderError as e:
+            raise BagDamagedError(f"{path}: the bag is damaged ({e}); `soft_arm_bag recover {path} --out "
+                                  f"<new folder>` keeps every chunk whose CRC holds") from None
+    return reading()
+
+
 class BagContentError(BagError):
     """The bag holds no data of the kind asked for (e.g. no /soft_arm/state messages)."""
 

@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import Reader
 from soft_arm_common import names
 from soft_arm_common.convert import (
     InputError,
@@ -23,7 +22,7 @@ from soft_arm_common.convert import (
 )
 from soft_arm_model.grid import Grid
 
-from .errors import NotRecordedByLauncherError, require_bag
+from .errors import NotRecordedByLauncherError, open_bag, require_bag
 from .typestore import typestore_of
 
 STATE, TARGET, COMMAND, ACTUATION, EVENTS = (names.resolved(t) for t in (
@@ -146,8 +145,7 @@ def read_messages(reader, ts, data: BagData | None = None, keep_raw: bool = Fals
 
 def read_bag(path: Path, keep_raw: bool = False) -> BagData:
     path = Path(path)
-    require_bag(path)
-    with Reader(path) as reader:
+    with open_bag(path) as reader:
         ts = typestore_of(reader.connections)
         topics = {c.topic: c.msgtype for c in reader.connections}
         counts = {c.topic: c.msgcount for c in reader.connections}
