@@ -295,3 +295,59 @@ def test_the_run_never_shares_a_domain_with_live_participants(tmp_path):
     assert f"ROS_DOMAIN_ID={first} skipped: 1 node(s) alive there (/soft_arm/soft_arm_sim)" in res.stderr
     assert f"ROS_DOMAIN_ID={first}," not in res.stdout
     assert "MISSING" not in res.stdout
+
+
+def _recorder_pid(out, timeout=60.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        ps = subprocess.run(["ps", "-ww", "-eo", "pid,args"], capture_output=True, text=True).stdout
+        for line in ps.splitlines():
+            if "recorder_node" in line and str(out) in line:
+                return int(line.split()[0])
+        time.sleep(0.1)
+    raise AssertionError("no recorder process")
+
+
+def test_a_recorder_that_hangs_for_10_s_is_waited_for_and_closes_its_bag(tmp_path):
+    """SIGSTOP on the recorder for 10 s mid-run, then SIGCONT: the launcher waits for it (it used
+    to SIGKILL it, and analyze then raised BagNotFoundError with exit 1); the bag is closed, and
+    the exit code is a documented one (0, or 4 if DDS dropped what the stopped reader could not
+    take)."""
+    out = tmp_path / "run"
+    proc = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "3", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    pid = _recorder_pid(out)
+    log = out / "logs" / "soft_arm_sim.log"
+    end = time.monotonic() + 120
+    while time.monotonic() < end and not (log.exists() and "real-time factor" in log.read_text()):
+        time.sleep(0.1)
+    os.kill(pid, signal.SIGSTOP)
+    time.sleep(10.0)
+    os.kill(pid, signal.SIGCONT)
+    said, _ = proc.communicate(timeout=240)
+    print(said[-2000:])
+    assert proc.returncode in (0, 4), said
+    assert "Traceback" not in said and "[main] summary" in said
+    assert (out / "bag" / "metadata.yaml").exists()
+    assert "real-time factor" in said
+
+
+def test_a_recorder_killed_mid_run_ends_the_run_with_3_and_its_flushed_chunks_are_recovered(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([str(LAUNCH), "paper_damped", "--duration", "30", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    pid = _recorder_pid(out)
+    log = out / "logs" / "soft_arm_sim.log"
+    end = time.monotonic() + 120
+    while time.monotonic() < end and not (log.exists() and log.read_text().count("real-time factor") >= 1):
+        time.sleep(0.1)
+    time.sleep(3.0)   # a few flushes (flush_period 1 s)
+    os.kill(pid, signal.SIGKILL)
+    said, _ = proc.communicate(timeout=240)
+    print(said[-2000:])
+    assert proc.returncode == 3, said
+    assert "Traceback" not in said
+    assert "soft_arm_recorder exited with code -9" in said and "were recovered into" in said, said
+    from soft_arm_bringup.bag.read import read_bag
+    d = read_bag(out / "bag_recovered")
+    assert len(d.t) > 100, len(d.t)

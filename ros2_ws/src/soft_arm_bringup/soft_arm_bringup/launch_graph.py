@@ -185,6 +185,20 @@ def default_out(sc) -> Path:
     raise ParameterError(f"output.dir {sc.output_dir}: 999 runs started in one second")
 
 
+def recover_bag(bag: Path, recorder_code) -> tuple[Path, str]:
+    """The recorder did not close its bag (killed): what it flushed, rebuilt by recover next to
+    it (<bag>_recovered), and a line that says so."""
+    from .bag.recover import Damage, recover
+
+    print(f"[main] the recorder exited with code {recorder_code} and left {bag} unclosed: recovering what it "
+          f"flushed", flush=True)
+    damage = Damage()
+    fixed, counts = recover(bag, bag.with_name(bag.name + "_recovered"), damage)
+    text = (f"the recorder was stopped hard (exit code {recorder_code}); {sum(counts.values())} messages flushed "
+            f"before were recovered into {fixed}" + (f"; {damage.text()}" if damage else ""))
+    return fixed, text
+
+
 def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None,
         live: int | None = None) -> dict:
     sc = load_scenario(scenario_path, overrides)
@@ -220,9 +234,17 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     if launcher.stop_signal is not None:
         raise Interrupted(launcher.stop_signal, launcher.bag_path)
     if reason != "finished" and not (reason.startswith(f"{names.SIM} exited") and launcher.bag_path.exists()):
-        raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'})")
-    m = analyze(launcher.bag_path, out)  # also after a blow-up: the bag up to that point is complete
+        saved = ""
+        if launcher.bag_path.exists() and not (launcher.bag_path / "metadata.yaml").exists():
+            saved = f"; {recover_bag(launcher.bag_path, codes.get(names.RECORDER))[1]}"
+        raise RuntimeError(f"graph run ended early: {reason} (logs in {out / 'logs'}){saved}")
+    bag = launcher.bag_path
+    recovered = None
+    if not (bag / "metadata.yaml").exists() and bag.exists():
+        bag, recovered = recover_bag(bag, codes.get(names.RECORDER))
+    m = analyze(bag, out)  # also after a blow-up: the bag up to that point is complete
     m["run_status"] = reason
+    m["recovered"] = recovered
     published, silent = published_counts(out / "logs")
     sim_run = (read_report(out / "logs", names.SIM) or {}).get("run") or {}
     recorder = read_report(out / "logs", names.RECORDER) or {}
@@ -301,7 +323,9 @@ def main(argv=None) -> int:
               f"{t['messages']} messages, {t['bytes']} bytes recorded" + (f"; {t['capped']}" if t["capped"] else ""))
     for topic, why in m["set_aside"].items():
         print(f"  not recorded                        {topic}: {why}")
-    print(f"  bag                                 {out / 'bag'}")
+    if m["recovered"]:
+        print(f"  RECOVERED                           {m['recovered']}")
+    print(f"  bag                                 {m['bag']}")
     for k, v in m["figures"].items():
         print(f"  figure {k:<28} {v}")
     print(f"  metrics                             {out / 'metrics.json'}")

@@ -161,7 +161,7 @@ class Launcher:
         order = [p for p in self.procs if p.name != names.RECORDER]
         self._stop_group(order, grace)
         time.sleep(0.3 if self.recording else 0.0)  # the last messages in flight reach the recorder
-        self._stop_group([p for p in self.procs if p.name == names.RECORDER], grace)
+        self._stop_group([p for p in self.procs if p.name == names.RECORDER], grace, patience=RECORDER_PATIENCE)
         codes = {}
         for p in self.procs:
             codes[p.name] = p.popen.wait()
@@ -169,7 +169,11 @@ class Launcher:
                 p.log.close()
         return codes
 
-    def _stop_group(self, procs, grace: float) -> None:
+    def _stop_group(self, procs, grace: float, patience: float = 0.0) -> None:
+        """SIGINT, then SIGTERM, then SIGKILL. patience [s]: after SIGINT, a process that is still
+        working (its CPU time grows) or is stopped (SIGSTOP: it works again once continued) is
+        waited for up to this long in all before it gets SIGTERM (the recorder: it drains and
+        closes the bag)."""
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             running = [p for p in procs if p.popen.poll() is None]
             if not running:
@@ -179,9 +183,37 @@ class Launcher:
                     os.killpg(p.popen.pid, sig)
                 except ProcessLookupError:
                     pass
-            end = time.monotonic() + wait
-            while time.monotonic() < end and any(p.popen.poll() is None for p in running):
+            t0 = time.monotonic()
+            end = t0 + wait
+            while any(p.popen.poll() is None for p in running):
+                now = time.monotonic()
+                if now >= end:
+                    if sig != signal.SIGINT or now - t0 >= patience or not any(
+                            busy(p.popen.pid) for p in running if p.popen.poll() is None):
+                        break
+                    end = now + 1.0   # still busy, or stopped: another second
+                    if patience and now - t0 + 1.0 >= patience:
+                        print(f"[launcher] {', '.join(p.name for p in running)}: still not done {patience:.0f} s "
+                              f"after SIGINT; stopping it harder", flush=True)
                 time.sleep(0.05)
+
+
+RECORDER_PATIENCE = 60.0   # [s] how long a recorder that is still busy after SIGINT is waited for
+
+
+_CPU = {}
+
+
+def busy(pid: int) -> bool:
+    """Whether process pid used CPU since the last call (or is stopped: state T), from /proc."""
+    try:
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    except OSError:
+        return False
+    state, cpu = fields[0], int(fields[11]) + int(fields[12])   # state, utime + stime [ticks]
+    grew = cpu != _CPU.get(pid)
+    _CPU[pid] = cpu
+    return state in ("T", "t") or grew
 
 
 @contextlib.contextmanager
