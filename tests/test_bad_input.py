@@ -23,7 +23,10 @@ class Graph:
         from soft_arm_msgs.msg import Actuation, OuterLoopCommand, RodState, SimEvent, Target
         from soft_arm_sim.sim_node import SimNode
 
-        rod = [Parameter("rod.kelvin_voigt", value=0.1), Parameter("rod.gravity", value=[0.0, 0.1])]
+        # accept_foreign: the probe's bad messages must reach the nodes' checks (by default a
+        # publisher outside the graph is refused before them: tests/test_strangers.py)
+        rod = [Parameter("rod.kelvin_voigt", value=0.1), Parameter("rod.gravity", value=[0.0, 0.1]),
+               Parameter("accept_foreign", value=True)]
         self.sim = SimNode(context=ctx, parameter_overrides=rod + [
             Parameter("sim.duration", value=steps * 0.005),
             Parameter("wait_for", value=["/soft_arm/state:3:1", "/soft_arm/actuation:1:1", "/clock:1:1",
