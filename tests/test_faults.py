@@ -351,3 +351,66 @@ def test_a_recorder_killed_mid_run_ends_the_run_with_3_and_its_flushed_chunks_ar
     from soft_arm_bringup.bag.read import read_bag
     d = read_bag(out / "bag_recovered")
     assert len(d.t) > 100, len(d.t)
+
+
+def _set_remote(node, ex, fqn, name, value):
+    """Set a parameter of the node `fqn` from this process (rclpy's parameter client, as ros2
+    param set does): (successful, reason)."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(node, fqn)
+    assert client.wait_for_services(timeout_sec=30.0), fqn
+    future = client.set_parameters([Parameter(name, value=value)])
+    end = time.monotonic() + 30
+    while not future.done() and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.05)
+    result = future.result().results[0]
+    return result.successful, result.reason
+
+
+def test_run_time_changes_are_events_replay_applies_them_and_the_duration_stays_finite(tmp_path, ros_context):
+    """Another process sets controller.outer.k_p, controller.inner.k_w and target.curvature during
+    a run: each is an event (node, name, old and new value, sim time), and replay --regression
+    applies them at their stamps and passes bitwise (it reported FAILED, k_v off by 1e3, with no
+    hint why). sim.duration = 0 set at run time is refused by name (it ran past 90 s of a 4 s run)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from soft_arm_bringup.launcher import Launcher
+    from soft_arm_bringup.replay import regression
+    from soft_arm_bringup.scenario import load_scenario
+
+    sc = load_scenario(CONFIG / "paper_damped.yaml", {"sim.duration": 4.0})
+    launcher = Launcher(sc, tmp_path / "run", echo=False)
+    node = rclpy.create_node("param_setter", context=ros_context)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    launcher.start()
+    try:
+        _wait_running(launcher)
+        ok = [_set_remote(node, ex, "/soft_arm/soft_arm_outer_loop", "controller.outer.k_p", [8.0, 8.0]),
+              _set_remote(node, ex, "/soft_arm/soft_arm_inner_loop", "controller.inner.k_w", 3.0),
+              _set_remote(node, ex, "/soft_arm/soft_arm_target", "target.curvature", 0.5)]
+        refused = _set_remote(node, ex, "/soft_arm/soft_arm_sim", "sim.duration", 0.0)
+        reason = launcher.wait(timeout=120)
+    finally:
+        launcher.stop()
+        ex.shutdown()
+        node.destroy_node()
+    assert all(s for s, _ in ok), ok
+    assert not refused[0] and "sim.duration = 0.0" in refused[1] and "finite duration" in refused[1], refused
+    assert reason == "finished"
+    from soft_arm_bringup.bag.read import read_bag
+    d = read_bag(launcher.bag_path)
+    sets = {(source, text.split(" = ")[0]): (stamp, text) for stamp, _, source, code, text in d.events
+            if code == "parameter_set"}
+    print("\n" + "\n".join(f"{k}: {v}" for k, v in sets.items()))
+    assert sets[("soft_arm_outer_loop", "controller.outer.k_p")][1] == "controller.outer.k_p = [8.0, 8.0] (was [4.0, 4.0])"
+    assert sets[("soft_arm_inner_loop", "controller.inner.k_w")][1].startswith("controller.inner.k_w = 3.0 (was ")
+    assert sets[("soft_arm_target", "target.curvature")][1].startswith("target.curvature = 0.5 (was ")
+    assert all(0 < stamp < 4e9 for stamp, _ in sets.values())   # at the sim time of the change
+    assert d.t[-1] == pytest.approx(4.0)   # the run ended at its duration
+    r = regression(launcher.bag_path)
+    assert r["passed"], r
+    assert {(s, n) for s, n, _ in r["changes"]} == {("soft_arm_outer_loop", "controller.outer.k_p"),
+                                                    ("soft_arm_inner_loop", "controller.inner.k_w")}

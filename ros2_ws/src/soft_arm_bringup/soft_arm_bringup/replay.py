@@ -28,7 +28,9 @@ FIELDS = ("theta_star", "theta_star_t", "theta_star_tt", "k_v", "n_c_star", "m_c
 
 def regression(bag: Path, tol: float = 0.0) -> dict:
     """Recompute every outer command and actuation from the recorded states and targets with the
-    same two stages the nodes run (soft_arm_control.controller); max |difference| per field."""
+    same two stages the nodes run (soft_arm_control.controller); max |difference| per field.
+    Run-time parameter changes of the two loops (their `parameter_set` events) are applied as the
+    nodes applied them: after the step stamped with the event, before the next one."""
     from soft_arm_common.convert import (
         actuation_fields,
         array,
@@ -39,11 +41,12 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         state_fields,
         target_fields,
     )
+    from soft_arm_common.schema import PARAMETER_SET, parse_parameter_set
     from soft_arm_control.controller import Controller
     from soft_arm_control.targets import TargetSample
     from soft_arm_model.rod import RodKinematics
 
-    from .bag.read import ACTUATION, COMMAND, STATE, TARGET, graph_messages, read_messages
+    from .bag.read import ACTUATION, COMMAND, STATE, TARGET, BagData, graph_messages, read_messages
     from .bag.typestore import typestore_of
     from .graph import node_parameters
 
@@ -54,8 +57,33 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
                               **inner_p["controller"].get("physical", {})}
     ctl = Controller.from_sections(outer_p["rod"], controller, inner_p.get("allocation"), outer_p["control_period"])
     n = ctl.model.n_nodes
+    data = BagData(bag, {}, {})
     with open_bag(bag) as reader:
-        _, picked = graph_messages(bag, read_messages(reader, typestore_of(reader.connections)))
+        _, picked = graph_messages(bag, read_messages(reader, typestore_of(reader.connections), data))
+    changes = sorted((stamp, source, *parse_parameter_set(text)) for stamp, _, source, code, text in data.events
+                     if code == PARAMETER_SET and source in (names.OUTER_LOOP, names.INNER_LOOP))
+    applied = []
+
+    def apply_changes(before_ns: int) -> None:
+        """Every change stamped before `before_ns` not applied yet, as the node applied it."""
+        while changes and changes[0][0] < before_ns:
+            _, source, name, value = changes.pop(0)
+            node_p = outer_p if source == names.OUTER_LOOP else inner_p
+            *path, key = name.split(".")
+            d = node_p
+            for part in path:
+                d = d.setdefault(part, {})
+            d[key] = value
+            merged = {**outer_p["controller"], **inner_p["controller"]}
+            merged["physical"] = {**outer_p["controller"].get("physical", {}),
+                                  **inner_p["controller"].get("physical", {})}
+            new = Controller.from_sections(outer_p["rod"], merged, inner_p.get("allocation"),
+                                           outer_p["control_period"])
+            if source == names.OUTER_LOOP:
+                ctl.outer.retune(new.settings)
+            else:
+                ctl.inner = new.inner.keep_learnt(ctl.inner)
+            applied.append((source, name, value))
     msgs = {topic: {k: m for k, (m, _) in by_step.items()} for topic, by_step in picked.items()}
     worst = dict.fromkeys(FIELDS, 0.0)
 
@@ -66,6 +94,7 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
         worst[name] = max(worst[name], float(np.abs(mine - recorded).max()))
     steps = sorted(set(msgs[STATE]) & set(msgs[COMMAND]) & set(msgs[TARGET]))
     for k in steps:
+        apply_changes(stamp_to_ns(msgs[STATE][k].header.stamp))
         state = RodKinematics(*state_fields(msgs[STATE][k], n), stamp_to_ns(msgs[STATE][k].header.stamp) * 1e-9)
         cmd = ctl.outer.step(state, TargetSample(*target_fields(msgs[TARGET][k], n)))
         rec = msgs[COMMAND][k]
@@ -80,7 +109,8 @@ def regression(bag: Path, tol: float = 0.0) -> dict:
             gap("n_c", act.n_c, actuation_fields(recorded, n)[1])
             if act.allocation is not None:
                 gap("pressures", act.allocation.pressures.ravel(), np.asarray(recorded.pressures, dtype=float))
-    return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values())}
+    return {"steps": len(steps), "max_abs_difference": worst, "passed": all(v <= tol for v in worst.values()),
+            "changes": applied}
 
 
 def check_topics(bag: Path, topics: list[str]) -> None:
@@ -170,6 +200,8 @@ def main(argv=None) -> int:
         print(f"replay: {e}", file=sys.stderr)
         return 2
     if args.regression:
+        for source, name, value in r["changes"]:
+            print(f"  applied {source}'s run-time change {name} = {value} at its stamp")
         for k, v in r["max_abs_difference"].items():
             print(f"  {k:<14} max |recomputed - recorded| = {v:.3e}")
         print(f"regression over {r['steps']} steps: {'PASSED (bitwise equal)' if r['passed'] else 'FAILED'}")

@@ -22,7 +22,7 @@ from .counting import CountingPublisher
 from .errors import ParameterError
 from .qos import EVENTS_QOS, RELIABLE
 from .report import write_report
-from .schema import Section, ros_value
+from .schema import PARAMETER_SET, Section, parameter_set_text, plain, ros_value
 from .sources import ACCEPT_FOREIGN, TWIN_SUFFIX, SourceCheck, announce
 
 
@@ -90,10 +90,23 @@ class SoftArmNode(Node):
             self.configure({p.name: p.value for p in params})
         except (ParameterError, TypeError, ValueError) as e:
             return SetParametersResult(successful=False, reason=str(e))
+        self._changes = [(p.name, plain(self.get_parameter(p.name).value) if self.has_parameter(p.name) else None,
+                          plain(p.value)) for p in params]
         return SetParametersResult(successful=True)
 
     def _post_set(self, _params) -> None:
         self.apply(self.configure({}))
+        for name, old, new in getattr(self, "_changes", ()):
+            if old != new:
+                self.parameter_changed(name, old, new)
+        self._changes = []
+
+    def parameter_changed(self, name: str, old, new) -> None:
+        """An accepted run-time change: a log line and a `parameter_set` event at the node's sim
+        time, whose text `name = NEW (was OLD)` (JSON values) replay --regression applies."""
+        text = parameter_set_text(name, old, new)
+        self.get_logger().info(f"parameter set at t = {self.sim_time_ns() * 1e-9:.3f} s sim: {text}")
+        self.event(SimEvent.INFO, PARAMETER_SET, text, self.sim_time_ns())
 
     # --- publishing -----------------------------------------------------------------------------
     def publisher(self, msg_type, topic: str, qos=RELIABLE) -> CountingPublisher:

@@ -14,6 +14,7 @@ the core object they belong to, which raises ParameterError too. ROS-free.
 """
 from __future__ import annotations
 
+import json as _json
 import math
 from dataclasses import dataclass, fields
 
@@ -237,3 +238,24 @@ def _show(v) -> str:
     if isinstance(v, float):
         return f"{v:g}"
     return repr(v) if isinstance(v, str) else str(v).lower() if isinstance(v, bool) else str(v)
+
+
+# --- run-time changes, as the nodes record them (node.py) and replay --regression applies them ---
+PARAMETER_SET = "parameter_set"   # the event code of an accepted run-time parameter change
+
+
+def plain(value):
+    """A parameter value as JSON takes it (ROS arrays as lists)."""
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
+        return [x if isinstance(x, str) else float(x) if isinstance(x, float) else x for x in value]
+    return value
+
+
+def parameter_set_text(name: str, old, new) -> str:
+    return f"{name} = {_json.dumps(new)} (was {_json.dumps(old)})"
+
+
+def parse_parameter_set(text: str) -> tuple[str, object]:
+    """(name, new value) of a parameter_set event's text (parameter_set_text)."""
+    name, rest = text.split(" = ", 1)
+    return name, _json.loads(rest.rsplit(" (was ", 1)[0])

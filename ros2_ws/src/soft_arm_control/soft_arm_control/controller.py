@@ -124,6 +124,11 @@ class OuterStage:
         return cls(params, dt, settings.outer, settings.filter, settings.solver, settings.baseline_max_nfev,
                    settings.law, settings.physical)
 
+    def retune(self, settings: ControllerSettings) -> None:
+        """A run-time change of the dynamic parameters (the node's post-set, and replay
+        --regression at the change's stamp): the outer gains apply from the next step."""
+        self.solver.gains = settings.outer
+
     def step(self, state, target: TargetSample) -> OuterCommand:
         """state: p, v (N, 2), theta (N-1,) (a RodKinematics); target at the same time."""
         if self.physical is not None:
@@ -191,6 +196,14 @@ class InnerStage:
                       geometry: ChamberGeometry | None = None) -> InnerStage:
         return cls(params, dt, settings.inner, settings.midpoint, geometry, settings.law, settings.physical)
 
+    def keep_learnt(self, old: InnerStage | None) -> InnerStage:
+        """This stage in place of `old` after a run-time change (the node's post-set, and replay
+        --regression at the change's stamp): the integral keeps what it learnt."""
+        if (old is not None and hasattr(old.inner, "integral") and hasattr(self.inner, "integral")
+                and old.inner.integral.shape == self.inner.integral.shape):
+            self.inner.integral = old.inner.integral
+        return self
+
     def step(self, state, cmd) -> Actuation:
         """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""
         t0 = time.perf_counter()
@@ -222,6 +235,7 @@ class Controller:
         if settings.solver == "axial" and settings.law == "paper" and not realises_n_c(geometry):
             raise ParameterError(AXIAL_NEEDS_DESIGN)
         self.model = params   # the controller's own rod
+        self.settings = settings
         self.outer = OuterStage.from_settings(params, dt, settings)
         self.inner = InnerStage.from_settings(params, dt, settings, geometry)
 

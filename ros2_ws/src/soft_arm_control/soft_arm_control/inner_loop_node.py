@@ -37,11 +37,7 @@ class InnerLoopNode(ControllerNode):
         return InnerStage.from_settings(self.rod, self.control_period, settings, geometry)
 
     def apply(self, stage: InnerStage):
-        old = getattr(self, "stage", None)
-        if (old is not None and hasattr(old.inner, "integral") and hasattr(stage.inner, "integral")
-                and old.inner.integral.shape == stage.inner.integral.shape):
-            stage.inner.integral = old.inner.integral  # a change of gains keeps what the integral learnt
-        self.stage = stage
+        self.stage = stage.keep_learnt(getattr(self, "stage", None))
 
     def _on_state(self, msg: RodState):
         self.on_pair_input(msg, "left", self.state_of)

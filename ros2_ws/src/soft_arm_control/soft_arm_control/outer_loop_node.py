@@ -35,7 +35,7 @@ class OuterLoopNode(ControllerNode):
                                     "physical": self.values(PHYSICAL_OUTER, overrides)})
 
     def apply(self, settings):
-        self.stage.solver.gains = settings.outer  # the dynamic ones: gains apply from the next step
+        self.stage.retune(settings)
 
     def _on_state(self, msg: RodState):
         self.on_pair_input(msg, "left", self.state_of)

@@ -36,6 +36,7 @@ class TargetNode(ControllerNode):
         self.pub_markers = self.publisher(MarkerArray, names.MARKERS)
         self.lockstep_input(Clock, names.CLOCK, self._on_clock, (names.SIM,))
         self.next_step = 0
+        self.clock_ns = 0   # the newest sim time seen on /clock [ns]
 
     def configure(self, overrides):
         geometry = geometry_from_section(self.values(CHAMBERS, overrides), self.rod.length)
@@ -44,6 +45,10 @@ class TargetNode(ControllerNode):
 
     def apply(self, configured):
         self.target, self.marker_every = configured
+
+    def sim_time_ns(self) -> int:
+        """The newest sim time on /clock (a change applies to targets sent after it: from 2 steps on)."""
+        return self.clock_ns
 
     def publish_step(self, k: int):
         sample = self.target(k * self.control_period)
@@ -59,6 +64,7 @@ class TargetNode(ControllerNode):
                         f"({self.control_period} s)", t_ns)
             return
         k = t_ns // self.dt_ns
+        self.clock_ns = max(self.clock_ns, t_ns)
         if k > self.next_step + 1:
             if self.next_step > 0:
                 # The graph's clock moves one control period at a time: a jump ahead once the run is

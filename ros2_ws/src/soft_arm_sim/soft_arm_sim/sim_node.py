@@ -18,6 +18,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from soft_arm_common import names
 from soft_arm_common.convert import InputError, actuation_fields, set_time, stamp_to_ns, state_to_msg
+from soft_arm_common.errors import ParameterError
 from soft_arm_common.markers import rod_markers
 from soft_arm_common.node import SoftArmNode
 from soft_arm_common.sources import subscriber_nodes
@@ -56,6 +57,10 @@ class SimNode(SoftArmNode):
 
     def configure(self, overrides):
         config = sim_config_from_dicts(self.values(ROD, overrides), self.values(SIM, overrides))
+        started = getattr(self, "driver", None)
+        if started is not None and started.config.duration > 0 and not config.duration > 0:
+            raise ParameterError(f"sim.duration = {config.duration!r}: this run was started with a finite duration "
+                                 f"({started.config.duration:g} s); at run time it takes a finite duration > 0 [s]")
         node = LOCKSTEP.check(self.values(LOCKSTEP, overrides))
         return config, Timing.of(node), node, Envelope.of(self.values(SAFETY, overrides), config.rod)
 
