@@ -405,7 +405,8 @@ def test_run_time_changes_are_events_replay_applies_them_and_the_duration_stays_
     sets = {(source, text.split(" = ")[0]): (stamp, text) for stamp, _, source, code, text in d.events
             if code == "parameter_set"}
     print("\n" + "\n".join(f"{k}: {v}" for k, v in sets.items()))
-    assert sets[("soft_arm_outer_loop", "controller.outer.k_p")][1] == "controller.outer.k_p = [8.0, 8.0] (was [4.0, 4.0])"
+    k_p = "controller.outer.k_p"
+    assert sets[("soft_arm_outer_loop", k_p)][1] == f"{k_p} = [8.0, 8.0] (was [4.0, 4.0])"
     assert sets[("soft_arm_inner_loop", "controller.inner.k_w")][1].startswith("controller.inner.k_w = 3.0 (was ")
     assert sets[("soft_arm_target", "target.curvature")][1].startswith("target.curvature = 0.5 (was ")
     assert all(0 < stamp < 4e9 for stamp, _ in sets.values())   # at the sim time of the change
