@@ -8,6 +8,7 @@ MODE:
                0, 1 and 2 control periods ahead, for SECONDS (the start-up flood of Step 15 item 2)
   actuation    answers every state of the simulator with an Actuation of its own, before the inner loop
   image        publishes 1 MB sensor_msgs/Image on /soft_arm/camera, 20 Hz
+  walk         publishes SimEvents on /soft_arm/events, each stamped 9.9 s after the one before, 20 Hz
 Runs until SECONDS have passed (flood: SECONDS of flood, then it waits for SIGTERM). Prints
 "published N" at the end.
 """
@@ -46,6 +47,16 @@ def main(mode: str, seconds: float) -> int:
         def tick():
             pub.publish(img)
             published[0] += 1
+        node.create_timer(0.05, tick)
+    elif mode == "walk":
+        from soft_arm_msgs.msg import SimEvent
+        pub = node.create_publisher(SimEvent, "/soft_arm/events", QOS)
+
+        def tick():
+            published[0] += 1
+            ev = SimEvent(level=0, source="stranger", code="walk", text=f"{published[0]}")
+            ev.header.stamp.sec, ev.header.stamp.nanosec = divmod(published[0] * 9_900_000_000, 10**9)
+            pub.publish(ev)
         node.create_timer(0.05, tick)
     elif mode == "flood":
         from soft_arm_bringup.launch_graph import resolve

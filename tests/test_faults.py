@@ -415,3 +415,17 @@ def test_run_time_changes_are_events_replay_applies_them_and_the_duration_stays_
     assert r["passed"], r
     assert {(s, n) for s, n, _ in r["changes"]} == {("soft_arm_outer_loop", "controller.outer.k_p"),
                                                     ("soft_arm_inner_loop", "controller.inner.k_w")}
+
+
+def test_a_home_that_cannot_be_written_does_not_stop_the_run(tmp_path):
+    """HOME is a file (root ignores permission bits, so a read-only folder cannot be made here):
+    rcl could not make ~/.ros/log and every process stopped in rclpy.init (rc 3, cut off). rcl's
+    log files now go to <run>/logs/ros."""
+    home = tmp_path / "home-is-a-file"
+    home.write_text("")
+    out = tmp_path / "run"
+    res = subprocess.run([str(LAUNCH), "paper_damped", "--duration", "1", "--out", str(out)], capture_output=True,
+                         text=True, timeout=300, env=dict(os.environ, HOME=str(home)))
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    assert "Traceback" not in res.stderr
+    assert any((out / "logs" / "ros").glob("*.log"))

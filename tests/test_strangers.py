@@ -134,3 +134,18 @@ def test_a_foreign_topic_is_bounded_recorded_up_to_its_bound_and_named(tmp_path)
     assert len(capped) == 1 and "/soft_arm/camera [sensor_msgs/msg/Image] from /stranger" in capped[0]
     assert "foreign topic                       /soft_arm/camera [sensor_msgs/msg/Image] from /stranger" in said
     assert (out / "bag").stat().st_size < 10_000_000 or sum(f.stat().st_size for f in (out / "bag").iterdir()) < 12e6
+
+
+def test_stamps_that_walk_past_the_horizon_one_step_at_a_time_do_not_stretch_the_bag(tmp_path):
+    """A stranger's events, each stamped 9.9 s after the last (inside the recorder's 10 s horizon
+    each time): a 3 s run's bag said 267 s. Only the graph's own messages move the recorder's sim
+    time on; the stranger's are recorded apart, every one, at most 10 s ahead."""
+    rc, said, out, stranger = run_beside(tmp_path, "walk", 60, ("--duration", "3"))
+    print(said[-1500:], stranger[-200:])
+    assert rc == 0, said
+    import yaml
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["duration"]["nanoseconds"] <= 13_000_000_000, meta["duration"]
+    bag = _bag(out)
+    assert bag.counts["/soft_arm/foreign/events"] >= 20
+    assert "/soft_arm/events" in said or "/soft_arm/foreign/events" in said

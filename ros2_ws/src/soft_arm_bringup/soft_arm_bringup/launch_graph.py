@@ -215,6 +215,9 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     warning = check_free_space(out, bag_size_estimate(sc))
     if warning:
         print(f"launch_graph: warning: {warning}", file=sys.stderr, flush=True)
+    # rcl's own log files go with the run (not ~/.ros/log: a read-only HOME stopped every node at
+    # rclpy.init, the launcher first), unless the user points ROS_LOG_DIR elsewhere.
+    os.environ.setdefault("ROS_LOG_DIR", str(out / "logs" / "ros"))
     with empty_domain() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
         extra = {}

@@ -78,6 +78,7 @@ class RecorderNode(Node):
         self.set_aside: dict[str, str] = {}    # topic -> why it is not recorded
         self.own_events = 0
         self.subs_apart: dict = {}             # <ns>/foreign/<topic> -> its writer callback
+        self.extra: list = []                  # second readers of latched topics, for volatile strangers
         self.bag = BagWriter(p["output"])
         if p["params_file"]:
             # The graph's parameter file in the bag's metadata (custom_data "soft_arm.graph_params"):
@@ -143,8 +144,13 @@ class RecorderNode(Node):
                                        "capped": ""}
             on_message = self._callback(topic, stamp_of(msgtype), self.foreign.get(topic))
             if not foreign and self.twins is not None:
-                sub = SourceCheck(self, self.twins, cls, topic, on_message, qos, self.graph_topics[topic],
-                                  self.foreign_message, raw=True).sub
+                sources = self.graph_topics[topic]
+                sub = SourceCheck(self, self.twins, cls, topic, on_message, qos, sources, self.foreign_message,
+                                  raw=True).sub
+                if latched:   # a volatile publisher (a stranger's) cannot match a transient-local reader:
+                    volatile = QoSProfile(depth=1000, reliability=qos.reliability, durability=DurabilityPolicy.VOLATILE)
+                    self.extra.append(SourceCheck(self, self.twins, cls, topic, lambda _data: None, volatile, sources,
+                                                  self.foreign_message, raw=True))   # ours come on the first
             else:
                 sub = self.reader.create_subscription(cls, topic, on_message, qos, raw=True)
             self.subs[topic] = (sub, on_message)
@@ -193,7 +199,8 @@ class RecorderNode(Node):
                     return
                 budget["messages"] += 1
                 budget["bytes"] += len(data)
-            self.bag.write(topic, self.log_time(stamp(data), topic), data)
+            # a foreign message is placed in time, but never moves the recorder's sim time on
+            self.bag.write(topic, self.log_time(stamp(data), topic, advance=budget is None), data)
         return on_message
 
     def foreign_message(self, topic: str, who: str, _n: int, data: bytes) -> None:
@@ -252,11 +259,13 @@ class RecorderNode(Node):
         if not self.done.done():
             self.done.set_result(err)
 
-    def log_time(self, ts: int | None, topic: str) -> int:
+    def log_time(self, ts: int | None, topic: str, advance: bool = True) -> int:
         """The bag timestamp [ns] of a message with header stamp ts (None: it has none). Every
         message is recorded, whatever its stamp: one with no stamp, a negative one, or one more
         than STAMP_HORIZON ahead of the newest sim time seen (a stranger on the domain, a clock
-        jump) gets the newest sim time instead, and the recorder says so in its log."""
+        jump) gets the newest sim time instead, and the recorder says so in its log. advance:
+        whether the message may move the newest sim time on (the graph's own messages only, so
+        that stamps walking 9.9 s past the last cannot carry the horizon away)."""
         if ts is None:
             return self.last_stamp
         if ts < 0 or ts > self.last_stamp + STAMP_HORIZON_NS:
@@ -267,7 +276,8 @@ class RecorderNode(Node):
                     f"newest sim time seen + {STAMP_HORIZON_NS / 1e9:g} s): recorded at {self.last_stamp} ns "
                     f"({self.out_of_envelope} so far)")
             return self.last_stamp
-        self.last_stamp = max(self.last_stamp, ts)
+        if advance:
+            self.last_stamp = max(self.last_stamp, ts)
         return ts
 
     def take_all(self) -> int:
