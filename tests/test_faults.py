@@ -282,18 +282,25 @@ def test_the_run_never_shares_a_domain_with_live_participants(tmp_path):
     first = next(d for d in range(1, 101) if not reserved(d))
     env = dict(os.environ, ROS_DOMAIN_ID=str(first), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     orphan = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.PIPE, text=True)
+    exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
     try:
         assert orphan.stdout.readline().strip() == "up"
-        exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
-        res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(tmp_path / "run")],
-                             capture_output=True, text=True, timeout=300,
-                             env=dict(os.environ, SOFT_ARM_DOMAIN_PROBE="3.5"))   # the default probe time
+        # Beside another run of the project, a domain below `first` may come free meanwhile (that
+        # run ended), and the launcher takes it before it reaches the orphan's: then try again.
+        for attempt in range(4):
+            res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out",
+                                  str(tmp_path / f"run{attempt}")], capture_output=True, text=True, timeout=300,
+                                 env=dict(os.environ, SOFT_ARM_DOMAIN_PROBE="3.5"))   # the default probe time
+            said = res.stdout.split("ROS_DOMAIN_ID=")
+            taken = int(said[1].split(",")[0]) if len(said) > 1 else None
+            if taken is None or taken >= first:
+                break
     finally:
         orphan.kill()
         orphan.wait()
     assert res.returncode == 0, res.stderr[-3000:]
+    assert taken != first and taken > first, (taken, first)
     assert f"ROS_DOMAIN_ID={first} skipped: 1 node(s) alive there (/soft_arm/soft_arm_sim)" in res.stderr
-    assert f"ROS_DOMAIN_ID={first}," not in res.stdout
     assert "MISSING" not in res.stdout
 
 
