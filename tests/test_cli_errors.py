@@ -124,8 +124,13 @@ def test_ctrl_c_during_the_pre_start_check_is_one_line_and_130(tmp_path):
     import signal
     import time
 
+    import signal
+
+    # SIGINT as a terminal gives it (a suite started in the background, `make test &`, runs with
+    # SIGINT ignored, and Python then never raises KeyboardInterrupt)
     proc = subprocess.Popen([str(LAUNCH), "silicone_hanging", "--set", "rod.n_nodes=1001", "--out",
-                             str(tmp_path / "run")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             str(tmp_path / "run")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         line = proc.stdout.readline()   # the check says that it runs (the process is past its imports)
         assert "checking silicone_hanging before any node starts: at N = 1001" in line, line

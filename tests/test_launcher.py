@@ -13,7 +13,9 @@ def launcher(tmp_path):
     """A Launcher watching one stand-in node process (a sleeping Python), killed afterwards."""
     from soft_arm_bringup.launcher import Launcher, Proc
     launcher = Launcher(scenario=None, out_dir=tmp_path, echo=False)
-    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True)
+    # SIGINT at its default (a suite started in the background runs with SIGINT ignored)
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     launcher.procs.append(Proc("soft_arm_sim", child))
     yield launcher
     if child.poll() is None:

@@ -1,0 +1,59 @@
+"""The one seam to the distributed engine: Dask distributed. A LocalCluster of worker processes
+(one thread each: a case is CPU-bound Python and numba) by default, or the scheduler of a cluster
+that is already running (`--scheduler tcp://host:port`). Workers are long-lived, so each compiles
+the kernels once (run_case.py warms them up before its first case).
+
+    engine = DaskEngine(scheduler=None, workers=2)
+    for result in engine.map(fn, items, *args):   # as they complete
+        ...
+    engine.close()
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator
+from typing import Protocol
+
+
+class Engine(Protocol):
+    def map(self, fn, items: Iterable, *args) -> Iterator: ...
+
+    def close(self) -> None: ...
+
+
+class DaskEngine:
+    def __init__(self, scheduler: str | None = None, workers: int | None = None):
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        if scheduler:
+            try:
+                self.client = Client(scheduler, timeout="20s")
+            except OSError as e:
+                from .study_file import StudyError
+                raise StudyError(f"--scheduler {scheduler}: no Dask scheduler answers there ({e})") from None
+        else:
+            self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                        processes=True, dashboard_address=None, silence_logs=40)
+            self.client = Client(self.cluster)
+
+    @property
+    def workers(self) -> int:
+        return len(self.client.scheduler_info()["workers"])
+
+    def map(self, fn, items: Iterable, *args) -> Iterator:
+        """fn(*args, item) for every item on the cluster; results as they complete. A task whose
+        worker died gives fn's error convention: (item, exception)."""
+        from distributed import as_completed
+
+        futures = {self.client.submit(fn, *args, item, pure=False): item for item in items}
+        for fut in as_completed(futures):
+            try:
+                yield futures[fut], fut.result()
+            except Exception as e:  # noqa: BLE001 (a worker lost mid-case: its row says so)
+                yield futures[fut], e
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()

@@ -1,0 +1,107 @@
+"""A study's plots (PNG) and summary (Markdown): a scatter per pair of axes coloured by the first
+metric (a line over the values of a single axis), a histogram per metric for a random or Latin
+hypercube design (Monte Carlo), and summary.md with the counts by status, each metric's range,
+the best case and every failure."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .study_file import Study
+
+
+def _finite(rows, key):
+    return np.array([r[key] if isinstance(r.get(key), (int, float)) else math.nan for r in rows], dtype=float)
+
+
+def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    made = []
+    ok = [r for r in rows if r["status"] == "ok"]
+    metric = study.metrics[0]
+    fields = [a.field for a in study.axes]
+    numeric = [f for f in fields if all(isinstance(r.get(f), (int, float)) for r in rows)]
+    if len(numeric) == 1 and ok:
+        f = numeric[0]
+        order = np.argsort(_finite(ok, f))
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(_finite(ok, f)[order], _finite(ok, metric)[order], "o-")
+        ax.set_xlabel(f)
+        ax.set_ylabel(metric)
+        ax.set_title(f"{study.name}: {metric} over {f}")
+        path = out / f"fig_{metric}_over_{f}.png"
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        made.append(path)
+    for i, fx in enumerate(numeric):
+        for fy in numeric[i + 1:]:
+            fig, ax = plt.subplots(figsize=(6, 4.5))
+            if ok:
+                c = _finite(ok, metric)
+                positive = np.all(c[np.isfinite(c)] > 0) and np.isfinite(c).any()
+                sc = ax.scatter(_finite(ok, fx), _finite(ok, fy), c=np.log10(c) if positive else c, cmap="viridis")
+                fig.colorbar(sc, ax=ax, label=f"log10 {metric}" if positive else metric)
+            bad = [r for r in rows if r["status"] != "ok"]
+            if bad:
+                ax.scatter(_finite(bad, fx), _finite(bad, fy), marker="x", color="red", label="failed")
+                ax.legend()
+            ax.set_xlabel(fx)
+            ax.set_ylabel(fy)
+            ax.set_title(f"{study.name}: {metric}")
+            path = out / f"fig_{metric}_{fx}_{fy}.png"
+            fig.savefig(path, dpi=110, bbox_inches="tight")
+            plt.close(fig)
+            made.append(path)
+    if study.design != "grid" and ok:
+        for m in study.metrics:
+            v = _finite(ok, m)
+            v = v[np.isfinite(v)]
+            if not v.size:
+                continue
+            fig, ax = plt.subplots(figsize=(6, 4))
+            ax.hist(v, bins=max(5, min(40, v.size // 3)))
+            ax.set_xlabel(m)
+            ax.set_ylabel("cases")
+            ax.set_title(f"{study.name}: {m} over {v.size} cases")
+            path = out / f"fig_hist_{m}.png"
+            fig.savefig(path, dpi=110, bbox_inches="tight")
+            plt.close(fig)
+            made.append(path)
+    return made
+
+
+def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) -> str:
+    by_status = {s: sum(1 for r in rows if r["status"] == s) for s in dict.fromkeys(r["status"] for r in rows)}
+    lines = [f"# Study {study.name}", "", study.description or "", "",
+             f"Base scenario `{study.base.name}`, design `{study.design}`, mode `{study.mode}`, "
+             f"{len(rows)} cases: " + ", ".join(f"{n} {s}" for s, n in by_status.items()) + ".",
+             f"Table: `{table.name}` (one row a case). Wall time per case: median "
+             f"{np.median([r['wall_time'] for r in rows]):.1f} s." if rows else "", "",
+             "| metric | min | median | max | cases |", "|---|---|---|---|---|"]
+    ok = [r for r in rows if r["status"] == "ok"]
+    for m in study.metrics:
+        v = _finite(ok, m)
+        v = v[np.isfinite(v)]
+        if v.size:
+            lines.append(f"| {m} | {v.min():.4g} | {np.median(v):.4g} | {v.max():.4g} | {v.size} |")
+        else:
+            lines.append(f"| {m} | - | - | - | 0 |")
+    if ok:
+        m = study.metrics[0]
+        best = min(ok, key=lambda r: r[m] if math.isfinite(r[m]) else math.inf)
+        lines += ["", f"Smallest {m}: {best[m]:.4g} at " + ", ".join(f"{a.field} = {best[a.field]}"
+                                                                      for a in study.axes) + "."]
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        lines += ["", "| case | status | values | error |", "|---|---|---|---|"]
+        for r in failed[:50]:
+            values = ", ".join(f"{a.field} = {r.get(a.field)}" for a in study.axes)
+            lines.append(f"| {r['case']} | {r['status']} | {values} | {str(r['error'])[:200]} |")
+    lines += ["", *[f"![{p.stem}]({p.name})" for p in figures], ""]
+    return "\n".join(lines)

@@ -1,0 +1,152 @@
+"""The study file (YAML): a base scenario, axes over any scenario field, the metrics, the run mode.
+
+    name: gains_grid
+    base: paper_damped               # a bundled scenario, or a YAML path (relative to this file)
+    set: {sim.duration: 2.0}         # --set overrides of every case
+    design: grid                     # grid: the product of each axis's values;
+                                     # random | lhs: `samples` draws over each axis's range (seeded)
+    samples: 20                      # random | lhs only
+    seed: 0
+    axes:
+      - {field: controller.outer.k_p, values: [2.0, 4.0, 8.0]}           # grid
+      - {field: rod.youngs_modulus, range: [5.0e4, 2.0e6], scale: log}    # random | lhs
+    metrics: [p_err_ratio, v_err_peak]
+    mode: in_process                 # or graph: launch_graph per case (the node graph)
+    time_limit: 300                  # [s] wall per case; past it the case is a `timeout` row
+
+Every case is a complete scenario: the base with `set` and the case's axis values as --set
+overrides, checked by the scenario layer (soft_arm_bringup.scenario) before any case runs.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from soft_arm_common.errors import ParameterError
+
+DESIGNS = ("grid", "random", "lhs")
+MODES = ("in_process", "graph")
+# What a case reports (soft_arm_control.metrics: tracking and outer_loop; in graph mode the same
+# names from launch_graph's metrics.json).
+METRICS = ("p_err_0", "p_err_final", "p_err_ratio", "v_err_peak", "v_err_final", "p_err_ratio_10s",
+           "p_err_ratio_max_last_10s", "residual_median", "residual_p99", "solve_time_median", "solve_time_p99",
+           "outer_not_ok", "t_final")
+KEYS = ("name", "description", "base", "set", "design", "samples", "seed", "axes", "metrics", "mode", "time_limit")
+
+
+class StudyError(ParameterError):
+    """A study file that cannot be run; the message names the field and the value."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One scenario field the study varies: explicit `values` (grid) or a `range` [low, high]
+    sampled uniformly, or log-uniformly with scale: log (random, lhs)."""
+
+    field: str
+    values: tuple = ()
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    base: Path
+    axes: tuple
+    metrics: tuple
+    design: str = "grid"
+    samples: int = 0
+    seed: int = 0
+    mode: str = "in_process"
+    time_limit: float = 300.0
+    set: dict = field(default_factory=dict)
+    description: str = ""
+    path: Path | None = None
+
+
+def _number(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise StudyError(f"{where} = {value!r}: must be a finite number")
+    return float(value)
+
+
+def _axis(i: int, d, design: str) -> Axis:
+    where = f"axes[{i}]"
+    if not isinstance(d, dict) or not isinstance(d.get("field"), str) or "." not in d["field"]:
+        raise StudyError(f"{where} = {d!r}: must be a mapping with field: <section>.<key> (a scenario field)")
+    unknown = sorted(set(d) - {"field", "values", "range", "scale"})
+    if unknown:
+        raise StudyError(f"{where}.{unknown[0]}: unknown key (known: field, values, range, scale)")
+    if design == "grid":
+        values = d.get("values")
+        if not isinstance(values, list) or not values:
+            raise StudyError(f"{where}.values = {values!r}: a grid axis needs a non-empty list of values")
+        return Axis(d["field"], tuple(values))
+    rng = d.get("range")
+    if not (isinstance(rng, list) and len(rng) == 2):
+        raise StudyError(f"{where}.range = {rng!r}: a {design} axis needs range: [low, high]")
+    low, high = (_number(v, f"{where}.range") for v in rng)
+    scale = d.get("scale", "linear")
+    if scale not in ("linear", "log"):
+        raise StudyError(f"{where}.scale = {scale!r}: must be linear or log")
+    if not low < high or (scale == "log" and low <= 0):
+        extra = " and low > 0 (log)" if scale == "log" else ""
+        raise StudyError(f"{where}.range = {rng!r}: must have low < high{extra}")
+    return Axis(d["field"], (), low, high, scale == "log")
+
+
+def load_study(path: Path) -> Study:
+    """The study in the YAML file at path, checked field by field (StudyError naming the first
+    bad one). The scenario layer's strict reader: aliases and duplicate keys are refused."""
+    from soft_arm_bringup.launch_graph import resolve
+    from soft_arm_bringup.scenario import read_yaml
+
+    path = Path(path)
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise StudyError(f"{path}: a study file is a mapping (name, base, axes, metrics, ...)")
+    unknown = sorted(set(data) - set(KEYS))
+    if unknown:
+        raise StudyError(f"{path}: {unknown[0]}: unknown key (known: {', '.join(KEYS)})")
+    name = data.get("name") or path.stem
+    from soft_arm_bringup.scenario import check_name
+    check_name(str(name))
+    base = data.get("base")
+    if not isinstance(base, str):
+        raise StudyError(f"base = {base!r}: a bundled scenario name or a YAML path")
+    local = (path.parent / base)
+    base_path = local if local.is_file() else resolve(base)
+    design = data.get("design", "grid")
+    if design not in DESIGNS:
+        raise StudyError(f"design = {design!r}: must be one of {', '.join(DESIGNS)}")
+    samples = data.get("samples", 0)
+    if design != "grid" and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 1):
+        raise StudyError(f"samples = {samples!r}: a {design} design needs an integer number of samples >= 1")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise StudyError(f"seed = {seed!r}: must be an integer >= 0")
+    axes = data.get("axes")
+    if not isinstance(axes, list) or not axes:
+        raise StudyError(f"axes = {axes!r}: a non-empty list of axes")
+    axes = tuple(_axis(i, a, design) for i, a in enumerate(axes))
+    fields = [a.field for a in axes]
+    if len(set(fields)) != len(fields):
+        raise StudyError(f"axes: field {next(f for f in fields if fields.count(f) > 1)!r} appears twice")
+    metrics = data.get("metrics", ["p_err_ratio"])
+    if not isinstance(metrics, list) or not metrics or any(m not in METRICS for m in metrics):
+        bad = metrics if not isinstance(metrics, list) else next((m for m in metrics if m not in METRICS), metrics)
+        raise StudyError(f"metrics: {bad!r}: each must be one of {', '.join(METRICS)}")
+    mode = data.get("mode", "in_process")
+    if mode not in MODES:
+        raise StudyError(f"mode = {mode!r}: must be one of {', '.join(MODES)}")
+    time_limit = _number(data.get("time_limit", 300.0), "time_limit")
+    if time_limit <= 0:
+        raise StudyError(f"time_limit = {time_limit!r}: must be > 0 [s]")
+    overrides = data.get("set") or {}
+    if not isinstance(overrides, dict):
+        raise StudyError(f"set = {overrides!r}: a mapping of scenario fields to values")
+    return Study(str(name), base_path, axes, tuple(metrics), design, int(samples), seed, mode, time_limit,
+                 dict(overrides), str(data.get("description", "")), path)
