@@ -124,7 +124,6 @@ def test_ctrl_c_during_the_pre_start_check_is_one_line_and_130(tmp_path):
     import signal
     import time
 
-    import signal
 
     # SIGINT as a terminal gives it (a suite started in the background, `make test &`, runs with
     # SIGINT ignored, and Python then never raises KeyboardInterrupt)
