@@ -125,3 +125,13 @@ def test_a_case_the_scenario_layer_refuses_stops_the_study_before_any_runs(tmp_p
         from soft_arm_study.cli import check_cases
         s = load_study(f)
         check_cases(s, expand(s))
+
+
+def test_the_documented_smoke_test_runs_as_written(tmp_path):
+    """docs/studies.md's first command (with --out in the test's own folder), through scripts/with_env.sh."""
+    res = subprocess.run([str(ROOT / "scripts/with_env.sh"), "study", "studies/gains_grid.yaml", "--limit", "2",
+                          "--workers", "2", "--out", str(tmp_path / "gains")], cwd=ROOT, capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "gains_grid: 2 cases run, 0 done before; 2 ok" in res.stdout
+    assert (tmp_path / "gains/results.parquet").exists() and (tmp_path / "gains/summary.md").exists()
