@@ -8,6 +8,8 @@ MODE:
                0, 1 and 2 control periods ahead, for SECONDS (the start-up flood of Step 15 item 2)
   actuation    answers every state of the simulator with an Actuation of its own, before the inner loop
   image        publishes 1 MB sensor_msgs/Image on /soft_arm/camera, 20 Hz
+  many         publishes std_msgs/String on 30 topics /soft_arm/probe_00 ... _29, 10 Hz each
+  flood_mid    as flood, but 3 s after the controllers subscribe (mid-run)
   walk         publishes SimEvents on /soft_arm/events, each stamped 9.9 s after the one before, 20 Hz
 Runs until SECONDS have passed (flood: SECONDS of flood, then it waits for SIGTERM). Prints
 "published N" at the end.
@@ -58,7 +60,16 @@ def main(mode: str, seconds: float) -> int:
             ev.header.stamp.sec, ev.header.stamp.nanosec = divmod(published[0] * 9_900_000_000, 10**9)
             pub.publish(ev)
         node.create_timer(0.05, tick)
-    elif mode == "flood":
+    elif mode == "many":
+        from std_msgs.msg import String
+        pubs = [node.create_publisher(String, f"/soft_arm/probe_{i:02d}", QOS) for i in range(30)]
+
+        def tick():
+            for p in pubs:
+                p.publish(String(data="x" * 100))
+                published[0] += 1
+        node.create_timer(0.1, tick)
+    elif mode in ("flood", "flood_mid"):
         from soft_arm_bringup.launch_graph import resolve
         from soft_arm_bringup.scenario import load_scenario
         from soft_arm_common.convert import state_to_msg
@@ -71,13 +82,14 @@ def main(mode: str, seconds: float) -> int:
         state = sim.state
         pub = node.create_publisher(RodStateMsg, "/soft_arm/state", QOS)
         flood_end = [None]
+        delay = 3.0 if mode == "flood_mid" else 0.0
 
         def tick():
             if flood_end[0] is None:
                 if node.count_subscribers("/soft_arm/state") < 2:   # the controllers are not up yet
                     return
-                flood_end[0] = time.monotonic() + seconds
-            if time.monotonic() > flood_end[0]:
+                flood_end[0] = time.monotonic() + seconds + delay
+            if time.monotonic() > flood_end[0] or time.monotonic() < flood_end[0] - seconds:
                 return
             for k in (0, 1, 2):
                 pub.publish(state_to_msg(RodStateMsg(), state, sim.rod.grid, k, k * dt_ns))

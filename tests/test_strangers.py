@@ -149,3 +149,32 @@ def test_stamps_that_walk_past_the_horizon_one_step_at_a_time_do_not_stretch_the
     bag = _bag(out)
     assert bag.counts["/soft_arm/foreign/events"] >= 20
     assert "/soft_arm/events" in said or "/soft_arm/foreign/events" in said
+
+
+def test_many_foreign_topics_are_bounded_in_number_and_each_set_aside_is_named(tmp_path):
+    """30 foreign topics with recording.foreign_max_topics = 5 (300 of them lost 52 markers
+    before): 5 are recorded, 25 set aside by name, and the run's own topics are complete."""
+    rc, said, out, stranger = run_beside(tmp_path, "many", 60, ("--duration", "3", "--set",
+                                                                "recording.foreign_max_topics=5"))
+    print(said[-2500:])
+    assert rc == 0, said
+    m = json.loads((out / "metrics.json").read_text())
+    probes = {t for t in m["foreign_topics"] if t.startswith("/soft_arm/probe_")}
+    aside = {t for t, why in m["set_aside"].items() if "foreign_max_topics = 5" in why}
+    assert len(probes) == 5 and len(probes | aside) == 30 and not probes & aside, (probes, aside)
+    assert "MISSING" not in said
+
+
+def test_a_mid_run_flood_of_states_is_refused_and_named_and_nothing_of_the_run_is_lost(tmp_path):
+    """A flood 3 s into the run (it gave rc 4, MISSING {'/soft_arm/outer_command': 120, ...},
+    with no word of the cause): refused by both loops, named in the summary, exit 5."""
+    rc, said, out, stranger = run_beside(tmp_path, "flood_mid", 2.0, ("--duration", "6"))
+    print(said[-2500:], stranger[-200:])
+    assert int(stranger.split("published ")[-1]) > 300
+    assert rc == 5, said
+    assert "MISSING" not in said
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["steps"] == 1201
+    refused = {(node, topic) for node, topic, who, n in m["refused_input"] if who == "/stranger"}
+    assert {("soft_arm_outer_loop", "/soft_arm/state"), ("soft_arm_inner_loop", "/soft_arm/state")} <= refused
+    assert "foreign topic                       /soft_arm/foreign/state" in said
