@@ -21,6 +21,38 @@ class Engine(Protocol):
     def close(self) -> None: ...
 
 
+def _die_with_parent() -> None:
+    """In a LocalCluster worker: exit when the runner that started it is gone, even after a
+    SIGKILL, so that a killed study leaves no worker behind. A thread watches the parent process
+    (PR_SET_PDEATHSIG is no help here: it follows the thread that started the worker)."""
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="soft_arm_watch_runner", daemon=True).start()
+
+
+try:
+    from distributed import WorkerPlugin
+except ImportError:  # pragma: no cover (distributed is pinned in requirements)
+    WorkerPlugin = object
+
+
+class DieWithRunner(WorkerPlugin):
+    """A worker plugin (it also runs in workers that a nanny restarts): _die_with_parent."""
+
+    name = "soft_arm_die_with_runner"
+
+    def setup(self, worker) -> None:
+        _die_with_parent()
+
+
 class DaskEngine:
     def __init__(self, scheduler: str | None = None, workers: int | None = None):
         from distributed import Client, LocalCluster
@@ -36,6 +68,7 @@ class DaskEngine:
             self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                                         processes=True, dashboard_address=None, silence_logs=40)
             self.client = Client(self.cluster)
+            self.client.register_plugin(DieWithRunner())
 
     @property
     def workers(self) -> int:

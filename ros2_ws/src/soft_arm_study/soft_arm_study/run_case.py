@@ -63,18 +63,23 @@ def _forked(study: Study, case: Case) -> dict:
     _warm_up(study)
     read, write = os.pipe()
     pid = os.fork()
-    if pid == 0:   # the child: run, send the result, leave without the parent's clean-up
-        os.close(read)
-        code = 0
+    if pid == 0:   # the child: run, send the result, and leave by os._exit whatever happens (a
+        code = 1   # fork of a Dask worker must never return into the worker's code)
         try:
-            out = _in_process(study, case)
-        except BaseException as e:  # noqa: BLE001 (every failure becomes the row's error)
-            out = {"status": "error", "error": f"{type(e).__name__}: {e}"[:2000],
-                   "trace": traceback.format_exc()[-4000:], "metrics": {}}
-            code = 1
-        with os.fdopen(write, "w") as f:
-            f.write(json.dumps(out, default=float))
-        os._exit(code)
+            os.close(read)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            import ctypes   # SIGKILL when the worker goes (PR_SET_PDEATHSIG; the forking thread waits for us)
+            ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)
+            try:
+                out = _in_process(study, case)
+                code = 0
+            except BaseException as e:  # noqa: BLE001 (every failure becomes the row's error)
+                out = {"status": "error", "error": f"{type(e).__name__}: {e}"[:2000],
+                       "trace": traceback.format_exc()[-4000:], "metrics": {}}
+            with os.fdopen(write, "w") as f:
+                f.write(json.dumps(out, default=float))
+        finally:
+            os._exit(code)
     os.close(write)
     chunks, end = [], time.monotonic() + study.time_limit
     with os.fdopen(read) as f:

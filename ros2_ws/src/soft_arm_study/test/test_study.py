@@ -135,3 +135,87 @@ def test_the_documented_smoke_test_runs_as_written(tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     assert "gains_grid: 2 cases run, 0 done before; 2 ok" in res.stdout
     assert (tmp_path / "gains/results.parquet").exists() and (tmp_path / "gains/summary.md").exists()
+
+
+def _small(tmp_path, name="small", values="[2.0, 4.0, 8.0]"):
+    f = tmp_path / f"{name}.yaml"
+    f.write_text(f"name: {name}\nbase: paper_damped\nset: {{sim.duration: 0.3}}\n"
+                 f"axes:\n  - {{field: controller.outer.k_p, values: {values}}}\n"
+                 "  - {field: controller.inner.k_w, values: [1.0, 2.0]}\nmetrics: [p_err_ratio, v_err_peak]\n")
+    return f
+
+
+def test_a_study_through_a_scheduler_and_two_workers_started_as_a_user_starts_them(tmp_path):
+    """`dask scheduler` and two `dask worker` processes of their own, then a 6-case study with
+    --scheduler: the table holds the 6 rows, and the metrics equal a LocalCluster run of 1
+    worker bit for bit (they do not depend on where or beside what a case ran)."""
+    import os
+    import signal
+    import time
+
+    import pyarrow.parquet as pq
+
+    dask = Path(sys.executable).parent / "dask"
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([str(dask), "scheduler", "--port", "0", "--no-dashboard", "--scheduler-file",
+                               str(sched_file)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)]
+    try:
+        end = time.monotonic() + 60
+        while not sched_file.exists() and time.monotonic() < end:
+            time.sleep(0.2)
+        address = json.loads(sched_file.read_text())["address"]
+        for _ in range(2):
+            procs.append(subprocess.Popen([str(dask), "worker", address, "--nthreads", "1", "--no-dashboard"],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                          start_new_session=True))
+        f = _small(tmp_path)
+        res = subprocess.run([sys.executable, "-m", "soft_arm_study.cli", str(f), "--scheduler", address, "--out",
+                              str(tmp_path / "cluster")], capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stderr[-3000:]
+        assert "6 cases run, 0 done before; 6 ok" in res.stdout
+    finally:
+        for p in procs:
+            os.killpg(p.pid, signal.SIGTERM)
+        for p in procs:
+            p.wait(30)
+    one = subprocess.run([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "1", "--out",
+                          str(tmp_path / "one")], capture_output=True, text=True, timeout=600)
+    assert one.returncode == 0, one.stderr[-3000:]
+    a = sorted(pq.read_table(tmp_path / "cluster/results.parquet").to_pylist(), key=lambda r: r["case"])
+    b = sorted(pq.read_table(tmp_path / "one/results.parquet").to_pylist(), key=lambda r: r["case"])
+    assert len(a) == 6 and [r["case"] for r in a] == [r["case"] for r in b]
+    for ra, rb in zip(a, b, strict=True):
+        assert (ra["p_err_ratio"], ra["v_err_peak"]) == (rb["p_err_ratio"], rb["v_err_peak"])   # bitwise
+
+
+def _workers_of(pid: int) -> list[int]:
+    """The processes whose parent is pid, or that were (reparented to 1 with pid's session)."""
+    ps = subprocess.run(["ps", "-eo", "pid,sid,args"], capture_output=True, text=True).stdout.splitlines()[1:]
+    return [int(line.split()[0]) for line in ps if int(line.split()[1]) == pid and int(line.split()[0]) != pid]
+
+
+def test_after_a_sigkill_of_the_runner_only_the_missing_cases_run(tmp_path):
+    import signal
+    import time
+
+    f = _small(tmp_path, "killed", "[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]")   # 12 cases
+    out = tmp_path / "out"
+    runner = subprocess.Popen([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "2", "--out",
+                               str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              start_new_session=True)
+    end = time.monotonic() + 300
+    while time.monotonic() < end and len(list((out / "cases").glob("*.json"))) < 3:
+        time.sleep(0.05)
+    runner.send_signal(signal.SIGKILL)
+    runner.wait()
+    end = time.monotonic() + 30   # its workers die with it (PR_SET_PDEATHSIG)
+    while time.monotonic() < end and _workers_of(runner.pid):
+        time.sleep(0.2)
+    assert not _workers_of(runner.pid), "workers of the killed runner left behind"
+    done = {p.stem for p in (out / "cases").glob("*.json")}
+    assert 3 <= len(done) < 12, len(done)
+    res = subprocess.run([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "2", "--out", str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert f"{12 - len(done)} cases run, {len(done)} done before; 12 ok" in res.stdout, res.stdout
