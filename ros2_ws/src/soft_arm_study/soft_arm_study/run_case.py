@@ -68,7 +68,7 @@ def _forked(study: Study, case: Case) -> dict:
         try:
             os.close(read)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            import ctypes   # SIGKILL when the worker goes (PR_SET_PDEATHSIG; the forking thread waits for us)
+            import ctypes  # SIGKILL when the worker goes (PR_SET_PDEATHSIG; the forking thread waits for us)
             ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)
             try:
                 out = _in_process(study, case)
