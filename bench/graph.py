@@ -42,8 +42,10 @@ def graph_run(scenario: Path, overrides: dict, out: Path, probe: bool = True, re
             links = [w.replace("outer_command:2:", "outer_command:3:").replace("actuation:2:", "actuation:3:")
                      for w in links]
         nodes = Launcher.nodes if record else tuple(n for n in Launcher.nodes if n != "soft_arm_recorder")
-        launcher = Launcher(sc, out, nodes=nodes, env=env, echo=False,
-                            extra_params={"soft_arm_sim": {"wait_for": links}, **(node_params or {})})
+        extra = {"soft_arm_sim": {"wait_for": links}}
+        for name, values in (node_params or {}).items():   # merged per node (the sim keeps its wait_for)
+            extra[name] = {**extra.get(name, {}), **values}
+        launcher = Launcher(sc, out, nodes=nodes, env=env, echo=False, extra_params=extra)
         launcher.start()
         t0 = time.monotonic()
         ctx = rclpy.context.Context()
@@ -160,3 +162,31 @@ def run(repeats: int = 3) -> None:
           ("mb_per_s", "MB/s"), ("recorder_cpu_share", "recorder CPU share (of one core)")],
          notes="Throughput is what the recorder sustained in the lockstep run (the graph sets the pace); "
                "its CPU share is over the middle 80 % of the run (start-up imports excluded).")
+
+
+def run_sources(repeats: int = 3) -> None:
+    """What checking the sender of every lockstep input costs (soft_arm_common/sources.py: a twin
+    subscription per input, paired by bytes): the graph with the checks (the default) against the
+    same graph with accept_foreign on every node and the recorder's graph_sources off."""
+    import tempfile
+
+    off = {n: {"accept_foreign": True} for n in ("soft_arm_sim", "soft_arm_target", "soft_arm_outer_loop",
+                                                   "soft_arm_inner_loop")}
+    off["soft_arm_recorder"] = {"graph_sources": False}
+    cases = (("paper setup (N = 11), recorder: senders checked (default)", None),
+             ("paper setup (N = 11), recorder: senders not checked (accept_foreign, graph_sources false)", off))
+    runs = {label: [] for label, _ in cases}
+    for _ in range(repeats):   # interleaved
+        for label, params in cases:
+            with tempfile.TemporaryDirectory() as d:
+                runs[label].append(graph_run(CONFIG / "paper_damped.yaml", {"sim.duration": 10.0}, Path(d) / "run",
+                                             probe=False, node_params=params)["rtf"])
+    rows = []
+    for label, _ in cases:
+        r = sorted(runs[label])
+        rows.append({"case": label, "rtf": {"median": r[len(r) // 2], "min": r[0], "max": r[-1], "n": repeats}})
+        print(f"  sources {label}: real-time factor {r}", flush=True)
+    rows[0]["ratio"] = rows[0]["rtf"]["median"] / rows[1]["rtf"]["median"]
+    save("Sender checks of the lockstep inputs (sources.py)", rows,
+         [("case", "graph, 10 s of paper_damped"), ("rtf", "real-time factor"), ("ratio", "checked / unchecked")],
+         notes="Medians of interleaved runs in one session: the price of refusing a stranger's input.")

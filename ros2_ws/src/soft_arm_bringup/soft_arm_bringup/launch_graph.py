@@ -185,15 +185,26 @@ def default_out(sc) -> Path:
     raise ParameterError(f"output.dir {sc.output_dir}: 999 runs started in one second")
 
 
-def recover_bag(bag: Path, recorder_code) -> tuple[Path, str]:
+def recover_bag(bag: Path, recorder_code) -> tuple[Path | None, str]:
     """The recorder did not close its bag (killed): what it flushed, rebuilt by recover next to
-    it (<bag>_recovered), and a line that says so."""
+    it (<bag>_recovered), and a line that says so. On a full disk (the recorder's exit code 28,
+    or recover's own write failing) nothing is written there: (None, the command to recover
+    elsewhere)."""
+    import errno
+
+    from .bag.errors import BagError
     from .bag.recover import Damage, recover
 
+    elsewhere = f"`soft_arm_bag recover {bag} --out <a folder on another disk>` rebuilds what it flushed"
+    if recorder_code == errno.ENOSPC:
+        return None, elsewhere
     print(f"[main] the recorder exited with code {recorder_code} and left {bag} unclosed: recovering what it "
           f"flushed", flush=True)
     damage = Damage()
-    fixed, counts = recover(bag, bag.with_name(bag.name + "_recovered"), damage)
+    try:
+        fixed, counts = recover(bag, bag.with_name(bag.name + "_recovered"), damage)
+    except (BagError, OSError) as e:
+        return None, f"recovering next to it failed ({e}); {elsewhere}"
     text = (f"the recorder was stopped hard (exit code {recorder_code}); {sum(counts.values())} messages flushed "
             f"before were recovered into {fixed}" + (f"; {damage.text()}" if damage else ""))
     return fixed, text
@@ -244,7 +255,10 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     bag = launcher.bag_path
     recovered = None
     if not (bag / "metadata.yaml").exists() and bag.exists():
-        bag, recovered = recover_bag(bag, codes.get(names.RECORDER))
+        fixed, recovered = recover_bag(bag, codes.get(names.RECORDER))
+        if fixed is None:
+            raise RuntimeError(f"the recorder did not close {bag}: {recovered}")
+        bag = fixed
     m = analyze(bag, out)  # also after a blow-up: the bag up to that point is complete
     m["run_status"] = reason
     m["recovered"] = recovered
