@@ -37,7 +37,8 @@ SOURCES = Section("", (ACCEPT_FOREIGN,), "Who a node takes its lockstep input fr
 
 TWIN_SUFFIX = "_sources"   # the name of a node's twins' node: <node>_sources
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"   # rmw's node name of an endpoint whose participant is not discovered yet
-NAME_WAIT = 1.0       # [s] how long a new publisher's node name is waited for
+NAME_WAIT = 1.0       # [s] how long a new publisher's node name is waited for (once per GID)
+RECHECK = 2.0         # [s] how often a GID without a node name is looked up again
 
 PAIR_WAIT = 0.05      # [s] how long a delivered message waits for its twin copy (normally microseconds)
 KEEP = 20000          # twin copies kept unpaired at most (the oldest go first)
@@ -131,6 +132,7 @@ class SourceCheck:
         self.twin = TwinTaker(twin)
         self.unpaired: OrderedDict = OrderedDict()
         self.verdicts: dict[bytes, tuple[str, bool]] = {}
+        self.unnamed: dict[bytes, float] = {}   # GID -> when it was last looked up without a name
         self.refused: Counter = Counter()
 
     def _sender(self, data: bytes) -> bytes | None:
@@ -155,21 +157,31 @@ class SourceCheck:
     def who(self, gid: bytes | None) -> tuple[str, bool]:
         """('namespace/name' of the publisher with this GID, whether it is one of our sources). A
         GID seen for the first time is looked up in the graph, waiting up to NAME_WAIT for its
-        node's name (discovery may know the endpoint before its participant's node names)."""
+        node's name (discovery may know the endpoint before its participant's node names). A GID
+        that still has no name (e.g. a plain DDS writer) is refused without waiting again, and
+        looked up again at most every RECHECK seconds."""
         if gid is None:
             return "an unidentified publisher (no GID paired)", False
-        end = time.monotonic() + NAME_WAIT
-        while gid not in self.verdicts:
+        if gid in self.verdicts:
+            return self.verdicts[gid]
+        now = time.monotonic()
+        if gid in self.unnamed and now - self.unnamed[gid] < RECHECK:
+            return f"a publisher whose node is not discovered (GID {gid.hex()})", False
+        end = now + (NAME_WAIT if gid not in self.unnamed else 0.0)
+        while True:
             ns = self.node.get_namespace()
             for info in self.node.get_publishers_info_by_topic(self.topic):
                 if info.node_name != UNKNOWN_NODE:
                     name = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
                     ours = info.node_namespace == ns and info.node_name in self.sources
                     self.verdicts[bytes(info.endpoint_gid[:16])] = (name, ours)
-            if gid in self.verdicts or time.monotonic() > end:
-                break
+            if gid in self.verdicts:
+                self.unnamed.pop(gid, None)
+                return self.verdicts[gid]
+            if time.monotonic() >= end:
+                self.unnamed[gid] = time.monotonic()
+                return f"a publisher whose node is not discovered (GID {gid.hex()})", False
             time.sleep(0.01)
-        return self.verdicts.get(gid, (f"a publisher whose node is not discovered (GID {gid.hex()})", False))
 
     def _on_message(self, data: bytes) -> None:
         who, ours = self.who(self._sender(bytes(data)))
