@@ -92,6 +92,12 @@ def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) ->
             lines.append(f"| {m} | {v.min():.4g} | {np.median(v):.4g} | {v.max():.4g} | {v.size} |")
         else:
             lines.append(f"| {m} | - | - | - | 0 |")
+    for m, bound in study.criteria.items():
+        v = _finite(ok, m)
+        meets = int(np.count_nonzero(v <= bound))
+        lines.append("" if m != next(iter(study.criteria)) else "")
+        lines.append(f"{m} <= {bound:g}: {meets} of {len(rows)} cases ({100.0 * meets / max(len(rows), 1):.1f} %; "
+                     f"a failed case does not meet it).")
     if ok:
         m = study.metrics[0]
         best = min(ok, key=lambda r: r[m] if math.isfinite(r[m]) else math.inf)

@@ -11,6 +11,7 @@
       - {field: controller.outer.k_p, values: [2.0, 4.0, 8.0]}           # grid
       - {field: rod.youngs_modulus, range: [5.0e4, 2.0e6], scale: log}    # random | lhs
     metrics: [p_err_ratio, v_err_peak]
+    criteria: {p_err_ratio: 0.01}    # the summary gives the share of cases at or below each bound
     mode: in_process                 # or graph: launch_graph per case (the node graph)
     time_limit: 300                  # [s] wall per case; past it the case is a `timeout` row
 
@@ -32,7 +33,8 @@ MODES = ("in_process", "graph")
 METRICS = ("p_err_0", "p_err_final", "p_err_ratio", "v_err_peak", "v_err_final", "p_err_ratio_10s",
            "p_err_ratio_max_last_10s", "residual_median", "residual_p99", "solve_time_median", "solve_time_p99",
            "outer_not_ok", "t_final")
-KEYS = ("name", "description", "base", "set", "design", "samples", "seed", "axes", "metrics", "mode", "time_limit")
+KEYS = ("name", "description", "base", "set", "design", "samples", "seed", "axes", "metrics", "criteria", "mode",
+        "time_limit")
 
 
 class StudyError(ParameterError):
@@ -65,6 +67,7 @@ class Study:
     set: dict = field(default_factory=dict)
     description: str = ""
     path: Path | None = None
+    criteria: dict = field(default_factory=dict)   # metric -> the bound a case meets at or below
 
 
 def _number(value, where: str) -> float:
@@ -145,8 +148,16 @@ def load_study(path: Path) -> Study:
     time_limit = _number(data.get("time_limit", 300.0), "time_limit")
     if time_limit <= 0:
         raise StudyError(f"time_limit = {time_limit!r}: must be > 0 [s]")
+    criteria = data.get("criteria") or {}
+    if not isinstance(criteria, dict):
+        raise StudyError(f"criteria = {criteria!r}: a mapping of metrics to bounds")
+    for m, bound in criteria.items():
+        if m not in metrics:
+            raise StudyError(f"criteria.{m}: not one of this study's metrics ({', '.join(metrics)})")
+        _number(bound, f"criteria.{m}")
     overrides = data.get("set") or {}
     if not isinstance(overrides, dict):
         raise StudyError(f"set = {overrides!r}: a mapping of scenario fields to values")
     return Study(str(name), base_path, axes, tuple(metrics), design, int(samples), seed, mode, time_limit,
-                 dict(overrides), str(data.get("description", "")), path)
+                 dict(overrides), str(data.get("description", "")), path,
+                 {m: float(b) for m, b in criteria.items()})

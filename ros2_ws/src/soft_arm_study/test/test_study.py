@@ -219,3 +219,18 @@ def test_after_a_sigkill_of_the_runner_only_the_missing_cases_run(tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     assert f"{12 - len(done)} cases run, {len(done)} done before; 12 ok" in res.stdout, res.stdout
+
+
+def test_criteria_name_a_metric_of_the_study_and_the_model_can_stay_apart_from_the_arm(tmp_path):
+    with pytest.raises(StudyError, match="criteria.v_err_peak: not one of this study's metrics"):
+        load_study(_file(tmp_path, "base: paper_damped\naxes: [{field: rod.k4, values: [1.0]}]\n"
+                                   "metrics: [p_err_ratio]\ncriteria: {v_err_peak: 0.1}\n"))
+    from soft_arm_control.controller import Controller
+    from soft_arm_study.run_case import scenario_of
+
+    s = load_study(ROOT / "studies/paper_damped_monte_carlo.yaml")
+    case = expand(s)[0]
+    sc = scenario_of(s, case)
+    arm, model = sc.sim.rod, Controller.from_scenario(sc).model   # K_2 = k4 rho J
+    assert arm.k2 / arm.rho_j == pytest.approx(case.values["rod.k4"]) and model.k2 / model.rho_j == pytest.approx(1.0)
+    assert case.values["rod.k4"] != pytest.approx(1.0)
