@@ -16,6 +16,14 @@ def _finite(rows, key):
     return np.array([r[key] if isinstance(r.get(key), (int, float)) else math.nan for r in rows], dtype=float)
 
 
+def _save(fig, path: Path, made: list) -> None:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    made.append(path)
+
+
 def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
     import matplotlib
 
@@ -35,10 +43,7 @@ def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
         ax.set_xlabel(f)
         ax.set_ylabel(metric)
         ax.set_title(f"{study.name}: {metric} over {f}")
-        path = out / f"fig_{metric}_over_{f}.png"
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        made.append(path)
+        _save(fig, out / f"fig_{metric}_over_{f}.png", made)
     for i, fx in enumerate(numeric):
         for fy in numeric[i + 1:]:
             fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -54,10 +59,7 @@ def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
             ax.set_xlabel(fx)
             ax.set_ylabel(fy)
             ax.set_title(f"{study.name}: {metric}")
-            path = out / f"fig_{metric}_{fx}_{fy}.png"
-            fig.savefig(path, dpi=110, bbox_inches="tight")
-            plt.close(fig)
-            made.append(path)
+            _save(fig, out / f"fig_{metric}_{fx}_{fy}.png", made)
     if study.design != "grid" and ok:
         for m in study.metrics:
             v = _finite(ok, m)
@@ -69,10 +71,7 @@ def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
             ax.set_xlabel(m)
             ax.set_ylabel("cases")
             ax.set_title(f"{study.name}: {m} over {v.size} cases")
-            path = out / f"fig_hist_{m}.png"
-            fig.savefig(path, dpi=110, bbox_inches="tight")
-            plt.close(fig)
-            made.append(path)
+            _save(fig, out / f"fig_hist_{m}.png", made)
     return made
 
 
@@ -92,10 +91,11 @@ def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) ->
             lines.append(f"| {m} | {v.min():.4g} | {np.median(v):.4g} | {v.max():.4g} | {v.size} |")
         else:
             lines.append(f"| {m} | - | - | - | 0 |")
+    if study.criteria:
+        lines.append("")
     for m, bound in study.criteria.items():
         v = _finite(ok, m)
         meets = int(np.count_nonzero(v <= bound))
-        lines.append("" if m != next(iter(study.criteria)) else "")
         lines.append(f"{m} <= {bound:g}: {meets} of {len(rows)} cases ({100.0 * meets / max(len(rows), 1):.1f} %; "
                      f"a failed case does not meet it).")
     if ok:
