@@ -1,6 +1,7 @@
 """Tracking error at 10 s against the number of chamber segments and against the pressure bound,
-for the paper's target and for the time-varying one. Writes docs/allocation_study.md and
-docs/figures/allocation_study.png.   python -m studies.allocation
+for the paper's target and for the time-varying one: the study file studies/allocation.yaml on
+the study runner (soft_arm_study; its table and rows in runs/studies/allocation). Writes
+docs/allocation_study.md, .json and docs/figures/allocation_study.png.   python -m studies.allocation
 """
 from __future__ import annotations
 
@@ -11,33 +12,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from soft_arm_bringup.closed_loop import run_closed_loop  # noqa: E402
-from soft_arm_bringup.scenario import load_scenario  # noqa: E402
+from soft_arm_study.cli import run_study  # noqa: E402
+from soft_arm_study.study_file import load_study  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
-SEGMENTS = (1, 2, 4, 8, 16, None)        # None: continuous (ideal) m_c
-BOUNDS_KPA = (10, 25, 50, 100, 200)      # P_max; P_min = -min(P_max, 90 kPa)
-TARGETS = {"paper target": {"type": "static_shape", "curvature": 2.0},
-           "0.2 Hz sweep": {"type": "arc_sweep", "u0": 2.0, "u1": 1.0, "frequency": 0.2}}
-
-
-def run_case(target: dict, n_seg, p_max_kpa: float) -> dict:
-    sc = load_scenario(CONFIG / "paper_chambers.yaml")
-    sc.sections["target"] = target
-    if target["type"] == "arc_sweep":
-        sc = load_scenario({**sc.sections, "rod": {**sc.sections["rod"], "gravity": [0.0, 0.0]}})
-    if n_seg is None:
-        sc.sections.pop("allocation")
-    else:
-        sc.sections["allocation"].update(n_segments=n_seg, p_max=p_max_kpa * 1e3,
-                                         p_min=-min(p_max_kpa, 90.0) * 1e3)
-    log = run_closed_loop(sc)
-    s = log.summary()
-    return {"p_err_10s": s["p_err_final"], "ratio": s["p_err_ratio"], "error": s["error"], "t_end": s["t_final"],
-            "alloc_residual_median": float(np.median(log.alloc_residual)) if log.alloc_residual is not None else 0.0,
-            "saturated_share": float(log.saturated.astype(bool).mean()) if log.saturated is not None else 0.0}
+STUDY = ROOT / "studies/allocation.yaml"
+TARGETS = ("paper target", "0.2 Hz sweep")
 
 
 def _err(r: dict) -> str:
@@ -46,17 +26,22 @@ def _err(r: dict) -> str:
     return f"{r['p_err_10s']:.3e}"
 
 
-def main() -> int:
+def _row(r: dict) -> dict:
+    ideal = r["variant_2"] == "segments continuous"   # no chambers: no allocation figures
+    return {"p_err_10s": r["p_err_final"], "ratio": r["p_err_ratio"], "error": None if r["status"] == "ok" else
+            r["error"], "t_end": r["t_final"], "alloc_residual_median": 0.0 if ideal else r["alloc_residual_median"],
+            "saturated_share": 0.0 if ideal else r["saturated_share"]}
+
+
+def main(out: Path = ROOT / "runs/studies/allocation") -> int:
+    run_study(load_study(STUDY), out)
+    import pyarrow.parquet as pq
+
     results = {"segments": {}, "bounds": {}}
-    for tname, target in TARGETS.items():
-        for n_seg in SEGMENTS:
-            r = run_case(target, n_seg, 100.0)
-            results["segments"].setdefault(tname, {})[str(n_seg or "continuous")] = r
-            print(f"{tname:13s} segments={str(n_seg or 'cont'):5s} ||p~||(10 s) = {r['p_err_10s']:.3e}", flush=True)
-        for bound in BOUNDS_KPA:
-            r = run_case(target, 8, bound)
-            results["bounds"].setdefault(tname, {})[str(bound)] = r
-            print(f"{tname:13s} P_max={bound:4d} kPa  ||p~||(10 s) = {r['p_err_10s']:.3e}", flush=True)
+    for r in pq.read_table(out / "results.parquet").to_pylist():
+        kind, _, value = r["variant_2"].partition(" ")
+        group = "segments" if kind == "segments" else "bounds"
+        results[group].setdefault(r["variant"], {})[value] = _row(r)
     (ROOT / "docs").mkdir(exist_ok=True)
     (ROOT / "docs/allocation_study.json").write_text(json.dumps(results, indent=2) + "\n")
     lines = ["| target | segments | ‖p~‖_L2(10 s) [m^1.5] | relative to t = 0 | allocation residual (median) "

@@ -1,41 +1,33 @@
 """A small gains study on the paper's setup: ||p~||_L2 at 10 s for the damped model
-(paper_damped.yaml) and the undamped one (paper.yaml), varying one gain group at a time.
-Writes docs/gains_study.md and .json.   python -m studies.gains
+(paper_damped.yaml) and the undamped one (paper.yaml), varying one gain group at a time: the
+study file studies/gains.yaml on the study runner (soft_arm_study; its table and rows in
+runs/studies/gains). Writes docs/gains_study.md and .json.   python -m studies.gains
 """
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from soft_arm_bringup.closed_loop import run_closed_loop
-from soft_arm_bringup.scenario import load_scenario
+from soft_arm_study.cli import run_study
+from soft_arm_study.study_file import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
-CASES = [
-    ("paper gains", {}, {}),
-    ("K_p = 1", {"k_p": 1.0}, {}), ("K_p = 16", {"k_p": 16.0}, {}),
-    ("K_q = 0.25", {"k_q": 0.25}, {}), ("K_q = 4", {"k_q": 4.0}, {}),
-    ("k_v_ref = 1", {"k_v_ref": 1.0}, {}), ("k_v_ref = 16", {"k_v_ref": 16.0}, {}),
-    ("inner x4: k_theta 16, k_w 4, k_u 2", {}, {"k_theta": 16.0, "k_w": 4.0, "k_u": 2.0}),
-    ("inner x16: k_theta 64, k_w 8, k_u 8", {}, {"k_theta": 64.0, "k_w": 8.0, "k_u": 8.0}),
-]
+STUDY = ROOT / "studies/gains.yaml"
+MODELS = {0.1: "paper_damped", 0.0: "paper"}   # rod.kelvin_voigt -> the model's name in the table
 
 
-def main() -> int:
+def main(out: Path = ROOT / "runs/studies/gains") -> int:
+    study = load_study(STUDY)
+    run_study(study, out)
+    import pyarrow.parquet as pq
+
     rows = []
-    for label, outer, inner in CASES:
-        row = {"case": label}
-        for model in ("paper_damped", "paper"):
-            sc = load_scenario(CONFIG / f"{model}.yaml")
-            sc.sections["controller"]["outer"].update(outer)
-            sc.sections["controller"]["inner"].update(inner)
-            s = run_closed_loop(sc).summary()
-            row[model] = {"p_err_final": s["p_err_final"], "ratio": s["p_err_ratio"], "v_peak": s["v_err_peak"],
-                          "error": s["error"]}
-        rows.append(row)
-        print(f"{label:38s} damped {row['paper_damped']['ratio']:.3e}  undamped {row['paper']['ratio']:.3e}",
-              flush=True)
+    for r in pq.read_table(out / "results.parquet").to_pylist():
+        if not rows or rows[-1]["case"] != r["variant"]:
+            rows.append({"case": r["variant"]})
+        rows[-1][MODELS[r["rod.kelvin_voigt"]]] = {
+            "p_err_final": r["p_err_final"], "ratio": r["p_err_ratio"], "v_peak": r["v_err_peak"],
+            "error": None if r["status"] == "ok" else r["error"]}
     (ROOT / "docs/gains_study.json").write_text(json.dumps(rows, indent=2) + "\n")
     lines = ["| gains (others as the paper) | damped: ‖p~‖(10 s)/‖p~‖(0) | damped: peak ‖p~_t‖ "
              "| undamped: ‖p~‖(10 s)/‖p~‖(0) |", "|---|---|---|---|"]

@@ -52,6 +52,31 @@ def test_every_declared_parameter_follows_its_schema_entry(ros_context, tmp_path
     assert checked > 80
 
 
+def test_the_target_node_makes_a_pressure_program_as_the_in_process_run_does(ros_context, tmp_path):
+    """A pressure_program is the simulator's response; the target node computes it from the graph's
+    parameters (the true arm, its stepping, lag and initial state): bitwise the in-process target."""
+    import numpy as np
+    from soft_arm_bringup.graph import TARGET_NODE, parameters
+    from soft_arm_bringup.launch_graph import resolve
+    from soft_arm_bringup.scenario import load_scenario
+    from soft_arm_control.target_node import TargetNode
+    from soft_arm_control.targets import Target
+
+    sc = load_scenario(resolve("silicone_hanging"), {"rod.n_nodes": 11, "sim.actuator_tau": 0.05, "target": {
+        "type": "pressure_program", "fraction": 0.6, "seed": 4, "frequency": 1.0, "duration": 1.5}})
+    given = _flat(parameters(sc, record=True, bag=tmp_path / "b")[TARGET_NODE.fqn]["ros__parameters"])
+    assert given["initial"] == "static" and given["sim.actuator_tau"] == 0.05
+    node = TargetNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in given.items()])
+    try:
+        ref = Target.from_scenario(sc)
+        for t in (0.0, 0.25, 1.0, 1.5, 2.0):
+            a, b = node.target(t), ref(t)
+            assert np.array_equal(a.p, b.p) and np.array_equal(a.p_t, b.p_t) and np.array_equal(a.p_tt, b.p_tt), t
+        assert np.abs(ref(1.0).p - ref(0.0).p).max() > 1e-3
+    finally:
+        node.destroy_node()
+
+
 def test_a_dynamic_change_is_applied_from_the_next_step(ros_context):
     from soft_arm_control.inner_loop_node import InnerLoopNode
     from soft_arm_control.target_node import TargetNode
@@ -103,11 +128,13 @@ def test_benchmarks_page_is_made_from_the_results():
 
 # --- every declared parameter, set at run time to another valid value ---------------------------
 # Scenarios that between them run every code path a parameter can act on: the paper's law, the
-# physical law with chambers (account), antagonistic chambers (cancel), an arc sweep, a pressure sweep.
+# physical law with chambers (account), antagonistic chambers (cancel), an arc sweep, a pressure sweep,
+# a pressure program (the arm's response, which the target node computes).
 # The silicone arm on N = 11 keeps the static solves behind its pressure targets short.
 SMALL = {"rod.n_nodes": 11}
 BASES = {"paper_damped": {}, "silicone_hanging": SMALL, "paper_chambers": {}, "sweep": {},
-         "silicone_hanging pressure_sweep": {**SMALL, "target.type": "pressure_sweep"}}
+         "silicone_hanging pressure_sweep": {**SMALL, "target.type": "pressure_sweep"},
+         "silicone_hanging pressure_program": {**SMALL, "target": {"type": "pressure_program", "duration": 2.0}}}
 SPECIAL = {  # parameters whose valid alternatives depend on others, or must be picked to act
     "controller.outer.k_v_max": lambda v, ps: [0.5], "controller.outer.k_v_min": lambda v, ps: [3.0],
     "controller.outer.tolerance": lambda v, ps: [1e-14, 0.5], "target.chamber": lambda v, ps: [1 - v],
@@ -115,7 +142,18 @@ SPECIAL = {  # parameters whose valid alternatives depend on others, or must be 
     "allocation.p_max": lambda v, ps: [0.5 * v], "allocation.n_segments": lambda v, ps: [v // 2],
     "allocation.boundaries": lambda v, ps: [_unequal(ps)],
     "wait_for": lambda v, ps: [[*v, "events:0:1"]],
+    # A random pressure pattern or program on the paper's normalised rod, with chambers sized for no
+    # arm of it, leaves the target envelope (2 lengths from the base) and is refused by name (as the
+    # message says); the physical arms take them.
+    "target.type": lambda v, ps: [c for c in _target_types() if c != v and (
+        c not in ("pressure_pattern", "pressure_program") or ps["rod.model"] == "physical")],
 }
+
+
+def _target_types():
+    from soft_arm_control.targets import TARGET
+
+    return TARGET["type"].choices
 
 
 def _unequal(ps):

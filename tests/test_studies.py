@@ -13,3 +13,41 @@ def test_decay_fits_the_rate_and_frequency_of_a_damped_mode():
         e = 0.07 * np.abs(np.exp(-rate * t) * np.cos(omega * t + phase))
         d = decay(t, e)
         assert d["rate"] == pytest.approx(rate, abs=0.01) and d["omega"] == pytest.approx(omega, rel=0.01), (rate, d)
+
+
+def _runner_rows(tmp_path, study_file: str, limit: int) -> list:
+    """The first `limit` cases of a study file in studies/, on the study runner (one worker)."""
+    import pyarrow.parquet as pq
+    from soft_arm_study.cli import run_study
+    from soft_arm_study.study_file import load_study
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    run_study(load_study(root / "studies" / study_file), tmp_path / "out", workers=1, limit=limit, progress=False)
+    return pq.read_table(tmp_path / "out/results.parquet").to_pylist()
+
+
+def test_the_gains_study_on_the_runner_reproduces_its_table_to_the_last_digit(tmp_path):
+    """studies/gains.py runs studies/gains.yaml on the runner: the paper's gains, damped and
+    undamped, equal docs/gains_study.json's first row bitwise (all 18 rows did when it was ported)."""
+    import json
+
+    ref = json.loads((__import__("pathlib").Path(__file__).resolve().parents[1] / "docs/gains_study.json").read_text())
+    rows = _runner_rows(tmp_path, "gains.yaml", 2)
+    for r, model in zip(rows, ("paper_damped", "paper"), strict=True):
+        assert r["variant"] == ref[0]["case"] == "paper gains"
+        want = ref[0][model]
+        assert (r["p_err_final"], r["p_err_ratio"], r["v_err_peak"]) == (want["p_err_final"], want["ratio"],
+                                                                         want["v_peak"]), model
+
+
+def test_the_allocation_study_on_the_runner_reproduces_its_table_to_the_last_digit(tmp_path):
+    """studies/allocation.py runs studies/allocation.yaml on the runner: its first case (the
+    paper's target on 1 segment) equals docs/allocation_study.json bitwise."""
+    import json
+
+    ref = json.loads((__import__("pathlib").Path(__file__).resolve().parents[1]
+                      / "docs/allocation_study.json").read_text())["segments"]["paper target"]["1"]
+    (r,) = _runner_rows(tmp_path, "allocation.yaml", 1)
+    assert (r["variant"], r["variant_2"]) == ("paper target", "segments 1")
+    assert (r["p_err_final"], r["p_err_ratio"], r["alloc_residual_median"]) == (
+        ref["p_err_10s"], ref["ratio"], ref["alloc_residual_median"])

@@ -139,7 +139,7 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     node_own = {
         SIM_NODE.name: {"initial": sc.initial,
                         "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers)},
-        TARGET_NODE.name: {}, OUTER_NODE.name: {}, INNER_NODE.name: {},
+        TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: {}, INNER_NODE.name: {},
         RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or ""),
                              **RECORDING.merge(d.get("recording"))},
     }

@@ -3,6 +3,8 @@ section and by the controller-side nodes (ROS-free).
 
     control_period [s]   the period of states, targets, commands and actuation (the paper's dt)
     marker_every   [-]   the shape markers' rate (the simulator's rod, the target node's target)
+    substeps, cfl, actuator_tau, initial   how the simulator steps the arm and from where: the
+                         sim's, and the target node's for a pressure_program (the arm's response)
 """
 from __future__ import annotations
 
@@ -15,3 +17,13 @@ CONTROL_PERIOD = Section("", (CONTROL_PERIOD_PARAM,), "The graph's control perio
 # Both sources of markers (the sim: the rod; the target node: the desired shape) take this one.
 MARKER_EVERY = Param("marker_every", 10, doc="publish the shape marker every this many steps (10: 20 Hz at 5 ms)",
                      integer=True, low=1, dynamic=True)
+# The simulator's stepping, lag and initial state (soft_arm_sim: config.SIM, lockstep.LOCKSTEP), which
+# the target node takes too: a pressure_program target is the simulator's response (targets.py).
+SUBSTEPS_PARAM = Param("substeps", "auto", doc="Verlet sub-steps per control period", either=("auto",),
+                       integer=True, low=1)
+CFL_PARAM = Param("cfl", 0.8, "-", "safety factor on the stability limit (substeps auto)", low=0.0, low_open=True,
+                  high=1.0)
+ACTUATOR_TAU_PARAM = Param("actuator_tau", 0.03, "s", "first-order lag of every chamber's pressure (actuator.py); "
+                           "0: ideal", low=0.0)
+INITIAL_PARAM = Param("initial", "straight", doc="straight (paper eq. (IC)) or static (equilibrium under gravity)",
+                      choices=("straight", "static"))

@@ -18,13 +18,40 @@ def tracking(weights, p, p_star, v, v_star, t=None) -> dict:
     times t (T,) [s]: also the ratio at 10 s and the largest ratio over the last 10 s of the run
     (the acceptance figures of docs/physical_control.md)."""
     pe, ve = l2(weights, p - p_star), l2(weights, v - v_star)
-    out = {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": float(pe[-1] / pe[0]),
+    # A target that starts on the arm (a pressure_program) has ||p~||(0) = 0: its ratios are NaN.
+    def ratio(x):
+        return float(x / pe[0]) if pe[0] > 0 else float("nan")
+    out = {"p_err_0": float(pe[0]), "p_err_final": float(pe[-1]), "p_err_ratio": ratio(pe[-1]),
            "v_err_peak": float(ve.max()), "v_err_final": float(ve[-1])}
     if t is not None and t[-1] - t[0] >= 10.0 - 1e-9:
         k10 = int(np.searchsorted(t, t[0] + 10.0 - 1e-9))
-        out["p_err_ratio_10s"] = float(pe[k10] / pe[0])
-        out["p_err_ratio_max_last_10s"] = float(pe[t >= t[-1] - 10.0 - 1e-9].max() / pe[0])
+        out["p_err_ratio_10s"] = ratio(pe[k10])
+        out["p_err_ratio_max_last_10s"] = ratio(pe[t >= t[-1] - 10.0 - 1e-9].max())
     return out
+
+
+def motion(weights, p, p_star, t, after: float = 2.0) -> dict:
+    """Tracking of a moving target over t >= after [s]: p_err_rms_rel, the RMS of ||p~||_L2 over
+    the motion's amplitude max_t ||p*(t) - mean_t p*||_L2 (both over those times; NaN for a still
+    target), and the amplitude itself [m^1.5] (Step 16's dynamic criterion)."""
+    keep = t >= t[0] + after - 1e-9
+    if not keep.any():
+        return {"p_err_rms_rel": float("nan"), "motion_amplitude": 0.0}
+    pe = l2(weights, p[keep] - p_star[keep])
+    mean = p_star[keep].mean(axis=0)
+    amplitude = float(l2(weights, p_star[keep] - mean).max())
+    still = amplitude <= 1e-9 * float(l2(weights, mean[None])[0])   # a still target (rounding only)
+    rms = float(np.sqrt(np.mean(pe**2)))
+    if still:
+        return {"p_err_rms_rel": float("nan"), "motion_amplitude": 0.0}
+    return {"p_err_rms_rel": rms / amplitude, "motion_amplitude": amplitude}
+
+
+def growth(summary: dict) -> float:
+    """The largest ||p~|| over the last 10 s of the run against ||p~||(10 s) (tracking's two
+    ratios; NaN when the run is shorter than 10 s): above 1, the error grew after 10 s."""
+    a, b = summary.get("p_err_ratio_max_last_10s"), summary.get("p_err_ratio_10s")
+    return float(a / b) if a is not None and b is not None and b > 0 else float("nan")
 
 
 def outer_loop(residual_rel, solve_time, status) -> dict:
@@ -33,6 +60,23 @@ def outer_loop(residual_rel, solve_time, status) -> dict:
             "residual_p99": float(np.percentile(residual_rel, 99)),
             "solve_time_median": float(np.median(solve_time)), "solve_time_p99": float(np.percentile(solve_time, 99)),
             "outer_not_ok": int(np.count_nonzero(status))}
+
+
+def pressure_use(pressures, p_min: float, p_max: float, t, after: float = 2.0) -> dict:
+    """Chamber pressures (T, n_seg, alpha) [Pa] against their bounds: the range used, as fractions
+    of the bounds (pressure_low = min P / p_min when p_min < 0, pressure_high = max P / p_max), the
+    effort (the RMS of each pressure over its bound: P / p_max, or P / |p_min| below zero), and
+    at_p_max_share, the share of chamber-steps over t >= after [s] at p_max (within 1e-9 of its
+    scale): a target that needs more than the chambers give pins them there."""
+    keep = t >= t[0] + after - 1e-9
+    pk = pressures[keep] if keep.any() else pressures
+    tol = 1e-9 * max(abs(p_min), abs(p_max))
+    scale = np.where(pressures >= 0, p_max if p_max > 0 else 1.0, abs(p_min) if p_min < 0 else 1.0)
+    return {"pressure_effort": float(np.sqrt(np.mean((pressures / scale) ** 2))),
+            "pressure_min": float(pressures.min()), "pressure_max": float(pressures.max()),
+            "pressure_low": float(pressures.min() / p_min) if p_min < 0 else 0.0,
+            "pressure_high": float(pressures.max() / p_max) if p_max > 0 else 0.0,
+            "at_p_max_share": float(np.mean(pk >= p_max - tol))}
 
 
 def allocation(pressures, saturated, residual_rel) -> dict:

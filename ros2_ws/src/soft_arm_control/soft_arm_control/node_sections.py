@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from soft_arm_common.schema import Section
 from soft_arm_common.sources import SOURCES
-from soft_arm_common.timing import CONTROL_PERIOD, MARKER_EVERY
+from soft_arm_common.timing import (
+                                   ACTUATOR_TAU_PARAM,
+                                   CFL_PARAM,
+                                   CONTROL_PERIOD,
+                                   INITIAL_PARAM,
+                                   MARKER_EVERY,
+                                   SUBSTEPS_PARAM,
+)
 from soft_arm_model.rod_params import ROD
 
 from .allocation import ALLOCATION
@@ -12,17 +19,22 @@ from .gains import FILTER, INNER, LAWS, OUTER
 from .physical import PHYSICAL
 from .targets import TARGET
 
-TARGET_MARKERS = Section("", (MARKER_EVERY,), "The target node's marker rate (as the simulator's)")
+# A pressure_program target is the simulator's response: the target node steps its own copy of the
+# arm as the simulator does (its sub-steps, lag and initial state).
+RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, ACTUATOR_TAU_PARAM),
+                   "The simulator's stepping, for a pressure_program target (the arm's response)")
+TARGET_OWN = Section("", (MARKER_EVERY, INITIAL_PARAM), "The target node's marker rate (as the simulator's) and, "
+                     "for a pressure_program target, the arm's initial state (as the simulator's)")
 # Each node declares only what it applies (a test sets every parameter at run time):
 # - the target node takes the true arm (the scenario's rod) and the chambers' geometry, which the
 #   pressure_* targets are made of (not the allocation's settings, which shape no target);
 # - the controllers take the controller's own rod model (the scenario's rod with controller.model);
 #   of the physical law, the outer loop applies the ramp and the inner loop the rest.
-CHAMBERS = ALLOCATION.only(("n_segments", "offsets", "areas", "p_max", "boundaries", "n_c_mode"),
+CHAMBERS = ALLOCATION.only(("n_segments", "offsets", "areas", "p_min", "p_max", "boundaries", "n_c_mode"),
                            "The chambers a pressure_* target is made of (allocation's geometry)")
 PHYSICAL_OUTER = PHYSICAL.only(("ramp",), "The physical law's theta* ramp (physical.py)")
 PHYSICAL_INNER = PHYSICAL.only(tuple(n for n in PHYSICAL.names() if n != "ramp"),
                                "The physical law's inner loop (physical.py)")
-TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_MARKERS, CHAMBERS, SOURCES)
+TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_OWN, RESPONSE, CHAMBERS, SOURCES)
 OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER, SOURCES)
 INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL_INNER, ALLOCATION, SOURCES)

@@ -8,7 +8,8 @@ time), so a stranger's /clock cannot fill the bag with future targets.
   sub /clock   rosgraph_msgs/Clock              sim time, one tick per control period
   pub target   soft_arm_msgs/Target
   pub markers  visualization_msgs/MarkerArray   namespace "target", every marker_every steps
-Parameters: rod.*, control_period, target.* (targets.py), marker_every.
+Parameters: rod.*, control_period, target.* (targets.py), marker_every, and for a pressure_program
+(the arm's response, which it computes as the simulator would) initial and sim.substeps, cfl, actuator_tau.
 """
 from __future__ import annotations
 
@@ -19,12 +20,13 @@ from soft_arm_common import names
 from soft_arm_common.convert import stamp_to_ns, target_to_msg
 from soft_arm_common.markers import target_markers
 from soft_arm_common.spin import run_node
+from soft_arm_model.rod_params import ROD
 from soft_arm_msgs.msg import Target
 from visualization_msgs.msg import MarkerArray
 
 from .allocation import geometry_from_section
 from .controller_node import ControllerNode
-from .node_sections import CHAMBERS, TARGET_MARKERS, TARGET_NODE_SECTIONS
+from .node_sections import CHAMBERS, RESPONSE, TARGET_NODE_SECTIONS, TARGET_OWN
 from .targets import TARGET, build_target, target_of_type
 
 
@@ -40,8 +42,16 @@ class TargetNode(ControllerNode):
 
     def configure(self, overrides):
         geometry = geometry_from_section(self.values(CHAMBERS, overrides), self.rod.length)
-        target = build_target(target_of_type(self.values(TARGET, overrides)), self.rod, geometry)
-        return target, TARGET_MARKERS.check(self.values(TARGET_MARKERS, overrides))["marker_every"]
+        own = TARGET_OWN.check(self.values(TARGET_OWN, overrides))
+        values = target_of_type(self.values(TARGET, overrides))
+        response = None
+        if values["type"] == "pressure_program":   # the arm's response: the simulator's, as the sim steps it
+            from soft_arm_sim.config import sim_config_from_dicts
+            from soft_arm_sim.response import OpenLoopResponse
+
+            sim = {**self.values(RESPONSE, overrides), "control_period": self.control_period}
+            response = OpenLoopResponse(sim_config_from_dicts(self.values(ROD), sim), own["initial"])
+        return build_target(values, self.rod, geometry, response), own["marker_every"]
 
     def apply(self, configured):
         self.target, self.marker_every = configured

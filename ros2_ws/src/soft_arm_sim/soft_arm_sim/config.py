@@ -7,21 +7,19 @@ from dataclasses import dataclass, field
 
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_common.timing import CONTROL_PERIOD_PARAM
+from soft_arm_common.timing import ACTUATOR_TAU_PARAM, CFL_PARAM, CONTROL_PERIOD_PARAM, SUBSTEPS_PARAM
 from soft_arm_model.rod_params import RodParams, rod_from_dict
 from soft_arm_model.stability import substeps_for
 
 SIM = Section("sim", (
     CONTROL_PERIOD_PARAM,
-    Param("substeps", "auto", doc="Verlet sub-steps per control period", either=("auto",), integer=True, low=1),
-    Param("cfl", 0.8, "-", "safety factor on the stability limit (substeps auto)", low=0.0, low_open=True,
-          high=1.0),
+    SUBSTEPS_PARAM,
+    CFL_PARAM,
     Param("mode", "lockstep", doc="lockstep: wait for each actuation; realtime: a wall timer",
           choices=("lockstep", "realtime")),
     Param("rate_factor", 1.0, "-", "realtime mode: sim seconds per wall second", low=0.0, low_open=True),
     Param("duration", 10.0, "s", "sim time of the run; <= 0 runs until stopped", dynamic=True),
-    Param("actuator_tau", 0.03, "s", "first-order lag of every chamber's pressure (actuator.py); 0: ideal",
-          low=0.0),
+    ACTUATOR_TAU_PARAM,
     Param("command_timeout", 5.0, "s", "wall time without the actuation for the current state",
           low=0.0, low_open=True, dynamic=True),
     Param("timeout_policy", "pause", doc="after command_timeout: pause (re-offer the state), hold or zero",

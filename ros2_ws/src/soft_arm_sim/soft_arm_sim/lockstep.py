@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from soft_arm_common.schema import Param, Section
 from soft_arm_common.sources import SOURCES
-from soft_arm_common.timing import MARKER_EVERY
+from soft_arm_common.timing import INITIAL_PARAM, MARKER_EVERY
 from soft_arm_model.rod_params import ROD
 
 from .config import SIM, SimConfig
@@ -45,8 +45,7 @@ LOCKSTEP = Section("", (
     MARKER_EVERY,
     Param("wait_for", ("state:1:1", "actuation:1:1"), doc="graph needed before step 0, as "
           "topic:min_subscribers:min_publishers (the loop's links and the recorder)", dynamic=True),
-    Param("initial", "straight", doc="straight (paper eq. (IC)) or static (equilibrium under gravity)",
-          choices=("straight", "static")),
+    INITIAL_PARAM,
 ), "The simulator node's own: run policy (lockstep.py), markers, start condition, initial state")
 SIM_NODE_SECTIONS = (ROD, SIM, LOCKSTEP, SAFETY, SOURCES)
 

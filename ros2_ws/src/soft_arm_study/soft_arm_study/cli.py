@@ -29,7 +29,8 @@ def check_cases(study: Study, cases: list[Case]) -> None:
         try:
             scenario_of(study, case)
         except ParameterError as e:
-            raise StudyError(f"case {case.index} ({', '.join(f'{k} = {v!r}' for k, v in case.values.items())}): "
+            named = {**{k: case.labels[k] for k in ("arm", "task", "variant") if k in case.labels}, **case.values}
+            raise StudyError(f"case {case.index} ({', '.join(f'{k} = {v!r}' for k, v in named.items())}): "
                              f"{e}") from None
 
 
@@ -42,6 +43,8 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
     from .engine import DaskEngine
     from .run_case import run_case
 
+    if study.tune is not None:
+        return _tune(study, Path(out), scheduler, workers, progress)
     cases = expand(study)
     if limit is not None:
         cases = cases[:limit]
@@ -58,7 +61,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
         try:
             for case, row in engine.map(run_case, todo, study, out):
                 if isinstance(row, BaseException):
-                    row = {"case": case.id, "index": case.index, **case.values, "status": "error",
+                    row = {"case": case.id, "index": case.index, **case.columns(), "status": "error",
                            "error": f"the worker running it was lost: {type(row).__name__}: {row}"[:2000],
                            "wall_time": float("nan"), **dict.fromkeys(study.metrics, float("nan"))}
                 results.add(row)
@@ -79,6 +82,38 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     return {"table": table, "summary": md, "figures": figures, "counts": counts, "ran": len(todo),
             "resumed": len(cases) - len(todo)}
+
+
+def _tune(study: Study, out: Path, scheduler, workers, progress: bool) -> dict:
+    """A tuning study (tune.py): the trials and the held-out score, then the table and tuning.md."""
+    from tqdm import tqdm
+
+    from . import tune
+    from .engine import DaskEngine
+
+    check_cases(study, expand(study)[:1])
+    results = Results(out, study.path.read_text() if study.path else repr(study))
+    before = len(results.done())
+    engine = DaskEngine(scheduler, workers)
+    t = study.tune
+    per_trial = study.population["size"] * len(study.population["tasks"])
+    total = per_trial * (t["trials"] + 1) + 2 * t["held_out"]["size"] * len(study.population["tasks"])
+    bar = tqdm(total=total, initial=min(before, total), desc=study.name, unit="case", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
+    try:
+        fig = tune.run_tuning(study, out, engine, results, bar)
+    finally:
+        bar.close()
+        engine.close()
+    rows = results.rows()
+    table = results.write_table(rows)
+    md = out / "tuning.md"
+    md.write_text(tune.report(study, fig))
+    counts = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    return {"table": table, "summary": md, "figures": [], "counts": counts, "ran": len(rows) - before,
+            "resumed": before}
 
 
 def main(argv=None) -> int:

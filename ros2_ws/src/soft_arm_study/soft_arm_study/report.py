@@ -98,7 +98,12 @@ def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) ->
         meets = int(np.count_nonzero(v <= bound))
         lines.append(f"{m} <= {bound:g}: {meets} of {len(rows)} cases ({100.0 * meets / max(len(rows), 1):.1f} %; "
                      f"a failed case does not meet it).")
-    if ok:
+    if study.population is not None:
+        from .population_report import tables
+
+        lines += ["", "## Criteria (definitions: soft_arm_study/population_report.py, docs/population.md)", "",
+                  tables(rows)]
+    elif ok and study.axes:
         m = study.metrics[0]
         best = min(ok, key=lambda r: r[m] if math.isfinite(r[m]) else math.inf)
         lines += ["", f"Smallest {m}: {best[m]:.4g} at " + ", ".join(f"{a.field} = {best[a.field]}"
@@ -106,8 +111,9 @@ def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) ->
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         lines += ["", "| case | status | values | error |", "|---|---|---|---|"]
+        named = [k for k in ("arm", "task", "variant") if k in rows[0]] + [a.field for a in study.axes]
         for r in failed[:50]:
-            values = ", ".join(f"{a.field} = {r.get(a.field)}" for a in study.axes)
+            values = ", ".join(f"{k} = {r.get(k)}" for k in named)
             lines.append(f"| {r['case']} | {r['status']} | {values} | {str(r['error'])[:200]} |")
     lines += ["", *[f"![{p.stem}]({p.name})" for p in figures], ""]
     return "\n".join(lines)

@@ -28,30 +28,56 @@ _WARM: set = set()
 
 
 def scenario_of(study: Study, case: Case):
-    """The case's complete scenario (the scenario layer checks it)."""
+    """The case's complete scenario (the scenario layer checks it): the base (a population case:
+    its arm's scenario for its task) with the study's `set`, the variant's and the axes' values."""
     from soft_arm_bringup.scenario import load_scenario
 
-    return load_scenario(study.base, {**study.set, **case.values})
+    base = study.base
+    if "arm" in case.labels:
+        from .population import draw_arm
+
+        base = draw_arm(case.labels["seed"], case.labels["arm"]).scenario(case.labels["task"])
+    return load_scenario(base, {**study.set, **case.overrides, **case.values})
+
+
+def case_metrics(log, scenario) -> dict:
+    """Every metric of a closed-loop run (study_file.METRICS): the run's summary (tracking and the
+    outer loop), growth, the motion's tracking, and with chambers the allocation's figures and the
+    pressure use."""
+    from soft_arm_control import metrics
+    from soft_arm_control.allocation import ALLOCATION
+
+    out = log.summary()
+    out["growth"] = metrics.growth(out)
+    out.update(metrics.motion(log.weights, log.p, log.p_star, log.t))
+    if log.pressures is not None:
+        out.update(metrics.allocation(log.pressures, log.saturated, log.alloc_residual))
+        a = ALLOCATION.merge(scenario.sections.get("allocation"))
+        out.update(metrics.pressure_use(log.pressures, a["p_min"], a["p_max"], log.t))
+    return out
 
 
 def _in_process(study: Study, case: Case) -> dict:
     from soft_arm_bringup.closed_loop import run_closed_loop
 
-    log = run_closed_loop(scenario_of(study, case))
-    summary = log.summary()
+    scenario = scenario_of(study, case)
+    log = run_closed_loop(scenario)
+    summary = case_metrics(log, scenario)
     status = "blew_up" if log.error else "ok"
     return {"status": status, "error": log.error or "", "metrics": {m: summary.get(m) for m in study.metrics}}
 
 
-def _warm_up(study: Study) -> None:
+def _warm_up(study: Study, case: Case) -> None:
     """Compile the kernels in this worker process once (children forked later inherit them)."""
     key = str(study.base)
     if key in _WARM:
         return
     from soft_arm_bringup.closed_loop import run_closed_loop
-    from soft_arm_bringup.scenario import load_scenario
 
-    sc = load_scenario(study.base, study.set)
+    sc = scenario_of(study, case)
+    target = sc.sections.get("target") or {}
+    if target.get("type") == "pressure_program":   # its response is a whole open-loop run: not for a warm-up
+        sc.sections["target"] = {"type": "pressure_pattern", "fraction": target.get("fraction", 0.5)}
     try:
         run_closed_loop(sc, duration=2 * sc.sim.control_period)
     except Exception:  # noqa: BLE001 (a base that fails shows in its cases' rows)
@@ -60,7 +86,7 @@ def _warm_up(study: Study) -> None:
 
 
 def _forked(study: Study, case: Case) -> dict:
-    _warm_up(study)
+    _warm_up(study, case)
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:   # the child: run, send the result, and leave by os._exit whatever happens (a
@@ -113,7 +139,7 @@ def _graph(study: Study, case: Case, out: Path) -> dict:
         import shutil
         shutil.rmtree(run)
     cmd = ["launch_graph", str(study.base), "--out", str(run)]
-    for k, v in {**study.set, **case.values}.items():
+    for k, v in {**study.set, **case.overrides, **case.values}.items():
         cmd += ["--set", f"{k}={json.dumps(v)}"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
@@ -143,7 +169,7 @@ def run_case(study: Study, out: Path, case: Case) -> dict:
         res = _graph(study, case, Path(out)) if study.mode == "graph" else _forked(study, case)
     except Exception as e:  # noqa: BLE001 (the study goes on)
         res = {"status": "error", "error": f"{type(e).__name__}: {e}"[:2000], "metrics": {}}
-    row = {"case": case.id, "index": case.index, **case.values, "status": res["status"], "error": res["error"],
+    row = {"case": case.id, "index": case.index, **case.columns(), "status": res["status"], "error": res["error"],
            "wall_time": time.monotonic() - t0}
     for m in study.metrics:
         v = res["metrics"].get(m)

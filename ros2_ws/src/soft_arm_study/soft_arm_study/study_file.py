@@ -15,6 +15,16 @@
     mode: in_process                 # or graph: launch_graph per case (the node graph)
     time_limit: 300                  # [s] wall per case; past it the case is a `timeout` row
 
+A population study takes its arms from the generator (population.py) in place of `base`, and
+named `variants` (each a set of overrides, e.g. a control law with its gains; a list of such
+groups runs their product, the names in the columns variant, variant_2, ...); axes are then
+optional. Its cases are every arm x task x variant x axis value, arm by arm (so --limit K runs
+whole arms first):
+    population: {size: 200, seed: 16, tasks: [static, program_0.5, program_1]}
+    variants:
+      physical: {controller.law: physical}
+      pd: {controller.law: pcc, controller.physical.k_p: 1.0, controller.physical.k_d: 0.02}
+
 Every case is a complete scenario: the base with `set` and the case's axis values as --set
 overrides, checked by the scenario layer (soft_arm_bringup.scenario) before any case runs.
 """
@@ -32,9 +42,14 @@ MODES = ("in_process", "graph")
 # names from launch_graph's metrics.json).
 METRICS = ("p_err_0", "p_err_final", "p_err_ratio", "v_err_peak", "v_err_final", "p_err_ratio_10s",
            "p_err_ratio_max_last_10s", "residual_median", "residual_p99", "solve_time_median", "solve_time_p99",
-           "outer_not_ok", "t_final")
+           "outer_not_ok", "t_final",
+           # in process only (soft_arm_control.metrics: growth, motion, pressure_use)
+           "growth", "p_err_rms_rel", "motion_amplitude", "pressure_min", "pressure_max", "pressure_low",
+           "pressure_high", "at_p_max_share", "pressure_effort", "pressure_rms", "saturated_share",
+           "alloc_residual_median")
 KEYS = ("name", "description", "base", "set", "design", "samples", "seed", "axes", "metrics", "criteria", "mode",
-        "time_limit")
+        "time_limit", "population", "variants", "tune")
+POPULATION_KEYS = ("size", "seed", "tasks")
 
 
 class StudyError(ParameterError):
@@ -68,6 +83,9 @@ class Study:
     description: str = ""
     path: Path | None = None
     criteria: dict = field(default_factory=dict)   # metric -> the bound a case meets at or below
+    population: dict | None = None                  # {size, seed, tasks} (population.py), or None
+    variants: tuple = ()                            # groups of {name: {scenario field: value}}
+    tune: dict | None = None                        # tune.py: the Optuna tuning, or None
 
 
 def _number(value, where: str) -> float:
@@ -77,7 +95,11 @@ def _number(value, where: str) -> float:
 
 
 def _axis(i: int, d, design: str) -> Axis:
-    where = f"axes[{i}]"
+    return axis_of(f"axes[{i}]", d, design)
+
+
+def axis_of(where: str, d, design: str) -> Axis:
+    """An axis (or a tuned parameter) at `where` in the study file, checked."""
     if not isinstance(d, dict) or not isinstance(d.get("field"), str) or "." not in d["field"]:
         raise StudyError(f"{where} = {d!r}: must be a mapping with field: <section>.<key> (a scenario field)")
     unknown = sorted(set(d) - {"field", "values", "range", "scale"})
@@ -117,11 +139,18 @@ def load_study(path: Path) -> Study:
     name = data.get("name") or path.stem
     from soft_arm_bringup.scenario import check_name
     check_name(str(name))
+    population = _population(data.get("population"))
+    variants = _variants(data.get("variants"))
     base = data.get("base")
-    if not isinstance(base, str):
-        raise StudyError(f"base = {base!r}: a bundled scenario name or a YAML path")
-    local = (path.parent / base)
-    base_path = local if local.is_file() else resolve(base)
+    if population is not None:
+        if base is not None:
+            raise StudyError(f"base = {base!r}: a population study takes its arms from population:, not a base")
+        base_path = Path("population")
+    else:
+        if not isinstance(base, str):
+            raise StudyError(f"base = {base!r}: a bundled scenario name or a YAML path")
+        local = (path.parent / base)
+        base_path = local if local.is_file() else resolve(base)
     design = data.get("design", "grid")
     if design not in DESIGNS:
         raise StudyError(f"design = {design!r}: must be one of {', '.join(DESIGNS)}")
@@ -132,7 +161,9 @@ def load_study(path: Path) -> Study:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise StudyError(f"seed = {seed!r}: must be an integer >= 0")
     axes = data.get("axes")
-    if not isinstance(axes, list) or not axes:
+    if axes is None and (population is not None or variants):
+        axes = []
+    elif not isinstance(axes, list) or not axes:
         raise StudyError(f"axes = {axes!r}: a non-empty list of axes")
     axes = tuple(_axis(i, a, design) for i, a in enumerate(axes))
     fields = [a.field for a in axes]
@@ -158,6 +189,69 @@ def load_study(path: Path) -> Study:
     overrides = data.get("set") or {}
     if not isinstance(overrides, dict):
         raise StudyError(f"set = {overrides!r}: a mapping of scenario fields to values")
+    from .tune import parse_tune
+
+    tune = parse_tune(data.get("tune"), population, variants)
+    if tune is not None and tune["metric"] not in metrics:
+        raise StudyError(f"tune.objective.metric = {tune['metric']!r}: not one of this study's metrics "
+                         f"({', '.join(metrics)})")
+    if population is not None and mode != "in_process":
+        raise StudyError(f"mode = {mode!r}: a population study runs in_process (its arms are no files)")
+    if population is not None and design != "grid":
+        raise StudyError(f"design = {design!r}: a population study's axes are a grid (the arms are its samples)")
     return Study(str(name), base_path, axes, tuple(metrics), design, int(samples), seed, mode, time_limit,
                  dict(overrides), str(data.get("description", "")), path,
-                 {m: float(b) for m, b in criteria.items()})
+                 {m: float(b) for m, b in criteria.items()}, population, variants, tune)
+
+
+def check_mapping(where: str, d, keys: tuple) -> None:
+    """StudyError unless d is a mapping of some of `keys` (naming the first unknown one)."""
+    if not isinstance(d, dict):
+        raise StudyError(f"{where} = {d!r}: a mapping with {', '.join(keys)}")
+    unknown = sorted(set(d) - set(keys))
+    if unknown:
+        raise StudyError(f"{where}.{unknown[0]}: unknown key (known: {', '.join(keys)})")
+
+
+def check_integer(where: str, value, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise StudyError(f"{where} = {value!r}: must be an integer >= {low}")
+    return value
+
+
+def _population(d) -> dict | None:
+    """population: {size, seed, tasks} checked (None: not a population study)."""
+    from .population import TASKS
+
+    if d is None:
+        return None
+    check_mapping("population", d, POPULATION_KEYS)
+    size, seed = d.get("size"), d.get("seed", 0)
+    for key, value, low in (("size", size, 1), ("seed", seed, 0)):
+        check_integer(f"population.{key}", value, low)
+    tasks = d.get("tasks", ["static"])
+    if not isinstance(tasks, list) or not tasks or any(t not in TASKS for t in tasks) or len(set(tasks)) < len(tasks):
+        raise StudyError(f"population.tasks = {tasks!r}: a list of distinct tasks out of {', '.join(TASKS)}")
+    return {"size": size, "seed": seed, "tasks": list(tasks)}
+
+
+def _variants(d) -> tuple:
+    """variants: {name: {scenario field: value}}, or a list of such groups (their product), checked
+    (): none). A field is <section>.<key>, or a whole <section> given as a mapping."""
+    if d is None:
+        return ()
+    groups = d if isinstance(d, list) else [d]
+    out = []
+    for g, group in enumerate(groups):
+        where = "variants" if not isinstance(d, list) else f"variants[{g}]"
+        if not isinstance(group, dict) or not group:
+            raise StudyError(f"{where} = {group!r}: a mapping of names to mappings of scenario fields to values")
+        for name, over in group.items():
+            if not isinstance(name, str) or not name:
+                raise StudyError(f"{where}: name {name!r}: must be a non-empty string")
+            if not isinstance(over, dict) or any(not isinstance(k, str) or ("." not in k and not isinstance(v, dict))
+                                                 for k, v in over.items()):
+                raise StudyError(f"{where}.{name} = {over!r}: a mapping of <section>.<key> fields (or whole "
+                                 f"<section>s, as mappings) to values")
+        out.append({name: dict(over) for name, over in group.items()})
+    return tuple(out)
