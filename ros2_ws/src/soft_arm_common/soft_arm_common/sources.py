@@ -42,8 +42,9 @@ RECHECK = 2.0         # [s] how often a GID without a node name is looked up aga
 
 PAIR_WAIT = 0.05      # [s] how long a delivered message waits for its twin copy (normally microseconds)
 KEEP = 20000          # twin copies kept unpaired at most (the oldest go first)
-DEPTH = 1000          # the served subscription's queue: a stranger's flood must not push our messages out
-TWIN_DEPTH = 20000    # deeper than DEPTH, so the twin holds every message the served queue still holds
+DEPTH = 5000          # the served subscription's queue: a stranger's flood must not push our messages out
+                      # (1000 lost 4 of the sim's states to a 2 s flood of 2541 on a loaded machine)
+TWIN_DEPTH = 25000    # deeper than DEPTH, so the twin holds every message the served queue still holds
 
 
 class _Allocator(ctypes.Structure):
