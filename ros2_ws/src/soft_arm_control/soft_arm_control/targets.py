@@ -151,7 +151,7 @@ def chamber_fields(params: RodParams, geometry, pressures: np.ndarray, with_n_c:
     cells = SegmentProjection(Grid(params.length, params.n_nodes), geometry.boundaries)
     m_seg, n_seg = geometry.segment_values(pressures)
     n_c = np.zeros((*m_seg.shape[:-1], params.n_nodes - 1, 2))
-    if m_seg.ndim == 1:
+    if m_seg.ndim == 1:   # one pattern: pressure_shape's products as they were (bitwise the same targets)
         if with_n_c:
             n_c[:, 1] = cells.elem_spread @ n_seg
         return cells.spread @ m_seg, n_c

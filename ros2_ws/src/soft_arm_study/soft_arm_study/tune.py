@@ -102,7 +102,10 @@ def run_tuning(study, out: Path, engine, results, bar) -> dict:
     def evaluate(cases):
         rows, todo = [], []
         for c in cases:
-            (rows.append(done[c.id]) if c.id in done else todo.append(c))
+            if c.id in done:
+                rows.append(done[c.id])
+            else:
+                todo.append(c)
         for _, row in engine.map(run_case, todo, study, out):
             if isinstance(row, BaseException):
                 raise row
