@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections import Counter
 from pathlib import Path
 
 from soft_arm_common.errors import ParameterError
@@ -41,7 +42,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
 
     from . import report
     from .engine import DaskEngine
-    from .run_case import run_case
+    from .run_case import lost_row, run_case
 
     if study.tune is not None:
         return _tune(study, Path(out), scheduler, workers, progress)
@@ -61,9 +62,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
         try:
             for case, row in engine.map(run_case, todo, study, out):
                 if isinstance(row, BaseException):
-                    row = {"case": case.id, "index": case.index, **case.columns(), "status": "error",
-                           "error": f"the worker running it was lost: {type(row).__name__}: {row}"[:2000],
-                           "wall_time": float("nan"), **dict.fromkeys(study.metrics, float("nan"))}
+                    row = lost_row(study, case, row)
                 results.add(row)
                 failures += row["status"] != "ok"
                 bar.set_postfix(failed=failures, workers=engine.workers)
@@ -77,9 +76,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
     figures = report.plots(study, rows, Path(out))
     md = Path(out) / "summary.md"
     md.write_text(report.summary(study, rows, figures, table))
-    counts = {}
-    for r in rows:
-        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    counts = dict(Counter(r["status"] for r in rows))
     return {"table": table, "summary": md, "figures": figures, "counts": counts, "ran": len(todo),
             "resumed": len(cases) - len(todo)}
 
@@ -109,9 +106,7 @@ def _tune(study: Study, out: Path, scheduler, workers, progress: bool) -> dict:
     table = results.write_table(rows)
     md = out / "tuning.md"
     md.write_text(tune.report(study, fig))
-    counts = {}
-    for r in rows:
-        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    counts = dict(Counter(r["status"] for r in rows))
     return {"table": table, "summary": md, "figures": [], "counts": counts, "ran": len(rows) - before,
             "resumed": before}
 

@@ -175,3 +175,10 @@ def run_case(study: Study, out: Path, case: Case) -> dict:
         v = res["metrics"].get(m)
         row[m] = float(v) if isinstance(v, (int, float)) and v is not None else math.nan
     return row
+
+
+def lost_row(study: Study, case: Case, exc: BaseException) -> dict:
+    """The row of a case whose worker was lost (the engine gave an exception in place of a row)."""
+    return {"case": case.id, "index": case.index, **case.columns(), "status": "error",
+            "error": f"the worker running it was lost: {type(exc).__name__}: {exc}"[:2000],
+            "wall_time": math.nan, **dict.fromkeys(study.metrics, math.nan)}

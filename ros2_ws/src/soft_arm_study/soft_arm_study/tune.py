@@ -94,7 +94,7 @@ def run_tuning(study, out: Path, engine, results, bar) -> dict:
     """The trials, then the held-out score; returns the report's figures."""
     import optuna
 
-    from .run_case import run_case
+    from .run_case import lost_row, run_case
 
     tune = study.tune
     done = {r["case"]: r for r in results.rows()}
@@ -106,9 +106,9 @@ def run_tuning(study, out: Path, engine, results, bar) -> dict:
                 rows.append(done[c.id])
             else:
                 todo.append(c)
-        for _, row in engine.map(run_case, todo, study, out):
-            if isinstance(row, BaseException):
-                raise row
+        for case, row in engine.map(run_case, todo, study, out):
+            if isinstance(row, BaseException):   # an error row, as in a study: it counts as `failed`
+                row = lost_row(study, case, row)
             results.add(row)
             done[row["case"]] = row
             rows.append(row)
