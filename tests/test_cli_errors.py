@@ -60,6 +60,11 @@ BAD_SCENARIOS = [  # (scenario text or bytes, --set items, the one line expected
     ("output: {dri: x}\n", [], "output: unknown field(s) ['dri']; known: ['dir', 'trajectory']"),
     ("controller: {model: {youngs_modulus: -1.0}}\n", [], "controller.model.youngs_modulus = -1.0: must be > 0"),
     ("controller: {model: {lenght: 0.4}}\n", [], "controller.model: unknown field(s) ['lenght']"),
+    ("controller: {model: {scale: {youngs_modulus: -0.8}}}\n", [],
+     "controller.model.scale.youngs_modulus = -0.8: must be a finite number > 0"),
+    ("controller: {model: {scale: {lenght: 0.8}}}\n", [], "controller.model.scale: unknown field(s) ['lenght']"),
+    ("controller: {model: {density: 1000.0, scale: {density: 1.1}}}\n", [],
+     "controller.model.scale.density: controller.model.density is given too"),
     ("target: {type: pressure_shape}\n", [], "target.type = pressure_*: needs the chambers (an allocation: section)"),
     # the chambers' rules live in the schema (soft_arm_model/chambers.py): a negative weight made NaN pressures
     ("rod: {n_nodes: 41}\nallocation: {cancel_weight: -1.0}\n", [], "allocation.cancel_weight = -1.0: must be >= 0"),

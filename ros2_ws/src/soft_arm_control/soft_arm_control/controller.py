@@ -8,6 +8,7 @@ and their settings from a scenario's `controller:` section (the schema sections 
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -74,12 +75,33 @@ def controller_settings(section: dict | None) -> ControllerSettings:
 
 def controller_rod(rod_section: dict | None, controller_section: dict | None) -> dict:
     """The controller's rod model: the scenario's rod with the controller's `model:` overrides
-    (e.g. a Young's modulus 20 % low), so that model mismatch can be studied."""
+    (e.g. a Young's modulus 20 % low), so that model mismatch can be studied. `model.scale`
+    gives a field as a factor of the arm's own value, whatever the arm: {youngs_modulus: 0.8,
+    density: 1.1} is a model 20 % soft and 10 % heavy (a field is given one way or the other)."""
     model = (controller_section or {}).get("model") or {}
     if not isinstance(model, dict):
         raise ParameterError(f"controller.model: must be a mapping of rod fields, got {model!r}")
+    model = dict(model)
+    scale = model.pop("scale", None)
     MODEL.refuse_unknown(model)
-    return {**(rod_section or {}), **model}
+    out = {**(rod_section or {}), **model}
+    if scale is None:
+        return out
+    if not isinstance(scale, dict) or not scale:
+        raise ParameterError(f"controller.model.scale: must be a mapping of rod fields to factors, got {scale!r}")
+    MODEL.refuse_unknown(scale, "controller.model.scale")
+    arm = ROD.merge(rod_section)
+    for key, factor in scale.items():
+        where = f"controller.model.scale.{key}"
+        if key in model:
+            raise ParameterError(f"{where}: controller.model.{key} is given too; give the field or its factor")
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not math.isfinite(factor) \
+                or factor <= 0:
+            raise ParameterError(f"{where} = {factor!r}: must be a finite number > 0 (the model's over the arm's)")
+        if isinstance(arm[key], bool) or not isinstance(arm[key], (int, float)):
+            raise ParameterError(f"{where}: rod.{key} = {arm[key]!r} is not a number to scale")
+        out[key] = factor * arm[key]
+    return out
 
 
 def check_controller_section(section: dict | None) -> None:
