@@ -47,6 +47,13 @@ def motion(weights, p, p_star, t, after: float = 2.0) -> dict:
     return {"p_err_rms_rel": rms / amplitude, "motion_amplitude": amplitude}
 
 
+def late(p_err, t, start: float = 10.0) -> dict:
+    """||p~||_L2 (T,) [m^1.5] over t >= start [s] (over the last sample only, for a run that ended
+    before start, e.g. one that blew up): its RMS and its maximum (Step 10's study table)."""
+    tail = p_err[t >= min(start, t[-1])]
+    return {"p_err_rms_after_10s": float(np.sqrt(np.mean(tail**2))), "p_err_max_after_10s": float(tail.max())}
+
+
 def growth(summary: dict) -> float:
     """The largest ||p~|| over the last 10 s of the run against ||p~||(10 s) (tracking's two
     ratios; NaN when the run is shorter than 10 s): above 1, the error grew after 10 s."""

@@ -36,3 +36,15 @@ def test_pressure_use_against_the_bounds():
     out = metrics.pressure_use(p, -60e3, 100e3, t)
     assert out["at_p_max_share"] == 0.25 and out["pressure_high"] == 1.0 and out["pressure_low"] == 0.5
     assert metrics.pressure_use(p, 0.0, 200e3, t)["at_p_max_share"] == 0.0
+
+
+def test_late_is_the_rms_and_max_of_the_error_from_10_s_or_the_last_sample_of_a_shorter_run():
+    from soft_arm_control.metrics import late
+
+    t = np.arange(0.0, 20.0 + 1e-9, 1.0)
+    pe = np.where(t >= 10.0, 2.0 + np.cos(np.pi * t), 50.0)   # 3, 1, 3, ..., 3 from 10 s on
+    out = late(pe, t)
+    assert out["p_err_max_after_10s"] == 3.0
+    assert math.isclose(out["p_err_rms_after_10s"], math.sqrt((6 * 9 + 5 * 1) / 11), rel_tol=1e-14)
+    short = late(np.array([1.0, 2.0, 7.0]), np.array([0.0, 0.01, 0.02]))   # blew up at 0.02 s
+    assert short == {"p_err_rms_after_10s": 7.0, "p_err_max_after_10s": 7.0}

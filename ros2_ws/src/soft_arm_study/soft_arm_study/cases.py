@@ -22,10 +22,11 @@ class Case:
     @property
     def id(self) -> str:
         """12 hex digits of the SHA-256 of the case's values (its row and its folder); a population
-        case's also of its arm (seed, index), task and variant."""
+        case's also of its arm (seed, index), task and variant, a case of a list of bases of its base."""
         key = self.values if not self.labels else {
             "values": self.values, "overrides": self.overrides,
-            "labels": {k: v for k, v in self.labels.items() if k in ("seed", "arm", "task") or k.startswith("variant")}}
+            "labels": {k: v for k, v in self.labels.items()
+                       if k in ("seed", "arm", "task", "base") or k.startswith("variant")}}
         text = json.dumps(key, sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -58,20 +59,21 @@ def expand(study: Study) -> list[Case]:
             u = (np.stack([rng.permutation(n) for _ in range(d)], axis=1) + rng.random((n, d))) / n
         cols = [_scaled(u[:, j], a) for j, a in enumerate(study.axes)]
         rows = [{a.field: float(cols[j][i]) for j, a in enumerate(study.axes)} for i in range(n)]
-    if study.population is None and not study.variants:
+    if study.population is None and not study.variants and not study.bases:
         return [Case(i, r) for i, r in enumerate(rows)]
     return _population_cases(study, rows)
 
 
 def _population_cases(study: Study, rows: list[dict]) -> list[Case]:
-    """arm x task x variant x axis row, arm by arm (a study with variants only: variant x row)."""
+    """arm x task x variant x axis row, arm by arm (a study with variants only: variant x row; with
+    a list of bases: base x variant x row, base by base)."""
     from .population import population
 
     pop = study.population
     arms = population(pop["seed"], pop["size"]) if pop else [None]
     groups = [list(g.items()) for g in study.variants] or [[("", {})]]
     out = []
-    for arm in arms:
+    for arm, base in itertools.product(arms, [name for name, _ in study.bases] or [None]):
         for task in (pop["tasks"] if pop else [None]):
             for combo in itertools.product(*groups):
                 over, names = {}, {}
@@ -81,5 +83,7 @@ def _population_cases(study: Study, rows: list[dict]) -> list[Case]:
                         names["variant" if g == 0 else f"variant_{g + 1}"] = name
                 for r in rows:
                     labels = {} if arm is None else {"seed": pop["seed"], **arm.labels(), "task": task}
+                    if base is not None:
+                        labels["base"] = base
                     out.append(Case(len(out), r, {**labels, **names}, dict(over)))
     return out

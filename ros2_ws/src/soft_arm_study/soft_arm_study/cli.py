@@ -30,7 +30,8 @@ def check_cases(study: Study, cases: list[Case]) -> None:
         try:
             scenario_of(study, case)
         except ParameterError as e:
-            named = {**{k: case.labels[k] for k in ("arm", "task", "variant") if k in case.labels}, **case.values}
+            named = {**{k: case.labels[k] for k in ("arm", "base", "task", "variant", "variant_2")
+                        if k in case.labels}, **case.values}
             raise StudyError(f"case {case.index} ({', '.join(f'{k} = {v!r}' for k, v in named.items())}): "
                              f"{e}") from None
 

@@ -76,15 +76,21 @@ class DaskEngine:
 
     def map(self, fn, items: Iterable, *args) -> Iterator:
         """fn(*args, item) for every item on the cluster; results as they complete. A task whose
-        worker died gives fn's error convention: (item, exception)."""
+        worker died gives fn's error convention: (item, exception). The tasks go to the scheduler
+        in one message and the results come back in batches (client.map; as_completed with its
+        results), not one submit and one fetch a task."""
+        from functools import partial
+
         from distributed import as_completed
 
-        futures = {self.client.submit(fn, *args, item, pure=False): item for item in items}
-        for fut in as_completed(futures):
-            try:
-                yield futures[fut], fut.result()
-            except Exception as e:  # noqa: BLE001 (a worker lost mid-case: its row says so)
-                yield futures[fut], e
+        items = list(items)
+        futures = self.client.map(partial(fn, *args), items, pure=False)
+        item_of = {f.key: item for f, item in zip(futures, items, strict=True)}
+        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+            if fut.status == "error":   # (type, exception, traceback): a worker lost mid-case, its row says so
+                yield item_of[fut.key], result[1]
+            else:
+                yield item_of[fut.key], result
 
     def close(self) -> None:
         self.client.close()

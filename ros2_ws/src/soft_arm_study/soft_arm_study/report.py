@@ -77,8 +77,9 @@ def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
 
 def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) -> str:
     by_status = {s: sum(1 for r in rows if r["status"] == s) for s in dict.fromkeys(r["status"] for r in rows)}
+    bases = ", ".join(f"`{p.name}`" for p in ([p for _, p in study.bases] or [study.base]))
     lines = [f"# Study {study.name}", "", study.description or "", "",
-             f"Base scenario `{study.base.name}`, design `{study.design}`, mode `{study.mode}`, "
+             f"Base scenario {bases}, design `{study.design}`, mode `{study.mode}`, "
              f"{len(rows)} cases: " + ", ".join(f"{n} {s}" for s, n in by_status.items()) + ".",
              f"Table: `{table.name}` (one row a case). Wall time per case: median "
              f"{np.median([r['wall_time'] for r in rows]):.1f} s." if rows else "", "",
@@ -111,7 +112,8 @@ def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) ->
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         lines += ["", "| case | status | values | error |", "|---|---|---|---|"]
-        named = [k for k in ("arm", "task", "variant") if k in rows[0]] + [a.field for a in study.axes]
+        named = [k for k in ("arm", "base", "task", "variant", "variant_2") if k in rows[0]]
+        named += [a.field for a in study.axes]
         for r in failed[:50]:
             values = ", ".join(f"{k} = {r.get(k)}" for k in named)
             lines.append(f"| {r['case']} | {r['status']} | {values} | {str(r['error'])[:200]} |")

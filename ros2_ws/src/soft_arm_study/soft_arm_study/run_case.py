@@ -27,12 +27,17 @@ STATUSES = ("ok", "blew_up", "error", "timeout")
 _WARM: set = set()
 
 
+def base_of(study: Study, case: Case) -> Path:
+    """The case's base scenario file: the study's, or its own of the study's list of bases."""
+    return dict(study.bases)[case.labels["base"]] if "base" in case.labels else study.base
+
+
 def scenario_of(study: Study, case: Case):
     """The case's complete scenario (the scenario layer checks it): the base (a population case:
     its arm's scenario for its task) with the study's `set`, the variant's and the axes' values."""
     from soft_arm_bringup.scenario import load_scenario
 
-    base = study.base
+    base = base_of(study, case)
     if "arm" in case.labels:
         from .population import draw_arm
 
@@ -42,13 +47,14 @@ def scenario_of(study: Study, case: Case):
 
 def case_metrics(log, scenario) -> dict:
     """Every metric of a closed-loop run (study_file.METRICS): the run's summary (tracking and the
-    outer loop), growth, the motion's tracking, and with chambers the allocation's figures and the
-    pressure use."""
+    outer loop), growth, ||p~|| after 10 s, the motion's tracking, and with chambers the
+    allocation's figures and the pressure use."""
     from soft_arm_control import metrics
     from soft_arm_control.allocation import ALLOCATION
 
     out = log.summary()
     out["growth"] = metrics.growth(out)
+    out.update(metrics.late(log.p_err, log.t))
     out.update(metrics.motion(log.weights, log.p, log.p_star, log.t))
     if log.pressures is not None:
         out.update(metrics.allocation(log.pressures, log.saturated, log.alloc_residual))
@@ -69,7 +75,7 @@ def _in_process(study: Study, case: Case) -> dict:
 
 def _warm_up(study: Study, case: Case) -> None:
     """Compile the kernels in this worker process once (children forked later inherit them)."""
-    key = str(study.base)
+    key = str(base_of(study, case))
     if key in _WARM:
         return
     from soft_arm_bringup.closed_loop import run_closed_loop
@@ -138,7 +144,7 @@ def _graph(study: Study, case: Case, out: Path) -> dict:
     if run.exists():   # a case stopped half-way before (resume): start it again
         import shutil
         shutil.rmtree(run)
-    cmd = ["launch_graph", str(study.base), "--out", str(run)]
+    cmd = ["launch_graph", str(base_of(study, case)), "--out", str(run)]
     for k, v in {**study.set, **case.overrides, **case.values}.items():
         cmd += ["--set", f"{k}={json.dumps(v)}"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)

@@ -1,7 +1,8 @@
 """The study file (YAML): a base scenario, axes over any scenario field, the metrics, the run mode.
 
     name: gains_grid
-    base: paper_damped               # a bundled scenario, or a YAML path (relative to this file)
+    base: paper_damped               # a bundled scenario, or a YAML path (relative to this file);
+                                     # a list of them: every case on each (the column `base`)
     set: {sim.duration: 2.0}         # --set overrides of every case
     design: grid                     # grid: the product of each axis's values;
                                      # random | lhs: `samples` draws over each axis's range (seeded)
@@ -43,10 +44,10 @@ MODES = ("in_process", "graph")
 METRICS = ("p_err_0", "p_err_final", "p_err_ratio", "v_err_peak", "v_err_final", "p_err_ratio_10s",
            "p_err_ratio_max_last_10s", "residual_median", "residual_p99", "solve_time_median", "solve_time_p99",
            "outer_not_ok", "t_final",
-           # in process only (soft_arm_control.metrics: growth, motion, pressure_use)
-           "growth", "p_err_rms_rel", "motion_amplitude", "pressure_min", "pressure_max", "pressure_low",
-           "pressure_high", "at_p_max_share", "pressure_effort", "pressure_rms", "saturated_share",
-           "alloc_residual_median")
+           # in process only (soft_arm_control.metrics: growth, late, motion, pressure_use)
+           "growth", "p_err_rms_after_10s", "p_err_max_after_10s", "p_err_rms_rel", "motion_amplitude",
+           "pressure_min", "pressure_max", "pressure_low", "pressure_high", "at_p_max_share", "pressure_effort",
+           "pressure_rms", "saturated_share", "alloc_residual_median")
 KEYS = ("name", "description", "base", "set", "design", "samples", "seed", "axes", "metrics", "criteria", "mode",
         "time_limit", "population", "variants", "tune")
 POPULATION_KEYS = ("size", "seed", "tasks")
@@ -86,6 +87,7 @@ class Study:
     population: dict | None = None                  # {size, seed, tasks} (population.py), or None
     variants: tuple = ()                            # groups of {name: {scenario field: value}}
     tune: dict | None = None                        # tune.py: the Optuna tuning, or None
+    bases: tuple = ()                               # base: a list: ((name, path), ...), the column `base`
 
 
 def _number(value, where: str) -> float:
@@ -142,15 +144,22 @@ def load_study(path: Path) -> Study:
     population = _population(data.get("population"))
     variants = _variants(data.get("variants"))
     base = data.get("base")
+    bases = ()
     if population is not None:
         if base is not None:
             raise StudyError(f"base = {base!r}: a population study takes its arms from population:, not a base")
         base_path = Path("population")
     else:
-        if not isinstance(base, str):
-            raise StudyError(f"base = {base!r}: a bundled scenario name or a YAML path")
-        local = (path.parent / base)
-        base_path = local if local.is_file() else resolve(base)
+        names = base if isinstance(base, list) else [base]
+        if not names or any(not isinstance(b, str) or not b for b in names) or len(set(names)) < len(names):
+            raise StudyError(f"base = {base!r}: a bundled scenario name or a YAML path, or a list of distinct ones")
+        paths = []
+        for b in names:
+            local = (path.parent / b)
+            paths.append(local if local.is_file() else resolve(b))
+        base_path = paths[0]
+        if isinstance(base, list):
+            bases = tuple(zip(names, paths, strict=True))
     design = data.get("design", "grid")
     if design not in DESIGNS:
         raise StudyError(f"design = {design!r}: must be one of {', '.join(DESIGNS)}")
@@ -201,7 +210,7 @@ def load_study(path: Path) -> Study:
         raise StudyError(f"design = {design!r}: a population study's axes are a grid (the arms are its samples)")
     return Study(str(name), base_path, axes, tuple(metrics), design, int(samples), seed, mode, time_limit,
                  dict(overrides), str(data.get("description", "")), path,
-                 {m: float(b) for m, b in criteria.items()}, population, variants, tune)
+                 {m: float(b) for m, b in criteria.items()}, population, variants, tune, bases)
 
 
 def check_mapping(where: str, d, keys: tuple) -> None:

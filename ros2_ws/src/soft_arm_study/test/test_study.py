@@ -43,7 +43,28 @@ def test_latin_hypercube_puts_one_sample_in_each_stratum_of_each_axis_seeded(tmp
     assert [c.values for c in expand(other)] != [c.values for c in cases]
 
 
+def test_a_list_of_bases_runs_every_case_on_each_base_by_base_and_names_it(tmp_path):
+    """base: [a, b]: every variant x axis value on each base, in that order, the base in the column
+    `base` and in the case's id; each case's scenario is built on its own base."""
+    from soft_arm_study.run_case import scenario_of
+
+    text = ("base: [paper_damped, paper]\nvariants:\n  slow: {controller.outer.k_p: 2.0}\n"
+            "  fast: {controller.outer.k_p: 8.0}\naxes:\n  - {field: sim.duration, values: [1.0, 2.0]}\n")
+    s = load_study(_file(tmp_path, text))
+    cases = expand(s)
+    assert [(c.labels["base"], c.labels["variant"], c.values["sim.duration"]) for c in cases] == [
+        (b, v, d) for b in ("paper_damped", "paper") for v in ("slow", "fast") for d in (1.0, 2.0)]
+    assert len({c.id for c in cases}) == 8 and cases[0].columns()["base"] == "paper_damped"
+    kv = [scenario_of(s, c).sections["rod"].get("kelvin_voigt", 0.0) for c in (cases[0], cases[4])]
+    assert kv[0] > 0 and kv[1] == 0   # paper_damped's Kelvin-Voigt damping, the paper's none
+    one = expand(load_study(_file(tmp_path, text.replace("[paper_damped, paper]", "paper_damped"), "one.yaml")))
+    assert "base" not in one[0].labels and one[0].id != cases[0].id
+
+
 @pytest.mark.parametrize("text, named", [
+    ("base: [paper, paper]\naxes: [{field: a.b, values: [1]}]\n", "base = ['paper', 'paper']: a bundled"),
+    ("base: [paper, 3]\naxes: [{field: a.b, values: [1]}]\n", "base = ['paper', 3]: a bundled"),
+    ("base: []\naxes: [{field: a.b, values: [1]}]\n", "base = []: a bundled"),
     ("base: paper_damped\ndesign: sobol\naxes: [{field: a.b, values: [1]}]\n", "design = 'sobol'"),
     ("base: paper_damped\naxes: [{field: a.b}]\n", "axes[0].values = None"),
     ("base: paper_damped\ndesign: lhs\nsamples: 4\naxes: [{field: a.b, range: [2, 1]}]\n", "axes[0].range = [2, 1]"),
