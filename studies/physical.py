@@ -1,69 +1,53 @@
 """Step 10's study: the physical law on three silicone arms at 200 and 50 Hz, with the chambers and
 the 30 ms actuator lag, for static targets (with and without model mismatch) and 0.2 Hz sweeps,
-against two baselines (the paper's law as it is; feedforward plus a PD on segment curvature).
+against two baselines (the paper's law as it is; feedforward plus a PD on segment curvature): the
+study file studies/physical.yaml on the study runner (soft_arm_study; its table and rows in
+runs/studies/physical).
 
-    python -m studies.physical [--duration 60] [--arms silicone_hanging,thick_arm]
+    python -m studies.physical [--out runs/studies/physical]
 
 Writes docs/physical_study.json, docs/physical_study.md (the table of docs/physical_control.md)
-and docs/figures/physical_<arm>_{tracking,error,controls}.png. In process (no ROS): the graph runs
-the same code (make run ARGS=silicone_hanging).
+and docs/figures/physical_<arm>_{tracking,error,controls}.png (those two cases run again here, in
+process, for their time series: the same scenario gives the same run). The graph runs the same
+code (make run ARGS=silicone_hanging).
 """
 from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 from soft_arm_bringup import plots
 from soft_arm_bringup.closed_loop import run_closed_loop
-from soft_arm_bringup.scenario import load_scenario
+from soft_arm_study.cases import expand
+from soft_arm_study.cli import run_study
+from soft_arm_study.run_case import scenario_of
+from soft_arm_study.study_file import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
 DOCS = ROOT / "docs"
-ARMS = ("silicone_hanging", "silicone_soft", "thick_arm")
-RATES = {200: 0.005, 50: 0.02}
+STUDY = ROOT / "studies/physical.yaml"
+FIGURES = ("silicone_hanging", "thick_arm")   # the arms whose 200 Hz static case is plotted
 
 
-def cases(arm: str) -> dict:
-    """Scenario overrides of each row, by name."""
-    rod = load_scenario(CONFIG / f"{arm}.yaml").sections["rod"]
-    mismatch = {"controller.model": {"youngs_modulus": 0.8 * float(rod["youngs_modulus"]),
-                                     "density": 1.1 * float(rod["density"])}}
-    return {
-        "static": {},
-        "static, model E -20 %, rho +10 %": mismatch,
-        "sweep 0.2 Hz": {"target": {"type": "pressure_sweep", "fraction": 0.5, "chamber": 0, "chamber_b": 1,
-                                    "frequency": 0.2}},
-        "baseline: paper's law, chambers and lag": {"controller.law": "paper"},
-        "baseline: paper's law, ideal m_c, viscous damping only": {
-            "controller.law": "paper", "allocation.enabled": False, "sim.actuator_tau": 0.0, "rod.kelvin_voigt": 0.0},
-        "baseline: K_2 u* feedforward + PD on segment curvature": {
-            "controller.law": "pcc", "controller.physical": {"k_p": 1.0, "k_d": 0.02}},
-    }
+def _number(v):
+    """A table value (NaN: a metric the case did not make) as the row's number, or None."""
+    return None if v is None or v != v else float(v)
 
 
-def run_case(arm: str, rate: int, name: str, over: dict, duration: float):
-    flat = {k: v for k, v in over.items() if k != "target"}
-    sc = load_scenario(CONFIG / f"{arm}.yaml", {"sim.duration": duration, "sim.control_period": RATES[rate], **flat})
-    if "target" in over:
-        sc.sections["target"] = over["target"]
-    t0 = time.perf_counter()
-    log = run_closed_loop(sc)
-    wall = time.perf_counter() - t0
-    s = log.summary()
-    pe = log.p_err
-    row = {"arm": arm, "rate_hz": rate, "case": name, "p_err_0": s["p_err_0"], "t_end": float(log.t[-1]),
-           "wall_s": wall, "blew_up_at_s": None if log.error is None else float(log.t[-1]), "error": log.error}
-    if log.error is None:
-        row.update(ratio_10s=s.get("p_err_ratio_10s"), max_ratio_last_10s=s.get("p_err_ratio_max_last_10s"))
-    late = pe[log.t >= min(10.0, log.t[-1])]
-    row.update(rms_after_10s=float(np.sqrt(np.mean(late**2))), max_after_10s=float(late.max()))
-    if log.pressures is not None:
-        row.update(p_min_kpa=float(log.pressures.min() / 1e3), p_max_kpa=float(log.pressures.max() / 1e3))
-    return row, log, sc
+def study_row(r: dict) -> dict:
+    """A row of the table from the study's row (results.parquet)."""
+    blew_up = r["status"] != "ok"
+    row = {"arm": r["base"], "rate_hz": int(r["variant"].split()[0]), "case": r["variant_2"],
+           "p_err_0": r["p_err_0"], "t_end": r["t_final"], "wall_s": r["wall_time"],
+           "blew_up_at_s": r["t_final"] if blew_up else None, "error": r["error"] or None}
+    if not blew_up:
+        row.update(ratio_10s=_number(r["p_err_ratio_10s"]), max_ratio_last_10s=_number(r["p_err_ratio_max_last_10s"]))
+    row.update(rms_after_10s=r["p_err_rms_after_10s"], max_after_10s=r["p_err_max_after_10s"])
+    if _number(r["pressure_min"]) is not None:
+        row.update(p_min_kpa=r["pressure_min"] / 1e3, p_max_kpa=r["pressure_max"] / 1e3)
+    return row
 
 
 def verdict(row: dict) -> str:
@@ -112,23 +96,24 @@ def figures(arm: str, log) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="studies.physical", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--duration", type=float, default=60.0)
-    ap.add_argument("--arms", default=",".join(ARMS))
+    ap.add_argument("--out", type=Path, default=ROOT / "runs/studies/physical", help="the study's folder")
     args = ap.parse_args(argv)
-    rows, figs = [], {}
-    for arm in args.arms.split(","):
-        for rate in RATES:
-            for name, over in cases(arm).items():
-                row, log, _ = run_case(arm, rate, name, over, args.duration)
-                rows.append(row)
-                print(f"[physical] {arm} {rate} Hz {name}: {verdict(row)} "
-                      f"({row.get('ratio_10s') or row['blew_up_at_s']}), {row['wall_s']:.1f} s wall", flush=True)
-                if rate == 200 and name == "static" and arm in ("silicone_hanging", "thick_arm"):
-                    figs[arm] = figures(arm, log)
+    study = load_study(STUDY)
+    run_study(study, args.out)
+    import pyarrow.parquet as pq
+
+    rows = [study_row(r) for r in pq.read_table(args.out / "results.parquet").to_pylist()]
+    figs = {}
+    for case in expand(study):
+        arm, rate, name = case.labels["base"], case.labels["variant"], case.labels["variant_2"]
+        if arm in FIGURES and rate == "200 Hz" and name == "static":
+            figs[arm] = figures(arm, run_closed_loop(scenario_of(study, case)))
+    duration = study.set["sim.duration"]
     (DOCS / "physical_study.json").write_text(json.dumps({"rows": rows, "figures": figs}, indent=2) + "\n")
     (DOCS / "physical_study.md").write_text(
-        f"# Physical arms: the study table\n\nMade by `python -m studies.physical --duration {args.duration:g}` "
-        "(in process; docs/physical_control.md explains the rows and the criteria).\n\n" + table(rows) + "\n")
+        f"# Physical arms: the study table\n\nMade by `python -m studies.physical` (studies/physical.yaml on the "
+        f"study runner, {duration:g} s a case, in process; docs/physical_control.md explains the rows and the "
+        "criteria).\n\n" + table(rows) + "\n")
     print(table(rows))
     return 0
 

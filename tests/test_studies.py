@@ -51,3 +51,20 @@ def test_the_allocation_study_on_the_runner_reproduces_its_table_to_the_last_dig
     assert (r["variant"], r["variant_2"]) == ("paper target", "segments 1")
     assert (r["p_err_final"], r["p_err_ratio"], r["alloc_residual_median"]) == (
         ref["p_err_10s"], ref["ratio"], ref["alloc_residual_median"])
+
+
+def test_the_physical_study_on_the_runner_reproduces_its_table_to_the_last_digit(tmp_path):
+    """studies/physical.py runs studies/physical.yaml on the runner: its first two cases
+    (silicone_hanging at 200 Hz, static, and static with the model 20 % soft and 10 % heavy, given
+    as controller.model.scale) equal docs/physical_study.json's rows in every number of the table."""
+    import json
+
+    from studies.physical import study_row
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    ref = json.loads((root / "docs/physical_study.json").read_text())["rows"][:2]
+    rows = [study_row(r) for r in _runner_rows(tmp_path, "physical.yaml", 2)]
+    keys = ("arm", "rate_hz", "case", "p_err_0", "t_end", "blew_up_at_s", "ratio_10s", "max_ratio_last_10s",
+            "rms_after_10s", "max_after_10s", "p_min_kpa", "p_max_kpa")
+    for r, want in zip(rows, ref, strict=True):
+        assert {k: r[k] for k in keys} == {k: want[k] for k in keys}, r["case"]
