@@ -10,7 +10,6 @@ the kernels once (run_case.py warms them up before its first case).
 """
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterable, Iterator
 from typing import Protocol
@@ -66,15 +65,12 @@ class DaskEngine:
                 from .study_file import StudyError
                 raise StudyError(f"--scheduler {scheduler}: no Dask scheduler answers there ({e})") from None
         else:
-            import dask
-
-            # Every case goes to a worker when the study starts (work stealing evens the queues), not
-            # one more each time one finishes: no round trip to the scheduler between two cases.
-            # 2.8-3.7 ms a task against 4.4-5.1 with Dask's default queuing (worker-saturation 1.1),
-            # bench/studies.py. A cluster's own scheduler keeps its configuration.
-            with dask.config.set({"distributed.scheduler.worker-saturation": math.inf}):
-                self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                            processes=True, dashboard_address=None, silence_logs=40)
+            # Dask's default queuing (worker-saturation 1.1): a worker gets its next case when it
+            # is nearly free, so cases run in the study's order and a study stopped half-way
+            # leaves whole arms. Sending every case at the start (worker-saturation inf) cut the
+            # overhead to 2.4 ms a task but let work stealing run them out of order (bench, docs).
+            self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                        processes=True, dashboard_address=None, silence_logs=40)
             self.client = Client(self.cluster)
             self.client.register_plugin(DieWithRunner())
 
