@@ -13,10 +13,15 @@ damping decade and model mismatch. The criteria (Step 17's, on Step 16's metrics
               (every arm's controller has its own E and rho error)
   dynamic_1   pressure program up to 1 Hz: the same ratio <= 15 %
 A case that failed (blew up, raised, timed out) holds no criterion.
+
+Beside the shares, the quartiles of the metrics the criteria threshold, per variant (over the
+cases that ran to the end).
 """
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 SETTLE, GROWTH, GROWTH_FLOOR, PINNED = 0.01, 1.1, 0.001, 0.01
 DYNAMIC = {"program_0.5": 0.10, "program_1": 0.15}
@@ -41,6 +46,36 @@ def criteria_of(row: dict) -> dict:
     if bound is None:
         return {}
     return {f"dynamic_{row['task'].split('_', 1)[1]}": ok and _num(row, "p_err_rms_rel") <= bound}
+
+
+QUARTILES = (   # (column, task, metric, scale, unit): the quartiles table's columns
+    ("static: ‖p~‖(10 s)/‖p~‖(0)", "static", "p_err_ratio_10s", 100.0, " %"),
+    ("static: growth", "static", "growth", 1.0, ""),
+    ("program 0.5 Hz: RMS/amplitude", "program_0.5", "p_err_rms_rel", 100.0, " %"),
+    ("program 1 Hz: RMS/amplitude", "program_1", "p_err_rms_rel", 100.0, " %"),
+)
+
+
+def _figure(x: float) -> str:
+    """3 significant digits, or a whole number from 1000 to 1e5 (1140, not 1.14e+03)."""
+    return f"{x:.0f}" if 1000 <= abs(x) < 1e5 else f"{x:.3g}"
+
+
+def quartiles(rows: list[dict]) -> str:
+    """Markdown: per variant, the 25/50/75 % quartiles of each QUARTILES metric over its task's
+    cases with status ok (NaN values left out); '-' where no case has one."""
+    variants = list(dict.fromkeys(r.get("variant", "") for r in rows))
+    lines = ["| variant | " + " | ".join(c for c, *_ in QUARTILES) + " |", "|---|" + "---|" * len(QUARTILES)]
+    for v in variants:
+        cells = []
+        for _, task, metric, scale, unit in QUARTILES:
+            xs = [_num(r, metric) for r in rows if r.get("variant", "") == v and r.get("task") == task
+                  and r.get("status") == "ok"]
+            xs = [x for x in xs if not math.isnan(x)]
+            cells.append(" / ".join(_figure(scale * q) for q in np.percentile(xs, [25, 50, 75])) + unit
+                         if xs else "-")
+        lines.append(f"| {v} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 GROUPS = (
@@ -76,6 +111,7 @@ def tables(rows: list[dict]) -> str:
              "| criterion | " + " | ".join(variants) + " |", "|---|" + "---|" * len(variants)]
     lines += [f"| {c} | " + " | ".join(share(c, v, "all") for v in variants) + " |" for c in crits]
     lines.append("| failed runs (any task) | " + " | ".join(str(blew[v]) for v in variants) + " |")
+    lines += ["", "Quartiles (25 / 50 / 75 %) over the cases that ran to the end:", "", quartiles(rows)]
     for c in [c for c in ("static", "dynamic_0.5", "dynamic_1") if c in crits]:
         lines += ["", f"**{c}** by group:", "", "| group | " + " | ".join(variants) + " |",
                   "|---|" + "---|" * len(variants)]

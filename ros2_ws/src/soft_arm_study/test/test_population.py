@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from soft_arm_study.cases import expand
 from soft_arm_study.population import MAX_ELEMENTS, TASKS, buckling_length, draw_arm, n_nodes_for, population
-from soft_arm_study.population_report import criteria_of, tables
+from soft_arm_study.population_report import criteria_of, quartiles, tables
 from soft_arm_study.study_file import StudyError, load_study
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -114,6 +114,10 @@ def test_the_criteria_of_a_row():
     rows = [{**static, **arm, "arm": 0, "variant": "a"}, {**grows, **arm, "arm": 1, "variant": "a"}]
     text = tables(rows)
     assert "| static | 50.0 % (1/2) |" in text and "| orientation: upright | 50.0 % (1/2) |" in text
+    # quartiles of 0.5 and 1.0 % at 10 s (linear interpolation): 0.625 / 0.75 / 0.875 %
+    ratio = [{**static, **arm, "arm": k, "variant": "a", "p_err_ratio_10s": x} for k, x in enumerate((0.005, 0.01))]
+    failed = {**static, **arm, "arm": 2, "variant": "a", "status": "blew_up", "p_err_ratio_10s": 9.0}
+    assert "| a | 0.625 / 0.75 / 0.875 % | - | - | - |" in quartiles(ratio + [failed])
 
 
 def test_a_small_population_study_runs_through_the_cli(tmp_path):
