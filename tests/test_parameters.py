@@ -134,7 +134,8 @@ def test_benchmarks_page_is_made_from_the_results():
 SMALL = {"rod.n_nodes": 11}
 BASES = {"paper_damped": {}, "silicone_hanging": SMALL, "paper_chambers": {}, "sweep": {},
          "silicone_hanging pressure_sweep": {**SMALL, "target.type": "pressure_sweep"},
-         "silicone_hanging pressure_program": {**SMALL, "target": {"type": "pressure_program", "duration": 2.0}}}
+         "silicone_hanging pressure_program": {**SMALL, "target": {"type": "pressure_program", "duration": 2.0}},
+         "silicone_hanging axial": {**SMALL, "allocation.n_c_mode": "design", "controller.physical.axial": True}}
 SPECIAL = {  # parameters whose valid alternatives depend on others, or must be picked to act
     "controller.outer.k_v_max": lambda v, ps: [0.5], "controller.outer.k_v_min": lambda v, ps: [3.0],
     "controller.outer.tolerance": lambda v, ps: [1e-14, 0.5], "target.chamber": lambda v, ps: [1 - v],
@@ -227,7 +228,10 @@ def _fingerprint(node):
             out += [cmd.theta_star, cmd.theta_star_t, cmd.result.k_v.ravel(), [cmd.result.status]]
         return np.concatenate(out)
     theta_star = -0.2 * grid.s_elements / rod.length
-    cmd = OuterCommand(None, theta_star, 0.1 * theta_star, 0.01 * theta_star)
+    # the physical law's outer loop sends an n_c* (axial) when the chambers can realise it
+    axial = stage.takes_n_c and type(stage.inner).__name__ == "PhysicalInnerLoop"
+    cmd = OuterCommand(None, theta_star, 0.1 * theta_star, 0.01 * theta_star,
+                       np.full(grid.n_nodes - 1, 0.05) if axial else None)
     out = []
     for _ in range(2):
         act = stage.step(state, cmd)

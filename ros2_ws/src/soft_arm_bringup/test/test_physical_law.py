@@ -39,6 +39,51 @@ def test_model_mismatch_is_corrected_by_the_integral():
     assert r_i <= 0.02 and r_0 > 2 * r_i
 
 
+VACUUM = {"sim.duration": 10.0, "allocation.p_min": -60000.0, "allocation.n_c_mode": "design",
+          "controller.model.scale": {"youngs_modulus": 0.8, "density": 1.1}}
+
+
+def test_vacuum_chambers_reach_the_targets_stretch_with_the_axial_design():
+    """Step 17 item 1: with vacuum the pressure weight splits a segment's moment antagonistically
+    (+-25 kPa), which drops the axial force and the target's stretch: an 18.7 % floor. With
+    `axial` the law designs n_c* too and the chambers realise the pair (the target's 50 and 0 kPa),
+    the stretch integral taking up the model's error (E 20 % low, rho 10 % high)."""
+    sc = CONFIG / "silicone_hanging.yaml"
+    axial = run_closed_loop(load_scenario(sc, {**VACUUM, "controller.physical.axial": True}))
+    moment_only = run_closed_loop(load_scenario(sc, VACUUM))
+    r_a, r_m = (log.p_err[-1] / log.p_err[0] for log in (axial, moment_only))
+    last = axial.pressures[-1]
+    print(f"\nvacuum, E -20 %, rho +10 %: {100 * r_a:.3f} % with n_c*, {100 * r_m:.1f} % without; "
+          f"pressures at 10 s {last.min() / 1e3:.1f} to {last.max() / 1e3:.1f} kPa")
+    assert axial.error is None and r_a <= 0.01 and r_m > 0.15
+    assert np.allclose(last[:, 0], 50e3, rtol=0.01) and np.all(np.abs(last[:, 1]) < 1e3)   # the target: 50 and 0 kPa
+
+
+def test_the_axial_force_and_the_stretch_it_holds_are_inverses():
+    from soft_arm_control.physical import axial_force, distal_weight, element_stretch, stretch_of
+    from soft_arm_model.grid import Grid
+    from soft_arm_model.statics import solve_static
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    rod, grid = sc.sim.rod, Grid(sc.sim.rod.length, sc.sim.rod.n_nodes)
+    rest = solve_static(rod)   # hanging under its weight alone: n_c = 0 holds it
+    stretch, theta = element_stretch(rest.p, grid.ds), rest.theta
+    n_c = axial_force(stretch, theta, distal_weight(rod, grid), rod.k1[1])
+    weight = float(np.hypot(*distal_weight(rod, grid)[0]))
+    assert np.max(np.abs(n_c)) <= 1e-3 * weight   # shear and the discrete balance: small against 1.65 N
+    assert np.allclose(stretch_of(n_c + 0.3, theta, distal_weight(rod, grid), rod.k1[1]),
+                       stretch + 0.3 / rod.k1[1], rtol=0, atol=1e-15)
+
+
+def test_the_axial_design_with_chambers_that_cannot_realise_it_is_refused_by_name():
+    from soft_arm_common.errors import ParameterError
+    from soft_arm_control.controller import Controller
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {"controller.physical.axial": True})
+    with pytest.raises(ParameterError, match=r"controller.physical.axial = true .* allocation.n_c_mode: design"):
+        Controller.from_scenario(sc)
+
+
 def test_the_papers_law_blows_up_on_silicone_with_a_clear_exit(tmp_path):
     """As published: ideal m_c (no chambers, no lag) on the silicone arm with viscous damping only
     (with the Kelvin-Voigt term or through the lagging chambers it does not blow up, but its m_c,

@@ -31,6 +31,10 @@ ACTUATION_OK, ACTUATION_SATURATED = 0, 1
 AXIAL_NEEDS_DESIGN = ("controller.outer.solver = 'axial' designs an axial force n_c: with chambers, set "
                       "allocation.n_c_mode: design, so that the pressures realise it (or use ideal actuation)")
 
+PHYSICAL_AXIAL_NEEDS_DESIGN = ("controller.physical.axial = true designs an axial force n_c*: with chambers, set "
+                               "allocation.n_c_mode: design, so that the pressures realise it (or use ideal "
+                               "actuation)")
+
 
 def realises_n_c(geometry: ChamberGeometry | None) -> bool:
     """Whether the actuation can apply a designed n_c: ideal, or chambers in n_c_mode "design"."""
@@ -131,7 +135,8 @@ class OuterStage:
                  physical: PhysicalGains = PhysicalGains()):
         OUTER["solver"].check(solver, "controller.outer.solver")
         self.law = law
-        self.physical = PhysicalOuterLoop(params, physical.ramp) if law in ("physical", "pcc") else None
+        self.physical = PhysicalOuterLoop(params, physical.ramp, physical.axial) if law in ("physical", "pcc") \
+            else None
         if solver in ("sweep", "global"):
             self.solver = OuterLoop(params, gains, global_solve=solver == "global")
         elif solver == "axial":
@@ -178,9 +183,10 @@ class OuterStage:
         t0 = time.perf_counter()
         th, th_t, th_tt = self.physical.command(state, target)
         n = th.size + 1
+        n_c_star = self.physical.n_c_star(state, target, th) if self.physical.axial else None
         res = OuterLoopResult(th, np.zeros((n, 2)), np.zeros((n, 2)), 0.0, 0.0, 0, time.perf_counter() - t0,
-                              STATUS_OK, "physical", "K_v is not used by the physical law")
-        self._last = OuterCommand(res, th, th_t, th_tt)
+                              STATUS_OK, "physical", "K_v is not used by the physical law", n_c_star=n_c_star)
+        self._last = OuterCommand(res, th, th_t, th_tt, n_c_star)
         return self._last
 
 
@@ -221,16 +227,21 @@ class InnerStage:
     def keep_learnt(self, old: InnerStage | None) -> InnerStage:
         """This stage in place of `old` after a run-time change (the node's post-set, and replay
         --regression at the change's stamp): the integral keeps what it learnt."""
-        if (old is not None and hasattr(old.inner, "integral") and hasattr(self.inner, "integral")
-                and old.inner.integral.shape == self.inner.integral.shape):
-            self.inner.integral = old.inner.integral
+        for name in ("integral", "integral_axial"):
+            if (old is not None and hasattr(old.inner, name) and hasattr(self.inner, name)
+                    and getattr(old.inner, name).shape == getattr(self.inner, name).shape):
+                setattr(self.inner, name, getattr(old.inner, name))
         return self
 
     def step(self, state, cmd) -> Actuation:
         """state: p, v (N, 2), theta, omega (N-1,); cmd: theta_star, theta_star_t, theta_star_tt (N-1,)."""
         t0 = time.perf_counter()
         axial = cmd.n_c_star   # (the allocator refuses it by name in a mode that cannot realise it)
-        extra = {} if axial is None else {"n_c": axial}
+        extra = {}
+        if axial is not None and isinstance(self.inner, PhysicalInnerLoop):
+            axial = self.inner.n_c(state.p, cmd.theta_star, axial)   # n_c* less the stretch integral
+        elif axial is not None:
+            extra = {"n_c": axial}
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
                              cmd.theta_star_tt, v=state.v, **extra)
         if self.allocator is None:
@@ -256,6 +267,8 @@ class Controller:
                  geometry: ChamberGeometry | None = None):
         if settings.solver == "axial" and settings.law == "paper" and not realises_n_c(geometry):
             raise ParameterError(AXIAL_NEEDS_DESIGN)
+        if settings.physical.axial and settings.law in ("physical", "pcc") and not realises_n_c(geometry):
+            raise ParameterError(PHYSICAL_AXIAL_NEEDS_DESIGN)
         self.model = params   # the controller's own rod
         self.settings = settings
         self.outer = OuterStage.from_settings(params, dt, settings)

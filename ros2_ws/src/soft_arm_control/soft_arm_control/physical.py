@@ -20,6 +20,17 @@ Inner loop, quasi-static:
     phi the measured tangent rotation, which the fast shear-rotation mode hardly moves. W spreads
     the n_seg segment values onto the hinges, as the chambers act.
 Nothing cancels the rod's passive stiffness or gravity: the law adds a slow loop to a passive arm.
+
+Axial force (`axial: true`, Step 17 item 1): a pair of chambers makes m_c *and* n_c per segment,
+and a target made by pressures carries a stretch that only n_c makes. The outer loop then designs
+    n_c* = K_a (lambda* - 1) - b_3(theta*) . N_g,     lambda* = |p*_s|
+(the element force of eq. (total internal force) at the target, at rest, unsheared: K_a (q_3 - 1)
+- n_c = b_3 . N_e with N_e = N_g, the distal weight), along the same ramp as theta*, and the
+inner loop adds an integral of the stretch error, per segment,
+    n_c = n_c* - k_i_axial K_a W I_a,   dI_a/dt = mean_seg(|p_s| - lambda*),
+which removes what the model's K_a and weight get wrong (the axial mode is fast and stiff, so
+its static compliance 1/K_a is local). The chambers realise the pair in allocation.n_c_mode
+design (or the actuation is ideal).
 Optional k_p, k_d (a PD on the smoothed segment curvature, in units of K_2) are kept for the
 study; they destabilise the arm through the hold (docs/physical_control.md) and default to 0.
 """
@@ -57,6 +68,12 @@ class PhysicalGains:
     modes: int = field(default=3, metadata=spec("-", "polynomial degree + 1 of the smoothed curvature error "
                                                 "(a spatial low-pass: the feedback sees the slow bending modes)",
                                                 integer=True, low=1))
+    axial: bool = field(default=False, metadata=spec("-", "design the axial force n_c* too (the target's stretch), "
+                                                     "with an integral of the stretch error: needs allocation."
+                                                     "n_c_mode design, or ideal actuation"))
+    k_i_axial: float = field(default=0.5, metadata=spec("1/s", "axial: rate of the stretch integral, the segment "
+                                                        "stretch error it removes per second, as a fraction",
+                                                        dynamic=True, low=0.0))
 
     def __post_init__(self):
         check_fields(self)
@@ -84,6 +101,35 @@ def tangent_rotation(p: np.ndarray, p_t: np.ndarray, p_tt: np.ndarray | None, ds
     return phi, phi_t, (num_t * r2 - num * r2_t) / (r2 * r2)
 
 
+def element_stretch(p: np.ndarray, ds: float) -> np.ndarray:
+    """lambda (N-1,) [-]: |p_s| on each element, the stretch of the centreline (shear-free)."""
+    d = (p[1:] - p[:-1]) / ds
+    return np.hypot(d[:, 0], d[:, 1])
+
+
+def distal_weight(params: RodParams, grid: Grid) -> np.ndarray:
+    """N_g (N-1, 2) [N], global: the weight of the nodes beyond each element, sum_{j > e} m_j g,
+    which the element carries at rest (the momentum balance integrated from the free tip)."""
+    node_mass = params.rho_sigma * grid.node_weights
+    return np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
+
+
+def _along_b3(theta: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """b_3(theta) . F (N-1,) for global forces F (N-1, 2), b_3 = (-sin theta, cos theta)."""
+    return -np.sin(theta) * force[:, 0] + np.cos(theta) * force[:, 1]
+
+
+def axial_force(stretch: np.ndarray, theta: np.ndarray, n_gravity: np.ndarray, k_a: float) -> np.ndarray:
+    """n_c (N-1,) [N] along b_3 that holds the element stretches lambda (N-1,) at rest with the
+    rotations theta (N-1,) [rad]: K_a (lambda - 1) - b_3(theta) . N_g (eq. (total internal force))."""
+    return k_a * (stretch - 1.0) - _along_b3(theta, n_gravity)
+
+
+def stretch_of(n_c: np.ndarray, theta: np.ndarray, n_gravity: np.ndarray, k_a: float) -> np.ndarray:
+    """lambda (N-1,): the stretch that n_c (N-1,) [N] holds at rest, the inverse of axial_force."""
+    return 1.0 + (n_c + _along_b3(theta, n_gravity)) / k_a
+
+
 def target_rotation(target: TargetSample, ds: float):
     """theta* (N-1,) [rad], theta*_t, theta*_tt: the rotation of the target's tangent."""
     return tangent_rotation(target.p, target.p_t, target.p_tt, ds)
@@ -94,23 +140,42 @@ class PhysicalOuterLoop:
     the arm's first measured shape along a minimum-jerk ramp of `ramp` [s], so that the start does
     not ring the lightly damped slow modes. Continuous in the state and in time."""
 
-    def __init__(self, params: RodParams, ramp: float = 2.0):
-        self.params, self.ramp = params, ramp
+    def __init__(self, params: RodParams, ramp: float = 2.0, axial: bool = False):
+        self.params, self.ramp, self.axial = params, ramp, axial
         self.grid = Grid(params.length, params.n_nodes)
-        self.start = None   # (t0 [s], theta (N-1,)) of the first state
+        self.n_gravity = distal_weight(params, self.grid) if axial else None
+        self.start = None   # (t0 [s], theta (N-1,), stretch (N-1,)) of the first state
+
+    def _ramp(self, t: float):
+        """(s, s_t, s_tt) of the minimum-jerk ramp at t [s], or None once it is over."""
+        t0 = self.start[0]
+        if self.ramp <= 0 or t - t0 >= self.ramp:
+            return None
+        x = (t - t0) / self.ramp
+        return (10 * x**3 - 15 * x**4 + 6 * x**5, (30 * x**2 - 60 * x**3 + 30 * x**4) / self.ramp,
+                (60 * x - 180 * x**2 + 120 * x**3) / self.ramp**2)
 
     def command(self, state, target: TargetSample):
         th, th_t, th_tt = target_rotation(target, self.grid.ds)
         if self.start is None:
-            self.start = (state.t, tangent_rotation(state.p, state.v, None, self.grid.ds)[0])
-        t0, th0 = self.start
-        if self.ramp <= 0 or state.t - t0 >= self.ramp:
+            self.start = (state.t, tangent_rotation(state.p, state.v, None, self.grid.ds)[0],
+                          element_stretch(state.p, self.grid.ds))
+        ramp = self._ramp(state.t)
+        if ramp is None:
             return th, th_t, th_tt
-        x = (state.t - t0) / self.ramp
-        s, s_t, s_tt = (10 * x**3 - 15 * x**4 + 6 * x**5, (30 * x**2 - 60 * x**3 + 30 * x**4) / self.ramp,
-                        (60 * x - 180 * x**2 + 120 * x**3) / self.ramp**2)
+        s, s_t, s_tt = ramp
+        th0 = self.start[1]
         d = th - th0
         return th0 + s * d, s_t * d + s * th_t, s_tt * d + 2 * s_t * th_t + s * th_tt
+
+    def n_c_star(self, state, target: TargetSample, theta_star: np.ndarray) -> np.ndarray:
+        """n_c* (N-1,) [N] along b_3 (axial: true): the force that holds the target's stretch at
+        rest under theta* (axial_force), the stretch moved from the first state's along the ramp."""
+        stretch = element_stretch(target.p, self.grid.ds)
+        ramp = self._ramp(state.t)
+        if ramp is not None:
+            stretch = self.start[2] + ramp[0] * (stretch - self.start[2])
+        return axial_force(stretch, theta_star, self.n_gravity, float(self.params.k1[1]))
 
 
 class PhysicalInnerLoop:
@@ -124,15 +189,14 @@ class PhysicalInnerLoop:
                  pcc: bool = False):
         if pcc:
             gains = PhysicalGains(k_i=0.0, k_p=gains.k_p, k_d=gains.k_d, segments=gains.segments,
-                                  modes=gains.segments)
+                                  modes=gains.segments, axial=gains.axial, k_i_axial=0.0)
         self.params, self.gains, self.dt, self.pcc = params, gains, dt, pcc
         self.grid = Grid(params.length, params.n_nodes)
         self.ds = self.grid.ds
-        node_mass = params.rho_sigma * self.grid.node_weights
-        # N_e = sum_{j > e} m_j g: the distal weight carried by element e (global) [N], (N-1, 2).
-        self.n_gravity = np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
+        self.n_gravity = distal_weight(params, self.grid)   # N_g (N-1, 2) [N]
         self.proj = SegmentProjection(self.grid, equal_segments(params.length, gains.segments), gains.modes)
         self.integral = np.zeros(gains.segments)   # [N m s] int G e dt on the segments
+        self.integral_axial = np.zeros(gains.segments)   # [s] int mean_seg(|p_s| - lambda*) dt
         self.gain = None if pcc else task_gain(params, gains.segments)   # G (n_seg, 2N) [N m / m]
 
     def shape_of(self, theta_star: np.ndarray) -> np.ndarray:
@@ -167,6 +231,18 @@ class PhysicalInnerLoop:
             feedback = feedback + k2 * (self.proj.mean @ (g.k_p * error + g.k_d * e_t))
         m_c = k2 * u_star - self.proj.spread @ feedback
         return m_c if self.pcc else m_c - self.gravity_moment(shape_star)
+
+
+    def n_c(self, p: np.ndarray, theta_star: np.ndarray, n_c_star: np.ndarray) -> np.ndarray:
+        """n_c (N-1,) [N] along b_3 for the measured p (N, 2) and the outer loop's n_c* (N-1,): n_c*
+        less the integral of the segments' stretch error (axial: true). The target stretch
+        lambda* is n_c*'s own (stretch_of, on this model), so the command carries it whole."""
+        k_a = float(self.params.k1[1])
+        if not self.gains.k_i_axial:
+            return n_c_star
+        error = element_stretch(p, self.ds) - stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
+        self.integral_axial = self.integral_axial + self.dt * (self.proj.elem_mean @ error)
+        return n_c_star - self.gains.k_i_axial * k_a * (self.proj.elem_spread @ self.integral_axial)
 
 
 @lru_cache(maxsize=16)

@@ -168,15 +168,16 @@ def pressure_equilibrium(params: RodParams, geometry, pressures: np.ndarray, wit
 
 def pressure_shape(params: RodParams, geometry, fraction: float, chamber: int) -> np.ndarray:
     """p (N, 2) [m]: the arm's static equilibrium with `chamber` of every segment at fraction *
-    p_max (the others vented), the realised m_c applied as the simulator applies it, and n_c in
-    allocation.n_c_mode account."""
+    p_max (the others vented), the realised m_c applied as the simulator applies it, and n_c
+    wherever the rod gets it (allocation.n_c_mode account and design; not cancel, the paper's
+    antagonistic pairs)."""
     _needs_chambers(geometry)
     alpha = len(geometry.offsets)
     if not 0 <= chamber < alpha:
         raise ParameterError(f"target.chamber = {chamber!r}: must be a chamber index < {alpha}")
     pressures = np.zeros((geometry.n_segments, alpha))
     pressures[:, chamber] = fraction * geometry.p_max
-    return pressure_equilibrium(params, geometry, pressures, geometry.n_c_mode == "account")
+    return pressure_equilibrium(params, geometry, pressures, geometry.n_c_mode != "cancel")
 
 
 def pressure_pattern(geometry, fraction: float, seed: int) -> np.ndarray:
