@@ -43,7 +43,7 @@ import numpy as np
 from soft_arm_common.schema import check_fields, from_dataclass, spec
 from soft_arm_model.chambers import SegmentProjection, equal_segments
 from soft_arm_model.grid import Grid, curvature
-from soft_arm_model.rod import Rod
+from soft_arm_model.rod import Rod, local_strain
 from soft_arm_model.rod_params import RodParams
 from soft_arm_model.statics import solve_static
 
@@ -115,8 +115,8 @@ def distal_weight(params: RodParams, grid: Grid) -> np.ndarray:
 
 
 def _along_b3(theta: np.ndarray, force: np.ndarray) -> np.ndarray:
-    """b_3(theta) . F (N-1,) for global forces F (N-1, 2), b_3 = (-sin theta, cos theta)."""
-    return -np.sin(theta) * force[:, 0] + np.cos(theta) * force[:, 1]
+    """b_3(theta) . F (N-1,) for global forces F (N-1, 2): its local axial part (rod.local_strain)."""
+    return local_strain(force, np.cos(theta), np.sin(theta))[:, 1]
 
 
 def axial_force(stretch: np.ndarray, theta: np.ndarray, n_gravity: np.ndarray, k_a: float) -> np.ndarray:
@@ -232,14 +232,13 @@ class PhysicalInnerLoop:
         m_c = k2 * u_star - self.proj.spread @ feedback
         return m_c if self.pcc else m_c - self.gravity_moment(shape_star)
 
-
     def n_c(self, p: np.ndarray, theta_star: np.ndarray, n_c_star: np.ndarray) -> np.ndarray:
         """n_c (N-1,) [N] along b_3 for the measured p (N, 2) and the outer loop's n_c* (N-1,): n_c*
         less the integral of the segments' stretch error (axial: true). The target stretch
         lambda* is n_c*'s own (stretch_of, on this model), so the command carries it whole."""
-        k_a = float(self.params.k1[1])
         if not self.gains.k_i_axial:
             return n_c_star
+        k_a = float(self.params.k1[1])
         error = element_stretch(p, self.ds) - stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
         self.integral_axial = self.integral_axial + self.dt * (self.proj.elem_mean @ error)
         return n_c_star - self.gains.k_i_axial * k_a * (self.proj.elem_spread @ self.integral_axial)
