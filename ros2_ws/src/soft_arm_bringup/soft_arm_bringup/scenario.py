@@ -19,6 +19,7 @@ unknown keys refused by name, values cast to their type and checked against thei
                       model: the controller's own rod, fields of rod:)
   allocation          the chambers and their allocation (soft_arm_control.allocation.ALLOCATION)
   output              {dir: runs/<name>, trajectory: trajectory.npz}
+  preflight           the launcher's check of the physical law's closed-loop margin (preflight.PREFLIGHT)
 The YAML is read safely: aliases (anchors) and duplicate keys are refused by name.
 """
 from __future__ import annotations
@@ -39,6 +40,7 @@ from soft_arm_sim.prescribed import moment_fn
 from soft_arm_sim.safety import SAFETY
 
 from .graph import RECORDING
+from .preflight import PREFLIGHT
 
 INITIAL = Section("initial", (
     Param("type", "straight", doc="straight (paper eq. (IC)) or static (the equilibrium under gravity)",
@@ -63,6 +65,7 @@ SECTIONS = {
     "rod": _schema(ROD), "sim": SIM.merge, "initial": _schema(INITIAL), "actuation": moment_fn,
     "safety": _schema(SAFETY), "target": check_target_section, "controller": check_controller_section,
     "allocation": _schema(ALLOCATION), "output": _schema(OUTPUT), "recording": _schema(RECORDING),
+    "preflight": _schema(PREFLIGHT),
 }
 
 

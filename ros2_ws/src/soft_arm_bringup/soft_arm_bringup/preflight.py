@@ -1,0 +1,299 @@
+"""The pre-flight stability margin of the physical law (Step 17 item 2): the spectral radius of the
+discrete-time closed loop on the controller's own model, before any node starts.
+
+    python -m soft_arm_bringup.preflight SCENARIO.yaml [--set section.key=value]
+
+One control period of the loop is a map x_{k+1} = F(x_k) on everything that carries memory:
+  - the rod, p[1:], v[1:] (N-1, 2) and theta, omega (N-1,): the controller's model rod
+    (controller.model), stepped as the simulator steps it (its sub-steps, Verlet);
+  - the actuator lag's applied m_c (N-1,) and n_c (N-1, 2) (sim.actuator_tau, integrated exactly
+    over each sub-step) and the zero-order hold of the command over the period;
+  - the law's integrals (segments,) and the allocation's previous pressures (its regulariser).
+The target is held at its value at the end of the ramp. The fixed point x* = F(x*) is found by a
+chord-Newton iteration on F from the model at rest under the law's first command (LoopMap.start);
+J = dF/dx at x* comes from central differences, one column per state, each a whole control
+period of the model loop.
+Its spectral radius rho gives the slowest mode's rate sigma = ln(rho) / dt [1/s]: the margin is
+the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1.
+
+Left out, as they are inactive about a fixed point: the safety envelope's clip (its rate limit
+compares with the previous command) and the ramp of theta* (over by then).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from soft_arm_common.errors import ParameterError
+from soft_arm_common.schema import Param, Section
+from soft_arm_control.controller import Controller, controller_rod
+from soft_arm_control.physical import PhysicalInnerLoop
+from soft_arm_control.targets import Target, TargetSample
+from soft_arm_model.rod_params import rod_from_dict
+from soft_arm_model.statics import solve_static
+from soft_arm_sim.stepper import BlowUpError, Simulator
+
+PREFLIGHT = Section("preflight", (
+    Param("margin", "warn", doc="the launcher's pre-flight on the physical law's closed-loop margin: warn when it "
+          "is thin or unstable, refuse (exit 2), or off", choices=("warn", "refuse", "off")),
+    Param("min_decay", 0.05, "1/s", "the slowest mode must decay at least this fast (a time constant of "
+          "1 / min_decay); slower is a thin margin", low=0.0),
+), "The pre-flight stability margin of the physical law (preflight.py)")
+
+LAWS = ("physical",)   # the laws whose whole state the map carries
+
+
+@dataclass
+class Margin:
+    """The discrete closed loop's spectral radius on the model, and its slowest mode."""
+
+    rho: float            # [-] max |lambda| of J
+    dt: float             # [s] control period
+    frequency: float      # [Hz] of the slowest mode, |arg lambda| / (2 pi dt)
+    n_states: int         # the map's dimension
+    residual: float       # [-] max |F(x*) - x*| / scale at the fixed point (LoopMap.scales)
+    wall_time: float      # [s]
+    eigenvalues: np.ndarray   # the largest few, by modulus
+
+    @property
+    def growth_rate(self) -> float:
+        """sigma = ln(rho) / dt [1/s]: > 0 grows, < 0 decays."""
+        return math.log(self.rho) / self.dt
+
+    @property
+    def decay(self) -> float:
+        """The margin, -sigma [1/s]."""
+        return -self.growth_rate
+
+    def text(self) -> str:
+        verdict = "UNSTABLE" if self.rho >= 1 else f"time constant {1 / self.decay:.3g} s"
+        return (f"spectral radius {self.rho:.6f} per {self.dt * 1e3:g} ms: the slowest mode "
+                f"({self.frequency:.3g} Hz) {'grows' if self.rho >= 1 else 'decays'} at {abs(self.growth_rate):.4g} "
+                f"1/s ({verdict}); {self.n_states} states, fixed point residual {self.residual:.1e}, "
+                f"{self.wall_time:.1f} s")
+
+
+class LoopMap:
+    """F: one control period of the physical law's closed loop on the controller's model rod, on a
+    flat state vector x (pack / unpack), the target held still at its value at the ramp's end."""
+
+    def __init__(self, scenario):
+        d = scenario.sections
+        law = (d.get("controller") or {}).get("law", "paper")
+        if law not in LAWS:
+            raise ParameterError(f"preflight: controller.law = {law!r}: the margin is computed for {', '.join(LAWS)}")
+        cfg = scenario.sim
+        self.model = rod_from_dict(controller_rod(d.get("rod"), d.get("controller")))
+        self.dt = cfg.control_period
+        self.sim = Simulator(self.model, self.dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
+        if scenario.initial == "static":
+            self.sim.state = solve_static(self.model)
+        self.ctl = Controller.from_scenario(scenario)
+        target = Target.from_scenario(scenario)
+        self.target_time = self.ctl.settings.physical.ramp
+        held = target(self.target_time)   # the target held still: p* at the end of the ramp
+        self.held = TargetSample(held.p, np.zeros_like(held.p), np.zeros_like(held.p))
+        self.first = target(0.0)
+        self.inner = self.ctl.inner.inner
+        assert isinstance(self.inner, PhysicalInnerLoop)
+        self.target_time = self.ctl.settings.physical.ramp
+        lag = self.sim.actuator
+        alloc = self.ctl.inner.allocator
+        # (name, getter of the array to read and write in place, its step scale); the integrals and
+        # p_prev are replaced each step, so their getters read the attribute
+        k2, length = float(self.model.k2), self.model.length
+        m_scale = k2 / length    # [N m] a moment that bends the rod by about 1 rad
+        st = self.sim.state   # stepped in place
+        self.parts = [("p", lambda: st.p[1:], length), ("v", lambda: st.v[1:], length / self.dt),
+                      ("theta", lambda: st.theta, 1.0), ("omega", lambda: st.omega, 1.0 / self.dt)]
+        gains = self.inner.gains
+        if gains.k_i:   # (an integral that does not run is a constant, an eigenvalue 1 of no consequence)
+            self.parts.append(("integral", lambda: self.inner.integral, m_scale))   # [N m s]
+        if self.ctl.outer.physical.axial and gains.k_i_axial:
+            self.parts.append(("integral_axial", lambda: self.inner.integral_axial, 1.0))
+        if lag is not None:
+            self.parts += [("lag.m_c", lambda: lag.m_c, m_scale), ("lag.n_c", lambda: lag.n_c, k2 / length**2)]
+        if alloc is not None:
+            self.parts.append(("allocation.p_prev", lambda: alloc.p_prev, 1e5))
+
+    def pack(self) -> np.ndarray:
+        return np.concatenate([get().ravel() for _, get, _ in self.parts])
+
+    def scales(self) -> np.ndarray:
+        return np.concatenate([np.full(get().size, s) for _, get, s in self.parts])
+
+    def unpack(self, x: np.ndarray) -> None:
+        i = 0
+        for _, get, _ in self.parts:
+            a = get()
+            a[...] = x[i:i + a.size].reshape(a.shape)
+            i += a.size
+        self.sim.state_modified()
+
+    def advance(self, t: float, target: TargetSample) -> None:
+        """One control period of the loop from the current state at time t [s]."""
+        st = self.sim.state
+        st.t = t
+        _, act = self.ctl.step(st, target)
+        self.sim.step(act.m_c, act.n_c)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        self.unpack(x)
+        self.advance(self.target_time + 10.0, self.held)   # (after the ramp)
+        return self.pack()
+
+    def start(self) -> np.ndarray:
+        """x_0 near the fixed point: the model rod at rest under the law's first command at the
+        target (its feedforward, the integrals at zero), the lag and allocation at that command."""
+        self.advance(0.0, self.first)   # the outer loop's first state (its ramp's start)
+        self.sim.state.t = self.target_time + 10.0
+        _, act = self.ctl.step(self.sim.state, self.held)
+        n_c = act.n_c
+        rest = solve_static(self.model, m_c=act.m_c, n_c=n_c, initial=self.sim.state)
+        st = self.sim.state
+        st.p[...], st.theta[...], st.v[...], st.omega[...] = rest.p, rest.theta, 0.0, 0.0
+        if self.sim.actuator is not None:
+            self.sim.actuator.m_c[...] = act.m_c
+            if n_c is not None:
+                self.sim.actuator.n_c[...] = n_c
+        for name in ("integral", "integral_axial"):
+            setattr(self.inner, name, np.zeros_like(getattr(self.inner, name)))
+        self.sim.state_modified()
+        return self.pack()
+
+    def names(self) -> list[str]:
+        return [name for name, _, _ in self.parts]
+
+def jacobian(f: LoopMap, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """dF/dx at x by central differences, step h times each state's scale."""
+    scales = f.scales()
+    cols = []
+    for i in range(x.size):
+        e = np.zeros_like(x)
+        e[i] = h * scales[i]
+        cols.append((f(x + e) - f(x - e)) / (2 * e[i]))
+    return np.stack(cols, axis=1)
+
+
+class NoFixedPoint(RuntimeError):
+    """The model loop has no fixed point near its start (e.g. a chamber held at a bound: the
+    integral winds up), so it has no margin to give."""
+
+
+TOLERANCE = 1e-11   # max |F(x) - x| / scale at the fixed point
+
+
+def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tuple[np.ndarray, float]:
+    """x* with F(x*) = x*: chord Newton with J (taken at x), each step halved until the residual
+    (max |F(x) - x| / scale) falls; NoFixedPoint if it does not reach TOLERANCE."""
+    scales = f.scales()
+    inv = np.linalg.inv(j - np.eye(x.size))
+
+    def residual(y):
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                r = f(y) - y
+                res = float(np.max(np.abs(r / scales)))
+        except BlowUpError:
+            return None, math.inf
+        return r, res if math.isfinite(res) else math.inf
+
+    r, res = residual(x)
+    for _ in range(iterations):
+        if res < TOLERANCE:
+            return x, res
+        step, alpha = inv @ r, 1.0
+        while alpha > 1e-3:
+            r_new, res_new = residual(x - alpha * step)
+            if res_new < res:
+                x, r, res = x - alpha * step, r_new, res_new
+                break
+            alpha /= 2
+        else:
+            break
+    if res < TOLERANCE:
+        return x, res
+    raise NoFixedPoint(f"the loop on the controller's model has no fixed point near its start (residual {res:.2g} "
+                       f"after {iterations} chord-Newton steps): a chamber at a pressure bound, or a target out of "
+                       f"the model's reach, leaves the integral winding up")
+
+
+def loop_margin(scenario, newton: int = 30) -> Margin:
+    """The margin of the scenario's physical law on its controller's model (module docstring).
+    J is taken at the start x_0 for a chord-Newton solve of F(x*) = x*, then again at x*: the
+    allocation is piecewise linear (a chamber at a bound), so J(x_0) may differ."""
+    t0 = time.perf_counter()
+    f = LoopMap(scenario)
+    x0 = f.start()
+    x, residual = fixed_point(f, x0, jacobian(f, x0), newton)
+    j = jacobian(f, x)
+    lam = np.linalg.eigvals(j)
+    lam = lam[np.argsort(-np.abs(lam))]
+    return Margin(float(abs(lam[0])), f.dt, hertz(lam[0], f.dt), x.size, residual, time.perf_counter() - t0,
+                  lam[:8])
+
+
+def hertz(eigenvalue: complex, dt: float) -> float:
+    """The frequency [Hz] of a discrete-time eigenvalue of a map over dt [s]: |arg lambda| / (2 pi dt)."""
+    return abs(math.atan2(eigenvalue.imag, eigenvalue.real)) / (2 * math.pi * dt)
+
+
+def preflight_settings(scenario) -> dict:
+    return PREFLIGHT.check(PREFLIGHT.merge(scenario.sections.get("preflight"), "preflight"))
+
+
+def _warn(text: str) -> None:
+    print(f"launch_graph: warning: {text}", file=sys.stderr, flush=True)
+
+
+def check_margin(scenario, say=print, warn=None) -> Margin | None:
+    """The launcher's pre-flight: computes the margin of a physical-law scenario, says it, and
+    warns or refuses (ParameterError) when it is thin or unstable, as preflight.margin asks."""
+    settings = preflight_settings(scenario)
+    law = (scenario.sections.get("controller") or {}).get("law", "paper")
+    if settings["margin"] == "off" or law not in LAWS:
+        return None
+    try:
+        m = loop_margin(scenario)
+    except NoFixedPoint as e:
+        if settings["margin"] == "refuse":
+            raise ParameterError(f"preflight: {e}") from None
+        (warn or _warn)(f"preflight: {e}")
+        return None
+    say(f"[main] pre-flight margin of the physical law on the controller's model: {m.text()}")
+    if m.decay < settings["min_decay"]:
+        kind = "unstable" if m.rho >= 1 else "thinly stable"
+        why = (f"preflight: the closed loop on the controller's model is {kind}: its slowest mode "
+               f"({m.frequency:.3g} Hz) {'grows' if m.rho >= 1 else 'decays'} at "
+               f"{abs(m.growth_rate):.4g} 1/s, below preflight.min_decay = {settings['min_decay']:g} 1/s (lower "
+               f"controller.physical.k_i, or set preflight.margin: off)")
+        if settings["margin"] == "refuse":
+            raise ParameterError(why)
+        (warn or _warn)(why)
+    return m
+
+
+def main(argv=None) -> int:
+    from .scenario import load_scenario, parse_overrides
+
+    ap = argparse.ArgumentParser(prog="preflight", description="the physical law's closed-loop margin on the "
+                                 "controller's model")
+    ap.add_argument("scenario")
+    ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    args = ap.parse_args(argv)
+    try:
+        m = loop_margin(load_scenario(args.scenario, parse_overrides(args.set)))
+    except (ParameterError, NoFixedPoint) as e:
+        print(f"preflight: {e}", file=sys.stderr)
+        return 2
+    print(m.text())
+    print("largest |eigenvalues|: " + ", ".join(f"{abs(v):.6f} ({hertz(v, m.dt):.3g} Hz)" for v in m.eigenvalues))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
