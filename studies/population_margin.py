@@ -3,7 +3,7 @@ law on each arm of the population, computed on the arm's controller model (its E
 included), against the growth that the population study measured on the true arm
 (studies/results/population_baseline: the static task, variant physical).
 
-    python -m studies.population_margin [--arms 200] [--out studies/results/population_margin]
+    python -m studies.population_margin [--arms 200] [--first 0] [--out studies/results/population_margin]
 
 The measured rate is ln(growth) / 15 s, growth being the study's max ||p~|| over 20-30 s over its
 value at 10 s (the maximum falls 10 to 20 s after 10 s): a rough figure, so the comparison is
@@ -92,15 +92,19 @@ def figure(path: Path, margins: list[dict], rows: dict) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="population_margin")
-    ap.add_argument("--arms", type=int, default=200)
+    ap.add_argument("--arms", type=int, default=200, help="arms 0 to ARMS - 1 (of those from --first on)")
+    ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--out", type=Path, default=ROOT / "studies/results/population_margin")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "margins.json"
+    path = args.out / ("margins.json" if args.first == 0 else f"margins_from_{args.first}.json")
     margins = json.loads(path.read_text()) if path.exists() else []
+    if args.first == 0:   # a second worker's arms (--first) are taken in
+        for part in sorted(args.out.glob("margins_from_*.json")):
+            margins += [m for m in json.loads(part.read_text()) if m["arm"] not in {n["arm"] for n in margins}]
     done = {m["arm"] for m in margins}
     rows = measured_rows()
-    for arm in range(args.arms):
+    for arm in range(args.first, args.arms):
         if arm in done:
             continue
         try:

@@ -6,8 +6,9 @@ discrete-time closed loop on the controller's own model, before any node starts.
 One control period of the loop is a map x_{k+1} = F(x_k) on everything that carries memory:
   - the rod, p[1:], v[1:] (N-1, 2) and theta, omega (N-1,): the controller's model rod
     (controller.model), stepped as the simulator steps it (its sub-steps, Verlet);
-  - the actuator lag's applied m_c (N-1,) and n_c (N-1, 2) (sim.actuator_tau, integrated exactly
-    over each sub-step) and the zero-order hold of the command over the period;
+  - the actuator lag's applied m_c (N-1,) and axial n_c (N-1,) (sim.actuator_tau, integrated exactly
+    over each sub-step), the commands in flight through the valve dead time
+    (sim.actuator_dead_time) and the zero-order hold of the command over the period;
   - the law's integrals (segments,) and the allocation's previous pressures (its regulariser).
 The target is held at its value at the end of the ramp. The fixed point x* = F(x*) is found by a
 chord-Newton iteration on F from the model at rest under the law's first command (LoopMap.start);
@@ -17,7 +18,8 @@ Its spectral radius rho gives the slowest mode's rate sigma = ln(rho) / dt [1/s]
 the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1.
 
 Left out, as they are inactive about a fixed point: the safety envelope's clip (its rate limit
-compares with the previous command) and the ramp of theta* (over by then).
+compares with the previous command), the ramp of theta* (over by then) and the lag of the shear
+force, which the chambers never command (it decays on its own, an eigenvalue exp(-dt / tau)).
 """
 from __future__ import annotations
 
@@ -89,7 +91,8 @@ class LoopMap:
         cfg = scenario.sim
         self.model = rod_from_dict(controller_rod(d.get("rod"), d.get("controller")))
         self.dt = cfg.control_period
-        self.sim = Simulator(self.model, self.dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau)
+        self.sim = Simulator(self.model, self.dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau,
+                             actuator_dead_time=cfg.actuator_dead_time)
         if scenario.initial == "static":
             self.sim.state = solve_static(self.model)
         self.ctl = Controller.from_scenario(scenario)
@@ -116,7 +119,14 @@ class LoopMap:
         if self.ctl.outer.physical.axial and gains.k_i_axial:
             self.parts.append(("integral_axial", lambda: self.inner.integral_axial, 1.0))
         if lag is not None:
-            self.parts += [("lag.m_c", lambda: lag.m_c, m_scale), ("lag.n_c", lambda: lag.n_c, k2 / length**2)]
+            self.parts += [("lag.m_c", lambda: lag.m_c, m_scale), ("lag.n_c", lambda: lag.n_c[:, 1], k2 / length**2)]
+        delay = self.sim.dead_time
+        if delay is not None:   # the commands in flight (the oldest slot is dropped by the next push)
+            self.parts += [("dead_time.m_c", lambda: delay.m_c[:-1], m_scale),
+                           ("dead_time.n_c", lambda: delay.n_c[:-1, :, 1], k2 / length**2)]
+            if lag is None:
+                self.parts += [("applied.m_c", lambda: self.sim._delayed[0], m_scale),
+                               ("applied.n_c", lambda: self.sim._delayed[1][:, 1], k2 / length**2)]
         if alloc is not None:
             self.parts.append(("allocation.p_prev", lambda: alloc.p_prev, 1e5))
 
@@ -156,10 +166,12 @@ class LoopMap:
         rest = solve_static(self.model, m_c=act.m_c, n_c=n_c, initial=self.sim.state)
         st = self.sim.state
         st.p[...], st.theta[...], st.v[...], st.omega[...] = rest.p, rest.theta, 0.0, 0.0
+        n_full = np.zeros((act.m_c.size, 2)) if n_c is None else n_c
         if self.sim.actuator is not None:
-            self.sim.actuator.m_c[...] = act.m_c
-            if n_c is not None:
-                self.sim.actuator.n_c[...] = n_c
+            self.sim.actuator.m_c[...], self.sim.actuator.n_c[...] = act.m_c, n_full
+        if self.sim.dead_time is not None:
+            self.sim.dead_time.m_c[...], self.sim.dead_time.n_c[...] = act.m_c, n_full
+            self.sim._delayed = (act.m_c.copy(), n_full.copy())
         for name in ("integral", "integral_axial"):
             setattr(self.inner, name, np.zeros_like(getattr(self.inner, name)))
         self.sim.state_modified()

@@ -21,8 +21,9 @@ def simulated_rate(overrides: dict, t0: float, t1: float) -> float:
     return float(np.polyfit(log.t[m], np.log(log.p_err[m]), 1)[0])
 
 
-@pytest.mark.parametrize(("overrides", "window"), [({}, (10.0, 20.0)), (LOW_DAMPING, (10.0, 30.0))],
-                         ids=["shipped (decays)", "viscous 0.3 1/s (grows)"])
+@pytest.mark.parametrize(("overrides", "window"), [({}, (10.0, 20.0)), (LOW_DAMPING, (10.0, 30.0)),
+                                                   ({**LOW_DAMPING, "sim.actuator_dead_time": 0.02}, (10.0, 30.0))],
+                         ids=["shipped (decays)", "viscous 0.3 1/s (grows)", "and a 20 ms valve dead time"])
 def test_the_margin_predicts_the_simulated_rate(overrides, window):
     """On the exact model the arm is the model, so the slowest mode's rate ln(rho) / dt must be
     the rate at which the simulated error decays or grows once the faster modes have died."""

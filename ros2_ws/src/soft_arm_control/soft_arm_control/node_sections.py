@@ -5,6 +5,7 @@ from __future__ import annotations
 from soft_arm_common.schema import Section
 from soft_arm_common.sources import SOURCES
 from soft_arm_common.timing import (
+                                   ACTUATOR_DEAD_TIME_PARAM,
                                    ACTUATOR_TAU_PARAM,
                                    CFL_PARAM,
                                    CONTROL_PERIOD,
@@ -21,7 +22,7 @@ from .targets import TARGET
 
 # A pressure_program target is the simulator's response: the target node steps its own copy of the
 # arm as the simulator does (its sub-steps, lag and initial state).
-RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, ACTUATOR_TAU_PARAM),
+RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, ACTUATOR_TAU_PARAM, ACTUATOR_DEAD_TIME_PARAM),
                    "The simulator's stepping, for a pressure_program target (the arm's response)")
 TARGET_OWN = Section("", (MARKER_EVERY, INITIAL_PARAM), "The target node's marker rate (as the simulator's) and, "
                      "for a pressure_program target, the arm's initial state (as the simulator's)")

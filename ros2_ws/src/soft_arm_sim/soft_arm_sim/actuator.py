@@ -32,3 +32,33 @@ class FirstOrderLag:
             target = 0.0 if cmd is None else np.asarray(cmd, dtype=float).reshape(applied.shape)
             applied[...] = target + (applied - target) * a
         return self.m_c, self.n_c
+
+
+class DeadTime:
+    """A valve dead time d [s]: the command sent at the start of control period k reaches the
+    chambers (their lag) at k T + d. With d = q T + r (0 <= r < T), sub-steps of period k whose
+    midpoint lies before r see command k - q - 1, the others command k - q; commands before the
+    first are zero (chambers vented). The switch is resolved to the sub-step (a delay error of at
+    most half a sub-step when r is not a multiple of it)."""
+
+    def __init__(self, delay: float, control_dt: float, n_elements: int):
+        if not (isinstance(delay, (int, float)) and math.isfinite(delay) and delay > 0):
+            raise ValueError(f"delay = {delay!r}: must be a finite number > 0 (0 is no dead time)")
+        q = math.floor(delay / control_dt + 1e-9)
+        self.q, self.r = q, max(0.0, delay - q * control_dt)
+        if self.r < 1e-9 * control_dt:
+            self.r = 0.0
+        # queue[0] is the newest command (period k), queue[j] period k - j; j = 0 .. q + 1
+        self.m_c = np.zeros((q + 2, n_elements))
+        self.n_c = np.zeros((q + 2, n_elements, 2))
+
+    def push(self, m_cmd, n_cmd) -> None:
+        """The command of a new control period (None: zero)."""
+        for queue, cmd in ((self.m_c, m_cmd), (self.n_c, n_cmd)):
+            queue[1:] = queue[:-1].copy()
+            queue[0] = 0.0 if cmd is None else np.asarray(cmd, dtype=float).reshape(queue.shape[1:])
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The command (m_c, n_c) that acts at t [s] after the start of the current period."""
+        j = self.q if t >= self.r else self.q + 1
+        return self.m_c[j], self.n_c[j]

@@ -7,7 +7,13 @@ from dataclasses import dataclass, field
 
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_common.timing import ACTUATOR_TAU_PARAM, CFL_PARAM, CONTROL_PERIOD_PARAM, SUBSTEPS_PARAM
+from soft_arm_common.timing import (
+    ACTUATOR_DEAD_TIME_PARAM,
+    ACTUATOR_TAU_PARAM,
+    CFL_PARAM,
+    CONTROL_PERIOD_PARAM,
+    SUBSTEPS_PARAM,
+)
 from soft_arm_model.rod_params import RodParams, rod_from_dict
 from soft_arm_model.stability import substeps_for
 
@@ -20,6 +26,7 @@ SIM = Section("sim", (
     Param("rate_factor", 1.0, "-", "realtime mode: sim seconds per wall second", low=0.0, low_open=True),
     Param("duration", 10.0, "s", "sim time of the run; <= 0 runs until stopped", dynamic=True),
     ACTUATOR_TAU_PARAM,
+    ACTUATOR_DEAD_TIME_PARAM,
     Param("command_timeout", 5.0, "s", "wall time without the actuation for the current state",
           low=0.0, low_open=True, dynamic=True),
     Param("timeout_policy", "pause", doc="after command_timeout: pause (re-offer the state), hold or zero",
@@ -37,6 +44,7 @@ class SimConfig:
     rate_factor: float = 1.0
     duration: float = 10.0
     actuator_tau: float = 0.03
+    actuator_dead_time: float = 0.0
     command_timeout: float = 5.0
     timeout_policy: str = "pause"
     raw: dict = field(default_factory=dict, compare=False)
@@ -56,6 +64,7 @@ def sim_config_from_dicts(rod: dict, sim: dict) -> SimConfig:
             raise ParameterError(f"sim.substeps = {substeps!r}: {SIM['substeps'].rule}") from None
     return SimConfig(rod=rod_from_dict(rod), control_period=v["control_period"], substeps=substeps,
                      cfl=v["cfl"], mode=v["mode"], rate_factor=v["rate_factor"], duration=v["duration"],
-                     actuator_tau=v["actuator_tau"], command_timeout=v["command_timeout"],
+                     actuator_tau=v["actuator_tau"], actuator_dead_time=v["actuator_dead_time"],
+                     command_timeout=v["command_timeout"],
                      timeout_policy=v["timeout_policy"],
                      raw={"rod": dict(rod), "sim": dict(sim)})

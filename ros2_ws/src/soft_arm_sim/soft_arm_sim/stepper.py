@@ -14,7 +14,7 @@ from soft_arm_model.stability import max_frequency, max_stable_dt, substeps_for
 from soft_arm_model.statics import solve_static
 
 from . import kernels
-from .actuator import FirstOrderLag
+from .actuator import DeadTime, FirstOrderLag
 from .config import SIM, SimConfig
 
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
@@ -32,9 +32,11 @@ class Simulator:
     """
 
     def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
-                 state: RodKinematics | None = None, compiled: bool = True, actuator_tau: float = 0.0):
+                 state: RodKinematics | None = None, compiled: bool = True, actuator_tau: float = 0.0,
+                 actuator_dead_time: float = 0.0):
         """actuator_tau [s]: first-order lag of the actuation (actuator.py); 0: ideal, the inputs
-        act as given over the control period."""
+        act as given over the control period. actuator_dead_time [s]: each command reaches the
+        actuator this long after it is given (actuator.DeadTime); 0: at once."""
         SIM["control_period"].check(control_dt, "control_dt")
         SIM["cfl"].check(cfl, "cfl")
         self.params = params
@@ -48,6 +50,11 @@ class Simulator:
         self.step_count = 0
         SIM["actuator_tau"].check(actuator_tau, "actuator_tau")
         self.actuator = FirstOrderLag(actuator_tau, params.n_nodes - 1) if actuator_tau > 0 else None
+        SIM["actuator_dead_time"].check(actuator_dead_time, "actuator_dead_time")
+        self.dead_time = DeadTime(actuator_dead_time, self.control_dt, params.n_nodes - 1) \
+            if actuator_dead_time > 0 else None
+        # what acts at the end of the last sub-step, with a dead time and no lag (else the lag's)
+        self._delayed = (np.zeros(params.n_nodes - 1), np.zeros((params.n_nodes - 1, 2)))
         self._acc = None
         self._inputs = (None, None, None)
         # compiled: kernels.py (bitwise equal to the numpy path).
@@ -65,7 +72,8 @@ class Simulator:
     def from_config(cls, config: SimConfig, initial: str = "straight") -> Simulator:
         """The simulator of a validated SimConfig (config.py), starting straight (paper eq. (IC)) or,
         with initial "static", from the rod's equilibrium under gravity (statics.solve_static)."""
-        sim = cls(config.rod, config.control_period, config.substeps, config.cfl, actuator_tau=config.actuator_tau)
+        sim = cls(config.rod, config.control_period, config.substeps, config.cfl, actuator_tau=config.actuator_tau,
+                  actuator_dead_time=config.actuator_dead_time)
         if initial == "static":
             sim.state = solve_static(config.rod)
         return sim
@@ -85,7 +93,7 @@ class Simulator:
     def step(self, m_c=None, n_c=None, loads=None) -> RodKinematics:
         """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads
         (forcing.ExternalLoads) held constant. Returns the state (owned by the simulator)."""
-        if self.actuator is not None:
+        if self.actuator is not None or self.dead_time is not None:
             return self._step_lagged(m_c, n_c, loads)
         rod, st, dt = self.rod, self.state, self.dt
         inputs = (m_c, n_c, loads)
@@ -116,15 +124,20 @@ class Simulator:
         return st
 
     def _step_lagged(self, m_c, n_c, loads) -> RodKinematics:
-        """One control period through the actuator lag: the applied inputs change every sub-step
-        (their value at the end of the sub-step enters its second half-kick, as Verlet takes them)."""
+        """One control period through the actuator lag and dead time: the applied inputs change
+        every sub-step (their value at the end of the sub-step enters its second half-kick, as
+        Verlet takes them); the dead time picks the command by the sub-step's midpoint."""
         st = self.state
-        lag = self.actuator
+        lag, delay = self.actuator, self.dead_time
+        if delay is not None:
+            delay.push(m_c, n_c)
         if self._acc is None:
-            self._acc = self._loads_at(st, lag.m_c, lag.n_c, loads)
+            now = (lag.m_c, lag.n_c) if lag is not None else self._delayed
+            self._acc = self._loads_at(st, *now, loads)
         acc_p, acc_th = self._acc
-        for _ in range(self.substeps):
-            applied = lag.advance(m_c, n_c, self.dt)
+        for j in range(self.substeps):
+            cmd = (m_c, n_c) if delay is None else delay.at((j + 0.5) * self.dt)
+            applied = lag.advance(*cmd, self.dt) if lag is not None else cmd
             if self.compiled:
                 acc_p, acc_th = kernels.verlet(st.p, st.v, st.theta, st.omega, acc_p, acc_th, 1, self.dt,
                                                *self._input_arrays(*applied, loads), *self._consts)
@@ -138,6 +151,8 @@ class Simulator:
                 st.v += half * acc_p
                 st.omega += half * acc_th
                 clamp_base(st.v)
+        if lag is None:
+            self._delayed = tuple(a.copy() for a in applied)
         self._acc = (acc_p, acc_th)
         self._inputs = (None, None, None)
         self.step_count += 1

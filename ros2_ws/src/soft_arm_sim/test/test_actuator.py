@@ -68,3 +68,41 @@ def test_lagged_compiled_path_equals_the_numpy_path_bit_for_bit():
         for field in ("p", "v", "theta", "omega"):
             assert np.array_equal(getattr(a, field), getattr(b, field)), field
     assert np.abs(sims[0].state.p[:, 0]).max() > 1e-6
+
+
+@pytest.mark.parametrize("tau", [TAU, 0.0], ids=["with the lag", "no lag"])
+def test_a_dead_time_of_whole_periods_delays_the_commands_exactly(tau):
+    """d = 2 T: bitwise the arm of d = T driven by the same commands one period later."""
+    p = RodParams.silicone(n_nodes=11)
+    rng = np.random.default_rng(5)
+    cmds = [(1e-3 * rng.standard_normal(10), 1e-2 * rng.standard_normal((10, 2))) for _ in range(30)]
+    delayed = Simulator(p, 0.005, actuator_tau=tau, actuator_dead_time=0.010)
+    shifted = Simulator(p, 0.005, actuator_tau=tau, actuator_dead_time=0.005)
+    for k, (m_c, n_c) in enumerate(cmds):
+        delayed.step(m_c, n_c)
+        shifted.step(*((np.zeros(10), np.zeros((10, 2))) if k == 0 else cmds[k - 1]))
+    assert (delayed.dead_time.q, delayed.dead_time.r) == (2, 0.0)
+    for field in ("p", "v", "theta", "omega"):
+        assert np.array_equal(getattr(delayed.state, field), getattr(shifted.state, field)), field
+    assert np.abs(delayed.state.p[:, 0]).max() > 1e-7
+
+
+def test_nothing_acts_before_the_dead_time():
+    """d = 7.5 ms at T = 5 ms: after one period the rod is bitwise the unactuated rod, and the lag
+    starts within the second period, half way through it (to a sub-step)."""
+    p = RodParams.silicone(n_nodes=11)
+    sim = Simulator(p, 0.005, actuator_tau=TAU, actuator_dead_time=0.0075)
+    rest = Simulator(p, 0.005, actuator_tau=TAU)
+    cmd = np.full(10, 1e-3)
+    sim.step(cmd)
+    rest.step(None)
+    assert np.array_equal(sim.state.p, rest.state.p) and not sim.actuator.m_c.any()
+    sim.step(cmd)
+    started = (sim.substeps - math.ceil(sim.substeps / 2 - 0.5)) * sim.dt   # time the lag has run
+    assert np.allclose(sim.actuator.m_c, cmd * (1 - math.exp(-started / TAU)), rtol=1e-12, atol=0)
+    assert 0.0024 <= started <= 0.0026 + sim.dt
+
+
+def test_bad_dead_time_is_refused():
+    with pytest.raises(ValueError, match=r"actuator_dead_time = -0.01: must be in \[0, 1\]"):
+        Simulator(RodParams.paper(), 0.005, actuator_dead_time=-0.01)
