@@ -1,7 +1,7 @@
 """The pre-flight stability margin of the physical law (Step 17 item 2): the spectral radius of the
 discrete-time closed loop on the controller's own model, before any node starts.
 
-    python -m soft_arm_bringup.preflight SCENARIO.yaml [--set section.key=value]
+    python -m soft_arm_bringup.preflight SCENARIO.yaml [--set section.key=value] [--design]
 
 One control period of the loop is a map x_{k+1} = F(x_k) on everything that carries memory:
   - the rod, p[1:], v[1:] (N-1, 2) and theta, omega (N-1,): the controller's model rod
@@ -9,7 +9,8 @@ One control period of the loop is a map x_{k+1} = F(x_k) on everything that carr
   - the actuator lag's applied m_c (N-1,) and axial n_c (N-1,) (sim.actuator_tau, integrated exactly
     over each sub-step), the commands in flight through the valve dead time
     (sim.actuator_dead_time) and the zero-order hold of the command over the period;
-  - the law's integrals (segments,) and the allocation's previous pressures (its regulariser).
+  - the law's integrals (segments,); the allocation's previous pressures (its regulariser) are
+    held at the start's (LoopMap.unpack).
 The target is held at its value at the end of the ramp. The fixed point x* = F(x*) is found by a
 chord-Newton iteration on F from the model at rest under the law's first command (LoopMap.start);
 J = dF/dx at x* comes from central differences, one column per state, each a whole control
@@ -44,6 +45,8 @@ PREFLIGHT = Section("preflight", (
           "is thin or unstable, refuse (exit 2), or off", choices=("warn", "refuse", "off")),
     Param("min_decay", 0.05, "1/s", "the slowest mode must decay at least this fast (a time constant of "
           "1 / min_decay); slower is a thin margin", low=0.0),
+    Param("max_offset", 0.01, "-", "the loop's fixed point on the model may miss the target by at most this "
+          "fraction of the initial error ||p~||_L2(0) (a static floor)", low=0.0),
 ), "The pre-flight stability margin of the physical law (preflight.py)")
 
 LAWS = ("physical",)   # the laws whose whole state the map carries
@@ -60,6 +63,8 @@ class Margin:
     residual: float       # [-] max |F(x*) - x*| / scale at the fixed point (LoopMap.scales)
     wall_time: float      # [s]
     eigenvalues: np.ndarray   # the largest few, by modulus
+    offset: float = 0.0   # [-] ||p(x*) - p*||_L2 / ||p(0) - p*||_L2: the static floor the model predicts
+    bounds: str = ""      # the chambers at a pressure bound at x* ("" none; vented chambers at p_min = 0 not)
 
     @property
     def growth_rate(self) -> float:
@@ -75,8 +80,9 @@ class Margin:
         verdict = "UNSTABLE" if self.rho >= 1 else f"time constant {1 / self.decay:.3g} s"
         return (f"spectral radius {self.rho:.6f} per {self.dt * 1e3:g} ms: the slowest mode "
                 f"({self.frequency:.3g} Hz) {'grows' if self.rho >= 1 else 'decays'} at {abs(self.growth_rate):.4g} "
-                f"1/s ({verdict}); {self.n_states} states, fixed point residual {self.residual:.1e}, "
-                f"{self.wall_time:.1f} s")
+                f"1/s ({verdict}); the fixed point misses the target by {100 * self.offset:.3g} % of the initial "
+                f"error{'; ' + self.bounds if self.bounds else ''}; {self.n_states} states, residual "
+                f"{self.residual:.1e}, {self.wall_time:.1f} s")
 
 
 class LoopMap:
@@ -95,6 +101,7 @@ class LoopMap:
                              actuator_dead_time=cfg.actuator_dead_time)
         if scenario.initial == "static":
             self.sim.state = solve_static(self.model)
+        self.p0 = self.sim.state.p.copy()   # the initial shape: the offset's reference
         self.ctl = Controller.from_scenario(scenario)
         target = Target.from_scenario(scenario)
         self.target_time = self.ctl.settings.physical.ramp
@@ -105,9 +112,8 @@ class LoopMap:
         assert isinstance(self.inner, PhysicalInnerLoop)
         self.target_time = self.ctl.settings.physical.ramp
         lag = self.sim.actuator
-        alloc = self.ctl.inner.allocator
-        # (name, getter of the array to read and write in place, its step scale); the integrals and
-        # p_prev are replaced each step, so their getters read the attribute
+        # (name, getter of the array to read and write in place, its step scale); the integrals
+        # are replaced each step, so their getters read the attribute
         k2, length = float(self.model.k2), self.model.length
         m_scale = k2 / length    # [N m] a moment that bends the rod by about 1 rad
         st = self.sim.state   # stepped in place
@@ -127,8 +133,25 @@ class LoopMap:
             if lag is None:
                 self.parts += [("applied.m_c", lambda: self.sim._delayed[0], m_scale),
                                ("applied.n_c", lambda: self.sim._delayed[1][:, 1], k2 / length**2)]
-        if alloc is not None:
-            self.parts.append(("allocation.p_prev", lambda: alloc.p_prev, 1e5))
+        self.p_prev = None   # the allocation's regulariser, held (see unpack)
+
+    def describe(self, x: np.ndarray) -> tuple[float, str]:
+        """At x: ||p - p*||_L2 over the initial state's (the held target), and the chambers at a
+        pressure bound under the command there ("" none; at p_min = 0, vented, is not a bound)."""
+        from soft_arm_control.metrics import l2
+
+        self.unpack(x)
+        w = self.sim.rod.grid.node_weights
+        offset = float(l2(w, (self.sim.state.p - self.held.p)[None])[0] / l2(w, (self.p0 - self.held.p)[None])[0])
+        alloc = self.ctl.inner.allocator
+        if alloc is None:
+            return offset, ""
+        self(x)
+        g, sat = alloc.geometry, alloc.saturation(alloc.p_prev)
+        at = [f"segment {i} chamber {j} at {'p_max' if sat[i, j] == 2 else 'p_min'}"
+              for i, j in zip(*np.nonzero(sat), strict=True) if sat[i, j] == 2 or g.p_min < 0]
+        return offset, (f"{len(at)} chamber(s) at a bound: " + ", ".join(at[:4]) + (", ..." if len(at) > 4 else "")
+                        if at else "")
 
     def pack(self) -> np.ndarray:
         return np.concatenate([get().ravel() for _, get, _ in self.parts])
@@ -137,6 +160,12 @@ class LoopMap:
         return np.concatenate([np.full(get().size, s) for _, get, s in self.parts])
 
     def unpack(self, x: np.ndarray) -> None:
+        """x into the loop. The allocation's previous pressures (its regulariser, 1e-10 of its
+        cost) are held at the start's, so that F is a function of x alone: carried as a state,
+        their near-null co-contraction direction (|lambda| within 1e-9 of 1) would pose as the
+        slowest mode."""
+        if self.p_prev is not None:
+            self.ctl.inner.allocator.p_prev = self.p_prev.copy()
         i = 0
         for _, get, _ in self.parts:
             a = get()
@@ -174,6 +203,8 @@ class LoopMap:
             self.sim._delayed = (act.m_c.copy(), n_full.copy())
         for name in ("integral", "integral_axial"):
             setattr(self.inner, name, np.zeros_like(getattr(self.inner, name)))
+        if self.ctl.inner.allocator is not None:
+            self.p_prev = self.ctl.inner.allocator.p_prev.copy()
         self.sim.state_modified()
         return self.pack()
 
@@ -196,12 +227,12 @@ class NoFixedPoint(RuntimeError):
     integral winds up), so it has no margin to give."""
 
 
-TOLERANCE = 1e-11   # max |F(x) - x| / scale at the fixed point
+TOLERANCE = 1e-8   # max |F(x) - x| / scale at the fixed point (the allocation's active sets leave ~3e-9)
 
 
 def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tuple[np.ndarray, float]:
-    """x* with F(x*) = x*: chord Newton with J (taken at x), each step halved until the residual
-    (max |F(x) - x| / scale) falls; NoFixedPoint if it does not reach TOLERANCE."""
+    """(x, residual): chord Newton on F(x) = x with J (taken near x), each step halved until the
+    residual (max |F(x) - x| / scale) falls, until it is below TOLERANCE or stalls."""
     scales = f.scales()
     inv = np.linalg.inv(j - np.eye(x.size))
 
@@ -217,7 +248,7 @@ def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tu
     r, res = residual(x)
     for _ in range(iterations):
         if res < TOLERANCE:
-            return x, res
+            break
         step, alpha = inv @ r, 1.0
         while alpha > 1e-3:
             r_new, res_new = residual(x - alpha * step)
@@ -227,26 +258,70 @@ def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tu
             alpha /= 2
         else:
             break
-    if res < TOLERANCE:
-        return x, res
-    raise NoFixedPoint(f"the loop on the controller's model has no fixed point near its start (residual {res:.2g} "
-                       f"after {iterations} chord-Newton steps): a chamber at a pressure bound, or a target out of "
-                       f"the model's reach, leaves the integral winding up")
+    return x, res
 
 
 def loop_margin(scenario, newton: int = 30) -> Margin:
     """The margin of the scenario's physical law on its controller's model (module docstring).
-    J is taken at the start x_0 for a chord-Newton solve of F(x*) = x*, then again at x*: the
-    allocation is piecewise linear (a chamber at a bound), so J(x_0) may differ."""
+    J is taken at the start x_0 for a chord-Newton solve of F(x*) = x*, again where that stalls
+    (the allocation is piecewise linear: a chamber at a bound changes J), and at x*."""
     t0 = time.perf_counter()
     f = LoopMap(scenario)
-    x0 = f.start()
-    x, residual = fixed_point(f, x0, jacobian(f, x0), newton)
+    x = f.start()
+    for _ in range(2):   # the second with J where the first stalled
+        x, residual = fixed_point(f, x, jacobian(f, x), newton)
+        if residual < TOLERANCE or not math.isfinite(residual) or residual > 1e-3:
+            break
+    if residual >= TOLERANCE:
+        bounds = ""
+        if math.isfinite(residual):
+            offset, bounds = f.describe(x)
+            bounds = f" ({bounds}; {100 * offset:.3g} % of the initial error left)" if bounds else ""
+        raise NoFixedPoint(f"the loop on the controller's model has no fixed point near its start (residual "
+                           f"{residual:.2g} after chord-Newton): a chamber at a pressure bound, or a target out of the "
+                           f"model's reach, leaves the integral winding up{bounds}")
     j = jacobian(f, x)
     lam = np.linalg.eigvals(j)
     lam = lam[np.argsort(-np.abs(lam))]
+    offset, bounds = f.describe(x)
     return Margin(float(abs(lam[0])), f.dt, hertz(lam[0], f.dt), x.size, residual, time.perf_counter() - t0,
-                  lam[:8])
+                  lam[:8], offset, bounds)
+
+
+@dataclass
+class KiDesign:
+    """k_i from the model (design_k_i): the open loop's margin, the rate chosen, the loop at it."""
+
+    open_loop: Margin     # k_i = 0: the passive arm under the feedforward, with the hold and the lag
+    k_i: float            # [1/s] 2/3 of the open loop's slowest decay rate (0 if it does not decay)
+    closed_loop: Margin | None   # at k_i (None when k_i is 0)
+
+    def text(self) -> str:
+        if self.closed_loop is None:
+            return (f"the passive arm under the feedforward does not decay on the model ({self.open_loop.text()}): "
+                    f"no integral rate stabilises it")
+        return (f"k_i = 2/3 x the open loop's slowest decay {self.open_loop.decay:.4g} 1/s = {self.k_i:.4g} 1/s; "
+                f"the closed loop at it: {self.closed_loop.text()}")
+
+
+def with_k_i(scenario, k_i: float):
+    """The scenario with controller.physical.k_i = k_i [1/s]."""
+    from .scenario import load_scenario
+
+    return load_scenario(scenario.sections, {"controller.physical.k_i": float(k_i)})
+
+
+def design_k_i(scenario) -> KiDesign:
+    """The integral's rate from the model: on the slowest mode (decay rate sigma_1, frequency
+    omega_1) the quasi-static integral closes s^3 + 2 sigma_1 s^2 + omega_1^2 s + k_i omega_1^2,
+    stable for k_i < 2 sigma_1 and fastest near k_i = 2 sigma_1 / 3, where the integral's root and
+    the mode's pair decay alike. sigma_1 is the open loop's margin (k_i = 0, the hold and the lag
+    included), so the rule holds whatever the arm's damping (docs/physical_control.md)."""
+    open_loop = loop_margin(with_k_i(scenario, 0.0))
+    if open_loop.decay <= 0:
+        return KiDesign(open_loop, 0.0, None)
+    k_i = 2.0 * open_loop.decay / 3.0
+    return KiDesign(open_loop, k_i, loop_margin(with_k_i(scenario, k_i)))
 
 
 def hertz(eigenvalue: complex, dt: float) -> float:
@@ -264,7 +339,8 @@ def _warn(text: str) -> None:
 
 def check_margin(scenario, say=print, warn=None) -> Margin | None:
     """The launcher's pre-flight: computes the margin of a physical-law scenario, says it, and
-    warns or refuses (ParameterError) when it is thin or unstable, as preflight.margin asks."""
+    warns or refuses (ParameterError) when it is thin or unstable, or when the fixed point leaves
+    a floor, as preflight.margin asks."""
     settings = preflight_settings(scenario)
     law = (scenario.sections.get("controller") or {}).get("law", "paper")
     if settings["margin"] == "off" or law not in LAWS:
@@ -286,6 +362,13 @@ def check_margin(scenario, say=print, warn=None) -> Margin | None:
         if settings["margin"] == "refuse":
             raise ParameterError(why)
         (warn or _warn)(why)
+    if m.offset > settings["max_offset"]:
+        why = (f"preflight: on the controller's model the loop settles {100 * m.offset:.3g} % of the initial error "
+               f"away from the target, above preflight.max_offset = {100 * settings['max_offset']:g} %"
+               f"{' (' + m.bounds + ')' if m.bounds else ''}: a floor the law cannot remove")
+        if settings["margin"] == "refuse":
+            raise ParameterError(why)
+        (warn or _warn)(why)
     return m
 
 
@@ -296,13 +379,18 @@ def main(argv=None) -> int:
                                  "controller's model")
     ap.add_argument("scenario")
     ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    ap.add_argument("--design", action="store_true", help="also the integral rate k_i from the model (design_k_i)")
     args = ap.parse_args(argv)
     try:
-        m = loop_margin(load_scenario(args.scenario, parse_overrides(args.set)))
+        sc = load_scenario(args.scenario, parse_overrides(args.set))
+        m = loop_margin(sc)
+        design = design_k_i(sc) if args.design else None
     except (ParameterError, NoFixedPoint) as e:
         print(f"preflight: {e}", file=sys.stderr)
         return 2
     print(m.text())
+    if design is not None:
+        print(f"design: {design.text()}")
     print("largest |eigenvalues|: " + ", ".join(f"{abs(v):.6f} ({hertz(v, m.dt):.3g} Hz)" for v in m.eigenvalues))
     return 0
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from soft_arm_bringup.closed_loop import run_closed_loop
-from soft_arm_bringup.preflight import NoFixedPoint, check_margin, loop_margin
+from soft_arm_bringup.preflight import NoFixedPoint, check_margin, design_k_i, loop_margin
 from soft_arm_bringup.scenario import ScenarioError, load_scenario
 from soft_arm_common.errors import ParameterError
 
@@ -67,3 +67,31 @@ def test_a_target_out_of_the_models_reach_has_no_margin():
     assert check_margin(load_scenario(CONFIG / "silicone_hanging.yaml", stiff), say=pytest.fail,
                         warn=warned.append) is None
     assert warned and warned[0].startswith("preflight: the loop on the controller's model has no fixed point")
+
+
+def test_the_fixed_point_predicts_the_vacuum_floor():
+    """Step 17's vacuum row: the law leaves a floor (the antagonistic split drops the stretch). On
+    the exact model the pre-flight's fixed point must miss the target by what the run settles to;
+    with the shipped chambers it must hit it."""
+    vacuum = {"allocation.p_min": -60000.0}
+    warned = []
+    m = check_margin(load_scenario(CONFIG / "silicone_hanging.yaml", vacuum), say=lambda _: None, warn=warned.append)
+    assert warned == [f"preflight: on the controller's model the loop settles {100 * m.offset:.3g} % of the initial "
+                      f"error away from the target, above preflight.max_offset = 1 %: a floor the law cannot remove"]
+    log = run_closed_loop(load_scenario(CONFIG / "silicone_hanging.yaml", {**vacuum, "sim.duration": 30.0}))
+    settled = log.p_err[-1] / log.p_err[0]
+    print(f"\nvacuum: predicted floor {100 * m.offset:.3f} %, simulated {100 * settled:.3f} % at 30 s")
+    assert settled > 0.1 and abs(m.offset - settled) <= 0.02 * settled
+    assert loop_margin(load_scenario(CONFIG / "silicone_hanging.yaml", {})).offset < 1e-6
+
+
+def test_k_i_from_the_model_holds_the_lightly_damped_arm():
+    """At viscous 0.3 1/s the shipped k_i = 0.5 grows (above); the rule k_i = 2/3 sigma_1 from the
+    open loop's margin (sigma_1 about c / 2 on this arm) gives a loop that decays, and the
+    simulated loop at that k_i does decay."""
+    d = design_k_i(load_scenario(CONFIG / "silicone_hanging.yaml", LOW_DAMPING))
+    print(f"\n{d.text()}")
+    assert abs(d.open_loop.decay - 0.15) <= 0.015 and d.k_i == pytest.approx(2 * d.open_loop.decay / 3)
+    assert d.closed_loop.decay > 0.08
+    measured = simulated_rate({**LOW_DAMPING, "controller.physical.k_i": d.k_i}, 10.0, 20.0)
+    assert measured < -0.05
