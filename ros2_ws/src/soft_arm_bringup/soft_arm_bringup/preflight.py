@@ -16,7 +16,10 @@ chord-Newton iteration on F from the model at rest under the law's first command
 J = dF/dx at x* comes from central differences, one column per state, each a whole control
 period of the model loop.
 Its spectral radius rho gives the slowest mode's rate sigma = ln(rho) / dt [1/s]: the margin is
-the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1.
+the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1 (states that neither
+move nor act, an exact eigenvalue 1, are not modes: inert). The fixed point's miss of the target,
+||p(x*) - p*|| / ||p(0) - p*||, is the static floor the law leaves on its model (max_offset).
+design_k_i gives the integral's rate from the open loop's margin.
 
 Left out, as they are inactive about a fixed point: the safety envelope's clip (its rate limit
 compares with the previous command), the ramp of theta* (over by then) and the lag of the shear
@@ -34,7 +37,6 @@ import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
 from soft_arm_control.controller import Controller, controller_rod
-from soft_arm_control.physical import PhysicalInnerLoop
 from soft_arm_control.targets import Target, TargetSample
 from soft_arm_model.rod_params import rod_from_dict
 from soft_arm_model.statics import solve_static
@@ -108,9 +110,7 @@ class LoopMap:
         held = target(self.target_time)   # the target held still: p* at the end of the ramp
         self.held = TargetSample(held.p, np.zeros_like(held.p), np.zeros_like(held.p))
         self.first = target(0.0)
-        self.inner = self.ctl.inner.inner
-        assert isinstance(self.inner, PhysicalInnerLoop)
-        self.target_time = self.ctl.settings.physical.ramp
+        self.inner = self.ctl.inner.inner   # a PhysicalInnerLoop (law physical, checked above)
         lag = self.sim.actuator
         # (name, getter of the array to read and write in place, its step scale); the integrals
         # are replaced each step, so their getters read the attribute
@@ -131,8 +131,8 @@ class LoopMap:
             self.parts += [("dead_time.m_c", lambda: delay.m_c[:-1], m_scale),
                            ("dead_time.n_c", lambda: delay.n_c[:-1, :, 1], k2 / length**2)]
             if lag is None:
-                self.parts += [("applied.m_c", lambda: self.sim._delayed[0], m_scale),
-                               ("applied.n_c", lambda: self.sim._delayed[1][:, 1], k2 / length**2)]
+                self.parts += [("applied.m_c", lambda: self.sim.delayed_applied[0], m_scale),
+                               ("applied.n_c", lambda: self.sim.delayed_applied[1][:, 1], k2 / length**2)]
         self.p_prev = None   # the allocation's regulariser, held (see unpack)
 
     def describe(self, x: np.ndarray) -> tuple[float, str]:
@@ -200,7 +200,7 @@ class LoopMap:
             self.sim.actuator.m_c[...], self.sim.actuator.n_c[...] = act.m_c, n_full
         if self.sim.dead_time is not None:
             self.sim.dead_time.m_c[...], self.sim.dead_time.n_c[...] = act.m_c, n_full
-            self.sim._delayed = (act.m_c.copy(), n_full.copy())
+            self.sim.delayed_applied = (act.m_c.copy(), n_full.copy())
         for name in ("integral", "integral_axial"):
             setattr(self.inner, name, np.zeros_like(getattr(self.inner, name)))
         if self.ctl.inner.allocator is not None:
@@ -234,7 +234,7 @@ def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tu
     """(x, residual): chord Newton on F(x) = x with J (taken near x), each step halved until the
     residual (max |F(x) - x| / scale) falls, until it is below TOLERANCE or stalls."""
     scales = f.scales()
-    inv = np.linalg.inv(j - np.eye(x.size))
+    inv = np.linalg.pinv(j - np.eye(x.size))   # (a state no one reads nor moves is an exact 1: see inert)
 
     def residual(y):
         try:
@@ -261,6 +261,14 @@ def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tu
     return x, res
 
 
+def inert(j: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """The states (bool mask) that keep their value and act on nothing: column and row i of J are
+    e_i (e.g. the stretch integral of a segment whose elements the chambers do not reach). Their
+    eigenvalue 1 is not a mode of the loop."""
+    eye = np.eye(j.shape[0])
+    return (np.abs(j - eye).max(axis=0) < tol) & (np.abs(j - eye).max(axis=1) < tol)
+
+
 def loop_margin(scenario, newton: int = 30) -> Margin:
     """The margin of the scenario's physical law on its controller's model (module docstring).
     J is taken at the start x_0 for a chord-Newton solve of F(x*) = x*, again where that stalls
@@ -281,7 +289,8 @@ def loop_margin(scenario, newton: int = 30) -> Margin:
                            f"{residual:.2g} after chord-Newton): a chamber at a pressure bound, or a target out of the "
                            f"model's reach, leaves the integral winding up{bounds}")
     j = jacobian(f, x)
-    lam = np.linalg.eigvals(j)
+    keep = ~inert(j)
+    lam = np.linalg.eigvals(j[np.ix_(keep, keep)])
     lam = lam[np.argsort(-np.abs(lam))]
     offset, bounds = f.describe(x)
     return Margin(float(abs(lam[0])), f.dt, hertz(lam[0], f.dt), x.size, residual, time.perf_counter() - t0,

@@ -53,8 +53,9 @@ class Simulator:
         SIM["actuator_dead_time"].check(actuator_dead_time, "actuator_dead_time")
         self.dead_time = DeadTime(actuator_dead_time, self.control_dt, params.n_nodes - 1) \
             if actuator_dead_time > 0 else None
-        # what acts at the end of the last sub-step, with a dead time and no lag (else the lag's)
-        self._delayed = (np.zeros(params.n_nodes - 1), np.zeros((params.n_nodes - 1, 2)))
+        # what acts at the end of the last sub-step, with a dead time and no lag (else the lag's); public
+        # for the pre-flight, which carries it as a state
+        self.delayed_applied = (np.zeros(params.n_nodes - 1), np.zeros((params.n_nodes - 1, 2)))
         self._acc = None
         self._inputs = (None, None, None)
         # compiled: kernels.py (bitwise equal to the numpy path).
@@ -132,7 +133,7 @@ class Simulator:
         if delay is not None:
             delay.push(m_c, n_c)
         if self._acc is None:
-            now = (lag.m_c, lag.n_c) if lag is not None else self._delayed
+            now = (lag.m_c, lag.n_c) if lag is not None else self.delayed_applied
             self._acc = self._loads_at(st, *now, loads)
         acc_p, acc_th = self._acc
         for j in range(self.substeps):
@@ -152,7 +153,7 @@ class Simulator:
                 st.omega += half * acc_th
                 clamp_base(st.v)
         if lag is None:
-            self._delayed = tuple(a.copy() for a in applied)
+            self.delayed_applied = tuple(a.copy() for a in applied)
         self._acc = (acc_p, acc_th)
         self._inputs = (None, None, None)
         self.step_count += 1
