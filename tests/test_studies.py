@@ -68,3 +68,25 @@ def test_the_physical_study_on_the_runner_reproduces_its_table_to_the_last_digit
             "rms_after_10s", "max_after_10s", "p_min_kpa", "p_max_kpa")
     for r, want in zip(rows, ref, strict=True):
         assert {k: r[k] for k in keys} == {k: want[k] for k in keys}, r["case"]
+
+
+def test_the_population_margin_rows_are_reproduced_and_its_table_is_theirs():
+    """studies/population_margin.py: two arms' pre-flight margins computed again equal the
+    committed rows (to 1e-8, the fixed point's tolerance: the rows were computed before the chord
+    Newton took a pseudo-inverse, which moves rho in the 11th digit), and summary.md is the report
+    of the committed rows against the population study's."""
+    import json
+
+    from studies.population_margin import STUDY, margin_of, measured_rows, report
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1] / "studies/results/population_margin"
+    margins = json.loads((root / "margins.json").read_text())
+    committed = {m["arm"]: m for m in margins}
+    for arm in (0, 2):
+        again = margin_of(arm, {})
+        for key in ("bounds", "n_states"):
+            assert again[key] == committed[arm][key], (arm, key)
+        assert again["rho"] == pytest.approx(committed[arm]["rho"], rel=1e-8, abs=0)
+        for key in ("growth_rate", "frequency", "offset"):   # (growth_rate = ln(rho) / dt: 1e-8 of rho is 2e-6 1/s)
+            assert again[key] == pytest.approx(committed[arm][key], rel=1e-4, abs=1e-5), (arm, key)
+    assert STUDY.is_dir() and report(margins, measured_rows()) == (root / "summary.md").read_text()
