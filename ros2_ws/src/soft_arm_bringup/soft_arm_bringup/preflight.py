@@ -31,7 +31,7 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from soft_arm_common.errors import ParameterError
@@ -99,10 +99,8 @@ class LoopMap:
         cfg = scenario.sim
         self.model = rod_from_dict(controller_rod(d.get("rod"), d.get("controller")))
         self.dt = cfg.control_period
-        self.sim = Simulator(self.model, self.dt, cfg.substeps, cfg.cfl, actuator_tau=cfg.actuator_tau,
-                             actuator_dead_time=cfg.actuator_dead_time)
-        if scenario.initial == "static":
-            self.sim.state = solve_static(self.model)
+        # the scenario's simulator (its stepping, lag, dead time and initial state) on the model rod
+        self.sim = Simulator.from_config(replace(cfg, rod=self.model), scenario.initial)
         self.p0 = self.sim.state.p.copy()   # the initial shape: the offset's reference
         self.ctl = Controller.from_scenario(scenario)
         target = Target.from_scenario(scenario)
