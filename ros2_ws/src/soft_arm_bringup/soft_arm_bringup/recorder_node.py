@@ -311,16 +311,22 @@ class RecorderNode(Node):
     def on_stopped(self, executor, _why: str) -> None:
         """Stopped by a signal between callbacks: take what is queued and what is still in flight
         (the launcher stops the recorder last, so the others' last messages may be on their way):
-        spin until nothing arrived for QUIET s, at most DRAIN s."""
+        spin until nothing arrived for QUIET s, at most DRAIN s. The last spin comes after the quiet
+        time: a recorder not scheduled for longer than QUIET (a loaded machine) still takes what
+        arrived meanwhile."""
         import time
 
         end = time.monotonic() + DRAIN
         quiet_until = time.monotonic() + QUIET
-        while time.monotonic() < min(end, quiet_until):
-            before = self.received
+        while True:
+            before, started = self.received, time.monotonic()
             executor.spin_once(timeout_sec=0.02)
             if self.received != before:
                 quiet_until = time.monotonic() + QUIET
+            elif started >= quiet_until:
+                break
+            if time.monotonic() >= end:
+                break
 
     def close(self) -> dict:
         """Write everything and close the bag (after the executor is down)."""

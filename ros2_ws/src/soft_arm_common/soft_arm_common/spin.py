@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
@@ -64,12 +65,32 @@ def spin_until_stopped(executor, done=None, period: float = 0.05) -> str:
     return f"signal {stop['signal']}" if stop["signal"] is not None else "done"
 
 
+LET_OUT = 3.0   # [s] at most, in all, for the subscribers' acknowledgements on a stop (the launcher's grace is 5 s)
+
+
+def let_out(node, timeout: float = LET_OUT) -> bool:
+    """Wait until every reliable subscriber has acknowledged what the node's publishers sent, at
+    most `timeout` [s] in all; whether all were. DDS acknowledges on its own threads, so the
+    executor need not spin. A participant that goes drops what it has not delivered yet: on a
+    loaded machine a node that exits right after its last publish lost those messages to a
+    recorder that had not yet been scheduled (launch_graph's MISSING, exit 4)."""
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + timeout
+    acked = True
+    for pub in list(node.publishers):
+        left = end - time.monotonic()
+        acked = left > 0 and pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and acked
+    return acked
+
+
 def run_node(factory, argv=None, refused=(ParameterError,)) -> int:
     """The main() of every soft_arm executable: build the node, spin it until it is done (its
     `done` future, if it has one) or signalled, then stop it cleanly.
 
     The node may define `on_stopped(executor, why)` (work after spinning, e.g. let the last
-    messages out) and `close()` (release resources after the executor is down). Exit code: 2 when
+    messages out); then every reliable subscriber's acknowledgement of what it sent is waited for
+    (let_out), and `close()` (release resources after the executor is down). Exit code: 2 when
     the factory refuses its parameters (exceptions in `refused`, one line on stderr), else the
     node's `exit_code` (0 by default).
     """
@@ -86,6 +107,7 @@ def run_node(factory, argv=None, refused=(ParameterError,)) -> int:
         why = spin_until_stopped(executor, getattr(node, "done", None))
         if hasattr(node, "on_stopped"):
             node.on_stopped(executor, why)
+        let_out(node)
     finally:
         executor.shutdown()
         if hasattr(node, "close"):
