@@ -10,6 +10,10 @@ x-node: &node
   environment:
     ROS_DOMAIN_ID: "${ROS_DOMAIN_ID:-42}"
     ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST
+    # the host's BLAS kernels, where it pins them (OpenBLAS picks by CPU otherwise), so that the
+    # graph in containers computes what it computes on the host, to the last digit
+    OPENBLAS_CORETYPE:
+    OPENBLAS_L2_SIZE:
 services:
   recorder:
     <<: *node
