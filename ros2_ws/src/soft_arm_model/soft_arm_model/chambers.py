@@ -37,7 +37,7 @@ CHAMBER_PARAMS = {p.name: p for p in (
     Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c; design: n_c "
           "realises the outer loop's n_c* (controller.outer.solver: axial, or controller.physical.axial)",
           choices=N_C_MODES, dynamic=True),
-    Param("cancel_weight", 1e4, "1/m^2", "cancel and design modes: weight of the n_c error (n_c, or n_c - n_c*) "
+    Param("cancel_weight", 1e4, "m^2", "cancel and design modes: weight of the n_c error (n_c, or n_c - n_c*) "
           "against the m_c one", dynamic=True, low=0.0),
     Param("pressure_weight", 0.0, "-", "weight of |P|^2 relative to |M|^2: > 0 prefers the lowest pressures (no "
           "co-contraction)", dynamic=True, low=0.0),
@@ -56,7 +56,9 @@ class ChamberGeometry:
     p_max: float = 100e3       # [Pa] gauge
     boundaries: tuple | None = None   # [m] n_segments + 1 increasing values from 0 to length
     n_c_mode: str = "cancel"   # "cancel", "account" or "design"
-    cancel_weight: float = 1e4  # weight of the n_c error against the m_c one in "cancel" and "design" [1/m^2]
+    # weight of the n_c error against the m_c one in "cancel" and "design" [m^2]: (N P - nbar)^2
+    # [N^2] against (M P - mbar)^2 [N^2 m^2]
+    cancel_weight: float = 1e4
     pressure_weight: float = 0.0  # weight of |P|^2, relative to |M|^2 [-]: > 0 avoids co-contraction
 
     def __post_init__(self):
