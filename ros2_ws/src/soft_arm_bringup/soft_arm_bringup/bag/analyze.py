@@ -20,6 +20,9 @@ def metrics(d: BagData) -> dict:
     w = d.weights
     if d.p_star is not None:
         out.update(run_metrics.tracking(w, d.p, d.p_star, d.v, d.v_star, d.t))
+        moving = run_metrics.motion(w, d.p, d.p_star, d.t)   # a moving target's tracking
+        if moving["motion_amplitude"]:
+            out.update(moving)
     if d.theta_star is not None:
         n = len(d.theta_star)
         ds = float(d.s[-1]) / (len(d.s) - 1)
@@ -68,10 +71,14 @@ def analyze(bag: Path, out: Path) -> dict:
 def summary_table(m: dict) -> str:
     rows = [("steps recorded", m["steps"]), ("sim time [s]", f"{m['t_final']:.3f}")]
     if "p_err_0" in m:
-        rows += [("||p~||_L2 at t = 0", f"{m['p_err_0']:.4e}"), ("||p~||_L2 at the end", f"{m['p_err_final']:.4e}"),
-                 ("end / start", f"{100 * m['p_err_ratio']:.3g} %"), ("peak ||p~_t||_L2", f"{m['v_err_peak']:.4e}"),
-                 ("final ||p~_t||_L2", f"{m['v_err_final']:.4e}")]
-    if "p_err_ratio_10s" in m:
+        rows += [("||p~||_L2 at t = 0", f"{m['p_err_0']:.4e}"), ("||p~||_L2 at the end", f"{m['p_err_final']:.4e}")]
+        if m["p_err_0"]:
+            rows.append(("end / start", f"{100 * m['p_err_ratio']:.3g} %"))
+        rows += [("peak ||p~_t||_L2", f"{m['v_err_peak']:.4e}"), ("final ||p~_t||_L2", f"{m['v_err_final']:.4e}")]
+    if m.get("motion_amplitude"):   # a moving target: ||p~||(0) may be 0, and the motion is the scale
+        rows += [("RMS ||p~|| after 2 s / the motion's amplitude", f"{100 * m['p_err_rms_rel']:.3g} %"),
+                 ("the motion's amplitude max ||p* - mean p*||_L2", f"{m['motion_amplitude']:.4e}")]
+    if "p_err_ratio_10s" in m and m.get("p_err_0"):
         rows += [("||p~|| at 10 s / at 0", f"{100 * m['p_err_ratio_10s']:.3g} %"),
                  ("max ||p~|| over the last 10 s / at 0", f"{100 * m['p_err_ratio_max_last_10s']:.3g} %")]
     if "residual_median" in m:
