@@ -3,6 +3,7 @@ same computations in separate processes; this is the reference it must reproduce
 them with the same factories (Simulator, Target and Controller.from_scenario)."""
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 
@@ -13,6 +14,7 @@ from soft_arm_control.targets import Target
 from soft_arm_sim.safety import Envelope
 from soft_arm_sim.stepper import BlowUpError, Simulator
 
+from .preflight import designed
 from .scenario import Scenario
 
 
@@ -55,10 +57,15 @@ class ClosedLoopLog:
                 "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
 
 
+def _warn(text: str) -> None:
+    print(f"closed_loop: warning: {text}", file=sys.stderr, flush=True)
+
+
 def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = None,
                     initial_offset: np.ndarray | None = None) -> ClosedLoopLog:
     """The scenario's closed loop; initial_offset [m] (N, 2), if given, is added to the initial
     node positions (row 0, the clamped base, must be zero): the seam of sensitivity studies."""
+    scenario = designed(scenario, say=lambda _: None, warn=_warn)   # preflight.design_k_i, as the launcher runs it
     cfg = scenario.sim
     params = cfg.rod
     dt = cfg.control_period

@@ -28,7 +28,7 @@ from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
 from .graph import LIVE, LIVE_NODE, NODES, check_scenario
 from .launcher import Launcher, forward_signals
-from .preflight import check_margin
+from .preflight import check_margin, designed
 from .scenario import load_scenario, parse_overrides
 
 # What launch_graph's exit code says (README; `make run` prints the line, since GNU make itself
@@ -219,6 +219,7 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         print(f"[main] checking {sc.name} before any node starts: at N = {sc.sim.rod.n_nodes} the stability limit "
               f"and the equilibria take a while (about a minute at N = 1001)", flush=True)
     check_scenario(sc)   # what a node would refuse, before any node starts
+    sc = designed(sc, say=lambda m: print(m, flush=True))   # preflight.design_k_i: k_i from the model
     check_margin(sc, say=lambda m: print(m, flush=True))   # the physical law's margin on its model
     if live is not None:
         check_live_port(live)

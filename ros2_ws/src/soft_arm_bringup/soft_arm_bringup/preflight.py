@@ -9,15 +9,16 @@ One control period of the loop is a map x_{k+1} = F(x_k) on everything that carr
   - the actuator lag's applied m_c (N-1,) and axial n_c (N-1,) (sim.actuator_tau, integrated exactly
     over each sub-step), the commands in flight through the valve dead time
     (sim.actuator_dead_time) and the zero-order hold of the command over the period;
-  - the law's integrals (segments,); the allocation's previous pressures (its regulariser) are
-    held at the start's (LoopMap.unpack).
+  - the law's integrals (segments,), with the anti-windup that holds them where the chambers
+    fall short; the allocation's previous pressures (its regulariser) are held at the start's
+    (LoopMap.unpack).
 The target is held at its value at the end of the ramp. The fixed point x* = F(x*) is found by a
 chord-Newton iteration on F from the model at rest under the law's first command (LoopMap.start);
 J = dF/dx at x* comes from central differences, one column per state, each a whole control
 period of the model loop.
 Its spectral radius rho gives the slowest mode's rate sigma = ln(rho) / dt [1/s]: the margin is
-the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1 (states that neither
-move nor act, an exact eigenvalue 1, are not modes: inert). The fixed point's miss of the target,
+the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1 (states that keep
+their value, an exact eigenvalue 1, are constants, not modes: inert). The fixed point's miss of the target,
 ||p(x*) - p*|| / ||p(0) - p*||, is the static floor the law leaves on its model (max_offset).
 design_k_i gives the integral's rate from the open loop's margin.
 
@@ -37,9 +38,10 @@ import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
 from soft_arm_control.controller import Controller, controller_rod
+from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import Target, TargetSample
 from soft_arm_model.rod_params import rod_from_dict
-from soft_arm_model.statics import solve_static
+from soft_arm_model.statics import StaticSolveError, solve_static
 from soft_arm_sim.stepper import BlowUpError, Simulator
 
 PREFLIGHT = Section("preflight", (
@@ -49,6 +51,12 @@ PREFLIGHT = Section("preflight", (
           "1 / min_decay); slower is a thin margin", low=0.0),
     Param("max_offset", 0.01, "-", "the loop's fixed point on the model may miss the target by at most this "
           "fraction of the initial error ||p~||_L2(0) (a static floor)", low=0.0),
+    Param("design_k_i", False, doc="before the run, set controller.physical.k_i from the controller's model "
+          "(design_k_i: 2/3 of the open loop's slowest decay, to 3 significant digits), in the launcher and in "
+          "process alike; where the model gives no rate the scenario's k_i is kept, with a warning"),
+    Param("design_lead", False, doc="before the run, set controller.physical.valve_tau and valve_dead_time to "
+          "the valves the pre-flight models (sim.actuator_tau, sim.actuator_dead_time), so that the feedforward "
+          "leads them; in the launcher and in process alike"),
 ), "The pre-flight stability margin of the physical law (preflight.py)")
 
 LAWS = ("physical",)   # the laws whose whole state the map carries
@@ -67,6 +75,7 @@ class Margin:
     eigenvalues: np.ndarray   # the largest few, by modulus
     offset: float = 0.0   # [-] ||p(x*) - p*||_L2 / ||p(0) - p*||_L2: the static floor the model predicts
     bounds: str = ""      # the chambers at a pressure bound at x* ("" none; vented chambers at p_min = 0 not)
+    neutral: int = 0      # eigenvalues within NEUTRAL of 1, left out of rho (neutral)
 
     @property
     def growth_rate(self) -> float:
@@ -83,7 +92,8 @@ class Margin:
         return (f"spectral radius {self.rho:.6f} per {self.dt * 1e3:g} ms: the slowest mode "
                 f"({self.frequency:.3g} Hz) {'grows' if self.rho >= 1 else 'decays'} at {abs(self.growth_rate):.4g} "
                 f"1/s ({verdict}); the fixed point misses the target by {100 * self.offset:.3g} % of the initial "
-                f"error{'; ' + self.bounds if self.bounds else ''}; {self.n_states} states, residual "
+                f"error{'; ' + self.bounds if self.bounds else ''}; {self.n_states} states"
+                f"{f' ({self.neutral} neutral: integrals without authority)' if self.neutral else ''}, residual "
                 f"{self.residual:.1e}, {self.wall_time:.1f} s")
 
 
@@ -187,6 +197,7 @@ class LoopMap:
         """x_0 near the fixed point: the model rod at rest under the law's first command at the
         target (its feedforward, the integrals at zero), the lag and allocation at that command."""
         self.advance(0.0, self.first)   # the outer loop's first state (its ramp's start)
+        self.inner.forget_rates()       # then a jump in time: no rate of n_c* across it
         self.sim.state.t = self.target_time + 10.0
         _, act = self.ctl.step(self.sim.state, self.held)
         n_c = act.n_c
@@ -226,6 +237,8 @@ class NoFixedPoint(RuntimeError):
 
 
 TOLERANCE = 1e-8   # max |F(x) - x| / scale at the fixed point (the allocation's active sets leave ~3e-9)
+ACCEPTED = 1e-7    # a chord-Newton stall below this is a fixed point: the commands held through the dead time
+                   # are states, and carry the allocation's rounding (2e-8 of their scale on silicone_vacuum)
 
 
 def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tuple[np.ndarray, float]:
@@ -259,12 +272,26 @@ def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tu
     return x, res
 
 
-def inert(j: np.ndarray, tol: float = 1e-12) -> np.ndarray:
-    """The states (bool mask) that keep their value and act on nothing: column and row i of J are
-    e_i (e.g. the stretch integral of a segment whose elements the chambers do not reach). Their
-    eigenvalue 1 is not a mode of the loop."""
-    eye = np.eye(j.shape[0])
-    return (np.abs(j - eye).max(axis=0) < tol) & (np.abs(j - eye).max(axis=1) < tol)
+def inert(j: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """The states (bool mask) that keep their value whatever the others do: row i of J is e_i
+    (e.g. the stretch integral of a segment whose elements the chambers do not reach, or an
+    integral the anti-windup holds at a pressure bound). They are constants of the loop: with
+    J = [[A, b], [0, 1]] the modes are A's, and their eigenvalue 1 is not one. tol is above the
+    central differences' rounding (~1e-10 on an entry of order 1); a real mode that close to 1
+    would have a time constant of 1e9 control periods."""
+    return np.abs(j - np.eye(j.shape[0])).max(axis=1) < tol
+
+
+NEUTRAL = 1e-9   # |lambda - 1| below this is a time constant beyond 1e9 control periods: not a mode
+
+
+def neutral(lam: np.ndarray) -> tuple[np.ndarray, int]:
+    """(the eigenvalues less the neutral ones, how many were neutral). A neutral eigenvalue,
+    |lambda - 1| < NEUTRAL, is an integral whose segment's chambers have (next to) no authority
+    over the arm at x* (e.g. a pressure-only pair whose axial design holds both chambers at 0):
+    it stores the history of a decaying error and neither grows nor decays."""
+    still = np.abs(lam - 1.0) < NEUTRAL
+    return lam[~still], int(still.sum())
 
 
 def loop_margin(scenario, newton: int = 30) -> Margin:
@@ -278,7 +305,7 @@ def loop_margin(scenario, newton: int = 30) -> Margin:
         x, residual = fixed_point(f, x, jacobian(f, x), newton)
         if residual < TOLERANCE or not math.isfinite(residual) or residual > 1e-3:
             break
-    if residual >= TOLERANCE:
+    if residual >= ACCEPTED:
         bounds = ""
         if math.isfinite(residual):
             offset, bounds = f.describe(x)
@@ -288,11 +315,11 @@ def loop_margin(scenario, newton: int = 30) -> Margin:
                            f"model's reach, leaves the integral winding up{bounds}")
     j = jacobian(f, x)
     keep = ~inert(j)
-    lam = np.linalg.eigvals(j[np.ix_(keep, keep)])
+    lam, still = neutral(np.linalg.eigvals(j[np.ix_(keep, keep)]))
     lam = lam[np.argsort(-np.abs(lam))]
     offset, bounds = f.describe(x)
     return Margin(float(abs(lam[0])), f.dt, hertz(lam[0], f.dt), x.size, residual, time.perf_counter() - t0,
-                  lam[:8], offset, bounds)
+                  lam[:8], offset, bounds, still)
 
 
 @dataclass
@@ -318,7 +345,19 @@ def with_k_i(scenario, k_i: float):
     return load_scenario(scenario.sections, {"controller.physical.k_i": float(k_i)})
 
 
-def design_k_i(scenario) -> KiDesign:
+def with_valves(scenario, say=print):
+    """The scenario with controller.physical.valve_tau and valve_dead_time [s] those of the valves
+    the pre-flight (and the simulator) model, sim.actuator_tau and sim.actuator_dead_time."""
+    from .scenario import load_scenario
+
+    tau, dead = float(scenario.sim.actuator_tau), float(scenario.sim.actuator_dead_time)
+    say(f"[main] pre-flight: controller.physical.valve_tau = {tau:g} s, valve_dead_time = {dead:g} s: the "
+        f"feedforward leads the valves as the model has them")
+    return load_scenario(scenario.sections, {"controller.physical.valve_tau": tau,
+                                             "controller.physical.valve_dead_time": dead})
+
+
+def design_k_i(scenario, closed_loop: bool = True) -> KiDesign:
     """The integral's rate from the model: on the slowest mode (decay rate sigma_1, frequency
     omega_1) the quasi-static integral closes s^3 + 2 sigma_1 s^2 + omega_1^2 s + k_i omega_1^2,
     stable for k_i < 2 sigma_1 and fastest near k_i = 2 sigma_1 / 3, where the integral's root and
@@ -327,8 +366,8 @@ def design_k_i(scenario) -> KiDesign:
     open_loop = loop_margin(with_k_i(scenario, 0.0))
     if open_loop.decay <= 0:
         return KiDesign(open_loop, 0.0, None)
-    k_i = 2.0 * open_loop.decay / 3.0
-    return KiDesign(open_loop, k_i, loop_margin(with_k_i(scenario, k_i)))
+    k_i = float(f"{2.0 * open_loop.decay / 3.0:.3g}")   # 3 digits: a gain as a YAML file gives it
+    return KiDesign(open_loop, k_i, loop_margin(with_k_i(scenario, k_i)) if closed_loop else None)
 
 
 def hertz(eigenvalue: complex, dt: float) -> float:
@@ -338,6 +377,36 @@ def hertz(eigenvalue: complex, dt: float) -> float:
 
 def preflight_settings(scenario) -> dict:
     return PREFLIGHT.check(PREFLIGHT.merge(scenario.sections.get("preflight"), "preflight"))
+
+
+def designed(scenario, say=print, warn=None):
+    """The scenario as it runs: with preflight.design_lead on (physical law), the valves' lag and
+    dead time in the law (with_valves); with preflight.design_k_i on, controller.physical.k_i
+    set from the model (design_k_i, the open loop only); unchanged otherwise. Where the model gives
+    no rate (no fixed point, an open loop that does not decay, or a model rest or loop that cannot
+    be computed) the scenario's k_i is kept and the reason warned. The launcher and the in-process
+    loop both call it, so both run one k_i."""
+    law = (scenario.sections.get("controller") or {}).get("law", "paper")
+    if law not in LAWS:
+        return scenario
+    settings = preflight_settings(scenario)
+    if settings["design_lead"]:
+        scenario = with_valves(scenario, say)
+    if not settings["design_k_i"]:
+        return scenario
+    kept = float(PHYSICAL.merge((scenario.sections.get("controller") or {}).get("physical"))["k_i"])
+    try:
+        design = design_k_i(scenario, closed_loop=False)
+    except (NoFixedPoint, StaticSolveError, BlowUpError) as e:
+        (warn or _warn)(f"preflight.design_k_i: no rate from the model ({e}); controller.physical.k_i = {kept:g} "
+                        f"kept")
+        return scenario
+    if design.k_i <= 0:
+        (warn or _warn)(f"preflight.design_k_i: {design.text()}; controller.physical.k_i = {kept:g} kept")
+        return scenario
+    say(f"[main] pre-flight: controller.physical.k_i = {design.k_i:g} 1/s from the model (2/3 x the open loop's "
+        f"slowest decay {design.open_loop.decay:.4g} 1/s; was {kept:g})")
+    return with_k_i(scenario, design.k_i)
 
 
 def _warn(text: str) -> None:

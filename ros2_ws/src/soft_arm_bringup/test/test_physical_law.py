@@ -59,6 +59,50 @@ def test_vacuum_chambers_reach_the_targets_stretch_with_the_axial_design():
     assert np.allclose(last[:, 0], 50e3, rtol=0.01) and np.all(np.abs(last[:, 1]) < 1e3)   # the target: 50 and 0 kPa
 
 
+def integral_over_time(overrides: dict, times: tuple) -> list:
+    """The physical law's segment integral [N m s] at the given times [s] of the in-process loop."""
+    from soft_arm_control.controller import Controller
+    from soft_arm_control.targets import Target
+    from soft_arm_sim.stepper import Simulator
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", overrides)
+    sim, ctl, target, dt = Simulator.from_scenario(sc), Controller.from_scenario(sc), Target.from_scenario(sc), \
+        sc.sim.control_period
+    out, marks = [], {round(t / dt) for t in times}
+    for k in range(max(marks) + 1):
+        _, act = ctl.step(sim.state, target(k * dt))
+        if k in marks:
+            out.append(ctl.inner.inner.integral.copy())
+        sim.step(act.m_c, act.n_c)
+    return out
+
+
+def test_the_integral_does_not_wind_up_against_a_pressure_bound():
+    """A target beyond the chambers (a uniform curvature of 6 1/m needs more than p_max = 100 kPa):
+    every segment's pressurised chamber sits at p_max within 2 s. With anti-windup the integral
+    stops where the chambers stop; without it it grows without end, which a lab pays for as a slow
+    and overshooting recovery once the target comes back into reach. Its default (auto) leaves
+    Step 10's law as it shipped, bitwise: on only with the axial design (the Step 17 law)."""
+    far = {"target": {"type": "static_shape", "curvature": 6.0}}
+    held = integral_over_time({**far, "controller.physical.anti_windup": "always"}, (3.0, 6.0))
+    wound = integral_over_time({**far, "controller.physical.anti_windup": "never"}, (3.0, 6.0))
+    shipped = integral_over_time(far, (3.0, 6.0))
+    assert all(np.array_equal(a, b) for a, b in zip(shipped, wound, strict=True))
+    print(f"\nintegral [N m s] at 3 and 6 s: anti-windup max |I| {np.abs(held[0]).max():.3g}, "
+          f"{np.abs(held[1]).max():.3g}; without {np.abs(wound[0]).max():.3g}, {np.abs(wound[1]).max():.3g}")
+    assert np.allclose(held[1], held[0], rtol=1e-6, atol=0.0)
+    assert np.abs(wound[1]).max() > 1.5 * np.abs(wound[0]).max() > 10 * np.abs(held[1]).max()
+
+
+def test_the_anti_windup_leaves_a_loop_within_the_chambers_unchanged():
+    """No chamber short of its design (the shipped arm, its vented chambers at 0 kPa): bitwise the
+    loop without anti-windup."""
+    runs = [run_closed_loop(load_scenario(CONFIG / "silicone_hanging.yaml", {"sim.duration": 4.0,
+                                                                             "controller.physical.anti_windup": aw}))
+            for aw in ("always", "never")]
+    assert np.array_equal(runs[0].p, runs[1].p) and np.array_equal(runs[0].pressures, runs[1].pressures)
+
+
 def test_the_axial_force_and_the_stretch_it_holds_are_inverses():
     from soft_arm_control.physical import axial_force, distal_weight, element_stretch, stretch_of
     from soft_arm_model.grid import Grid
@@ -113,3 +157,65 @@ def test_target_rotation_derivatives_match_finite_differences():
     th_m = tangent_rotation(sample(0.3 - h), np.zeros_like(p), None, s[1] - s[0])[0]
     assert np.allclose(th_t, (th_p - th_m) / (2 * h), rtol=1e-5, atol=1e-7)
     assert np.allclose(th_tt, (th_p - 2 * th + th_m) / h**2, rtol=1e-3, atol=1e-3)
+
+
+def test_the_anti_windup_acts_by_default_with_the_axial_design_only():
+    """auto: the Step 17 law (the axial design) holds its integrals where the chambers fall short;
+    Step 10's law keeps the behaviour it shipped with; always and never override both."""
+    from soft_arm_common.errors import ParameterError
+    from soft_arm_control.physical import PhysicalGains
+
+    assert PhysicalGains(axial=True).holds_unmet and not PhysicalGains().holds_unmet
+    assert PhysicalGains(anti_windup="always").holds_unmet
+    assert not PhysicalGains(axial=True, anti_windup="never").holds_unmet
+    with pytest.raises(ParameterError, match="anti_windup"):
+        PhysicalGains(anti_windup=True)
+
+
+def test_the_dynamic_feedforward_at_rest_is_the_static_one():
+    """PhysicalInnerLoop.moment at theta*_t = theta*_tt = 0 is gravity_moment of shape_of(theta*),
+    and distal_load is distal_weight's N_g (to rounding): the dynamic feedforward adds the
+    motion's inertia and damping, nothing else. In motion, against the rigid body: the straight
+    rod turned about its base at alpha [rad/s^2] (every element's theta_tt = alpha, damping off)
+    needs the base moment -alpha I_base, I_base = sum_j m_j r_j^2 + sum_e rho J ds [kg m^2]."""
+    from soft_arm_control.physical import PhysicalGains, PhysicalInnerLoop, distal_weight
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    inner = PhysicalInnerLoop(sc.sim.rod, PhysicalGains(feedforward="dynamic"), sc.sim.control_period)
+    n = sc.sim.rod.n_nodes - 1
+    theta, zero = np.linspace(0.0, 0.6, n), np.zeros(n)
+    still = inner.moment(theta, zero, zero)
+    assert np.allclose(still, inner.gravity_moment(inner.shape_of(theta)), rtol=1e-12, atol=1e-15)
+    assert np.allclose(inner.distal_load(theta, zero, zero), distal_weight(sc.sim.rod, inner.grid), rtol=1e-12,
+                       atol=0.0)
+    rigid = load_scenario(CONFIG / "silicone_hanging.yaml", {"rod.viscous_linear": 0.0, "rod.viscous_angular": 0.0})
+    inner = PhysicalInnerLoop(rigid.sim.rod, PhysicalGains(feedforward="dynamic"), rigid.sim.control_period)
+    alpha, r = 2.0, inner.grid.ds * np.arange(n + 1)
+    i_base = np.sum(inner.node_mass * r**2) + np.sum(inner.element_inertia)
+    base = inner.moment(zero, zero, np.full(n, alpha))[0]
+    assert base == pytest.approx(-alpha * i_base, rel=1e-12)
+
+
+def test_the_ramp_carries_its_rates_or_is_quasi_static():
+    """ramp_rates true (the default): theta*_t is the time derivative of theta* along the ramp
+    (central difference, rel 1e-6); false: theta* is the same, its rates the still target's, 0."""
+    from soft_arm_control.physical import PhysicalOuterLoop
+    from soft_arm_control.targets import Target
+    from soft_arm_sim.stepper import Simulator
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    state, target = Simulator.from_scenario(sc).state, Target.from_scenario(sc)
+    loops = {rates: PhysicalOuterLoop(sc.sim.rod, 2.0, ramp_rates=rates) for rates in (True, False)}
+    for loop in loops.values():
+        loop.command(state, target(0.0))    # the ramp starts at the first state, t = 0
+
+    def at(loop, t):
+        state.t = t
+        return loop.command(state, target(t))
+
+    h, t = 1e-4, 0.7
+    exact = at(loops[True], t)
+    rate = (at(loops[True], t + h)[0] - at(loops[True], t - h)[0]) / (2 * h)
+    assert np.allclose(exact[1], rate, rtol=1e-6, atol=1e-9 * np.abs(rate).max()) and np.abs(rate).max() > 0.1
+    quasi = at(loops[False], t)
+    assert np.array_equal(quasi[0], exact[0]) and not quasi[1].any() and not quasi[2].any()

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from soft_arm_bringup.closed_loop import run_closed_loop
-from soft_arm_bringup.preflight import NoFixedPoint, check_margin, design_k_i, loop_margin
+from soft_arm_bringup.preflight import NoFixedPoint, check_margin, design_k_i, designed, loop_margin
 from soft_arm_bringup.scenario import ScenarioError, load_scenario
 from soft_arm_common.errors import ParameterError
 
@@ -57,14 +57,24 @@ def test_preflight_section_is_checked_by_name():
     assert check_margin(sc, say=pytest.fail) is None   # the paper's law: no margin, nothing said
 
 
-def test_a_target_out_of_the_models_reach_has_no_margin():
-    """A model three times as stiff needs 150 % of p_max for the target: the chambers saturate,
-    the integral winds up, and there is no fixed point to linearise about; said, not guessed."""
-    stiff = {"controller.model": {"scale": {"youngs_modulus": 3.0}}}
-    with pytest.raises(NoFixedPoint, match="no fixed point near its start"):
-        loop_margin(load_scenario(CONFIG / "silicone_hanging.yaml", stiff))
+def test_a_target_out_of_the_models_reach_leaves_a_floor_at_the_bounds():
+    """A model three times as stiff needs 150 % of p_max for the target: the chambers saturate.
+    With the anti-windup the integral stops there: the fixed point is at the bounds, and the
+    pre-flight names them and the floor. Without it (Step 10's law as shipped) the integral winds
+    up and there is no fixed point to linearise about; said, not guessed."""
+    stiff = {"controller.model": {"scale": {"youngs_modulus": 3.0}}, "controller.physical.anti_windup": "always"}
     warned = []
-    assert check_margin(load_scenario(CONFIG / "silicone_hanging.yaml", stiff), say=pytest.fail,
+    m = check_margin(load_scenario(CONFIG / "silicone_hanging.yaml", stiff), say=lambda _: None, warn=warned.append)
+    print(f"\nstiff model: {m.text()}")
+    assert m.rho < 1 and m.offset > 0.05 and "segment 7 chamber 0 at p_max" in m.bounds
+    assert warned == [f"preflight: on the controller's model the loop settles {100 * m.offset:.3g} % of the initial "
+                      f"error away from the target, above preflight.max_offset = 1 % ({m.bounds}): a floor the law "
+                      f"cannot remove"]
+    wound = {**stiff, "controller.physical.anti_windup": "never"}
+    with pytest.raises(NoFixedPoint, match="no fixed point near its start"):
+        loop_margin(load_scenario(CONFIG / "silicone_hanging.yaml", wound))
+    warned = []
+    assert check_margin(load_scenario(CONFIG / "silicone_hanging.yaml", wound), say=pytest.fail,
                         warn=warned.append) is None
     assert warned and warned[0].startswith("preflight: the loop on the controller's model has no fixed point")
 
@@ -88,10 +98,46 @@ def test_the_fixed_point_predicts_the_vacuum_floor():
 def test_k_i_from_the_model_holds_the_lightly_damped_arm():
     """At viscous 0.3 1/s the shipped k_i = 0.5 grows (above); the rule k_i = 2/3 sigma_1 from the
     open loop's margin (sigma_1 about c / 2 on this arm) gives a loop that decays, and the
-    simulated loop at that k_i does decay."""
+    simulated loop run with preflight.design_k_i (the user's switch) does decay."""
     d = design_k_i(load_scenario(CONFIG / "silicone_hanging.yaml", LOW_DAMPING))
     print(f"\n{d.text()}")
-    assert abs(d.open_loop.decay - 0.15) <= 0.015 and d.k_i == pytest.approx(2 * d.open_loop.decay / 3)
+    assert abs(d.open_loop.decay - 0.15) <= 0.015 and d.k_i == pytest.approx(2 * d.open_loop.decay / 3, rel=5e-3)
     assert d.closed_loop.decay > 0.08
-    measured = simulated_rate({**LOW_DAMPING, "controller.physical.k_i": d.k_i}, 10.0, 20.0)
+    measured = simulated_rate({**LOW_DAMPING, "preflight.design_k_i": True}, 10.0, 20.0)
     assert measured < -0.05
+
+
+def test_design_k_i_runs_the_designed_rate_in_process_as_in_the_launcher():
+    """preflight.design_k_i replaces controller.physical.k_i by the model's rate (3 digits) before
+    the run: the in-process loop with the switch is bitwise the loop with that k_i given by hand,
+    and off (the default) or under another law nothing changes."""
+    on = load_scenario(CONFIG / "silicone_hanging.yaml", {**LOW_DAMPING, "preflight.design_k_i": True,
+                                                          "sim.duration": 1.0})
+    said = []
+    k_i = designed(on, say=said.append, warn=pytest.fail).sections["controller"]["physical"]["k_i"]
+    assert k_i == design_k_i(on, closed_loop=False).k_i == float(f"{k_i:.3g}") and 0.05 < k_i < 0.5
+    assert said == [f"[main] pre-flight: controller.physical.k_i = {k_i:g} 1/s from the model (2/3 x the open "
+                    f"loop's slowest decay {design_k_i(on, closed_loop=False).open_loop.decay:.4g} 1/s; was 0.5)"]
+    by_hand = load_scenario(CONFIG / "silicone_hanging.yaml", {**LOW_DAMPING, "controller.physical.k_i": k_i,
+                                                               "sim.duration": 1.0})
+    a, b = run_closed_loop(on), run_closed_loop(by_hand)
+    assert np.array_equal(a.p, b.p) and np.array_equal(a.m_c, b.m_c)
+    off = load_scenario(CONFIG / "silicone_hanging.yaml", LOW_DAMPING)
+    assert designed(off, say=pytest.fail) is off
+    paper = load_scenario(CONFIG / "paper_damped.yaml", {"preflight.design_k_i": True})
+    assert designed(paper, say=pytest.fail) is paper
+
+
+def test_design_k_i_keeps_the_scenarios_rate_where_the_model_gives_none(monkeypatch):
+    """No fixed point on the model: the scenario's k_i is kept, and the warning says why and what."""
+    from soft_arm_bringup import preflight
+
+    def no_fixed_point(*_, **__):
+        raise NoFixedPoint("the loop on the controller's model has no fixed point near its start (test)")
+
+    monkeypatch.setattr(preflight, "design_k_i", no_fixed_point)
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {"preflight.design_k_i": True})
+    warned = []
+    assert designed(sc, say=pytest.fail, warn=warned.append) is sc
+    assert warned == ["preflight.design_k_i: no rate from the model (the loop on the controller's model has no "
+                      "fixed point near its start (test)); controller.physical.k_i = 0.5 kept"]

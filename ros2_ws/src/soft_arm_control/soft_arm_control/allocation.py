@@ -43,6 +43,8 @@ class Allocator:
         self.proj, self.proj_elem = cells.mean, cells.elem_mean              # (n_seg, N-1)
         self._prepare_active_sets()
         self.p_prev = np.zeros((geometry.n_segments, len(geometry.offsets)))
+        zero = np.zeros(geometry.n_segments)
+        self.unmet = (zero, zero)   # (n_seg,) [N m], [N]: the last step's designed less realised segment m, n
 
     def _prepare_active_sets(self):
         g = self.geometry
@@ -68,7 +70,15 @@ class Allocator:
         pressures = self._solve(m_bar, n_bar)
         self.p_prev = pressures
         m_seg, n_seg = g.segment_values(pressures)
+        self.unmet = (m_bar - m_seg, n_bar - n_seg)
         return pressures, self.w_hinge @ m_seg, self.w_elem @ n_seg
+
+    @property
+    def authority(self) -> tuple[float, float]:
+        """(|m| [N m], |n| [N]): the largest moment and axial force one segment's chambers make."""
+        g = self.geometry
+        p = max(abs(g.p_min), abs(g.p_max))
+        return float(np.abs(g.moment_arm).sum()) * p, float(np.abs(g.force_area).sum()) * p
 
     def _solve(self, m_bar, n_bar):
         g = self.geometry

@@ -135,7 +135,8 @@ class OuterStage:
                  physical: PhysicalGains = PhysicalGains()):
         OUTER["solver"].check(solver, "controller.outer.solver")
         self.law = law
-        self.physical = PhysicalOuterLoop(params, physical.ramp, physical.axial) if law in ("physical", "pcc") \
+        self.physical = PhysicalOuterLoop(params, physical.ramp, physical.axial, physical.ramp_rates) \
+            if law in ("physical", "pcc") \
             else None
         if solver in ("sweep", "global"):
             self.solver = OuterLoop(params, gains, global_solve=solver == "global")
@@ -203,6 +204,9 @@ class Actuation:
     compute_time: float = 0.0           # [s] wall time of the stage
 
 
+UNMET = 1e-3   # [-] of a segment's authority: a designed m or n the chambers miss by more is unmet (anti-windup)
+
+
 class InnerStage:
     """Inner loop, eq. (m_c), then chamber allocation when a geometry is given (the inner-loop
     node's core)."""
@@ -251,6 +255,8 @@ class InnerStage:
                 n_c[:, 1] = axial
             return Actuation(m_c, m_c, n_c, None, compute_time=time.perf_counter() - t0)
         a = allocate(self.allocator, m_c, axial)
+        if isinstance(self.inner, PhysicalInnerLoop) and self.inner.gains.holds_unmet:
+            self.inner.hold_unmet(*self.allocator.unmet, *(UNMET * x for x in self.allocator.authority))
         out = Actuation(m_c, a.m_c, a.n_c, a)
         if a.saturated.any():
             out.status = ACTUATION_SATURATED

@@ -30,11 +30,13 @@ TARGET_OWN = Section("", (MARKER_EVERY, INITIAL_PARAM), "The target node's marke
 # - the target node takes the true arm (the scenario's rod) and the chambers' geometry, which the
 #   pressure_* targets are made of (not the allocation's settings, which shape no target);
 # - the controllers take the controller's own rod model (the scenario's rod with controller.model);
-#   of the physical law, the outer loop applies the ramp and the n_c* design, the inner loop the rest.
+#   of the physical law, the outer loop applies the ramp (and its rates) and the n_c* design, the
+#   inner loop the rest and reads axial too (anti_windup: auto acts with the axial design).
 CHAMBERS = ALLOCATION.only(("n_segments", "offsets", "areas", "p_min", "p_max", "boundaries", "n_c_mode"),
                            "The chambers a pressure_* target is made of (allocation's geometry)")
-PHYSICAL_OUTER = PHYSICAL.only(("ramp", "axial"), "The physical law's theta* ramp and n_c* design (physical.py)")
-PHYSICAL_INNER = PHYSICAL.only(tuple(n for n in PHYSICAL.names() if n not in ("ramp", "axial")),
+PHYSICAL_OUTER = PHYSICAL.only(("ramp", "ramp_rates", "axial"),
+                               "The physical law's theta* ramp and n_c* design (physical.py)")
+PHYSICAL_INNER = PHYSICAL.only(tuple(n for n in PHYSICAL.names() if n not in ("ramp", "ramp_rates")),
                                "The physical law's inner loop (physical.py)")
 TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_OWN, RESPONSE, CHAMBERS, SOURCES)
 OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER, SOURCES)

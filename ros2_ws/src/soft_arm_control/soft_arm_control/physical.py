@@ -65,6 +65,11 @@ class PhysicalGains:
     ramp: float = field(default=2.0, metadata=spec("s", "theta* moves from the arm's first measured shape to the "
                                                    "target along a minimum-jerk ramp of this length (0: a step)",
                                                    low=0.0))
+    ramp_rates: bool = field(default=True, metadata=spec("-", "theta*_t and theta*_tt carry the ramp's own rates "
+                                                          "(the derivatives of theta*); false: the ramp is quasi-"
+                                                          "static, the rates are the target's own, blended, so that "
+                                                          "a dynamic feedforward does not drive the ramp's inertia "
+                                                          "(which a pressure-only pair cannot make)"))
     modes: int = field(default=3, metadata=spec("-", "polynomial degree + 1 of the smoothed curvature error "
                                                 "(a spatial low-pass: the feedback sees the slow bending modes)",
                                                 integer=True, low=1))
@@ -74,6 +79,29 @@ class PhysicalGains:
     k_i_axial: float = field(default=0.5, metadata=spec("1/s", "axial: rate of the stretch integral, the segment "
                                                         "stretch error it removes per second, as a fraction",
                                                         dynamic=True, low=0.0))
+    feedforward: str = field(default="static", metadata=spec("-", "static: the moment that holds theta* at rest "
+                                                             "(its weight); dynamic: the moment that moves the rod "
+                                                             "along theta*(t), its inertia and damping with the "
+                                                             "weight (inverse dynamics, PhysicalInnerLoop.moment)",
+                                                             choices=("static", "dynamic")))
+    valve_tau: float = field(default=0.0, metadata=spec("s", "the valves' first-order time constant as the "
+                                                        "controller models it (sim.actuator_tau on a simulated "
+                                                        "arm): the feedforward is led to make up for it (0: not)",
+                                                        low=0.0, high=1.0))
+    valve_dead_time: float = field(default=0.0, metadata=spec("s", "the valves' dead time as the controller models "
+                                                              "it (sim.actuator_dead_time): the feedforward is that "
+                                                              "of theta* this far ahead (0: not)", low=0.0, high=1.0))
+    anti_windup: str = field(default="auto", metadata=spec("-", "with chambers: a segment's integral does not "
+                                                           "grow a moment (or axial force) that its chambers "
+                                                           "already fail to make (conditional integration). "
+                                                           "auto: with the axial design (the Step 17 law), not "
+                                                           "without it (Step 10's law as it shipped); always; never",
+                                                           choices=("auto", "always", "never")))
+
+    @property
+    def holds_unmet(self) -> bool:
+        """Whether the anti-windup acts: anti_windup always, or auto with the axial design."""
+        return self.anti_windup == "always" or (self.anti_windup == "auto" and self.axial)
 
     def __post_init__(self):
         check_fields(self)
@@ -140,8 +168,8 @@ class PhysicalOuterLoop:
     the arm's first measured shape along a minimum-jerk ramp of `ramp` [s], so that the start does
     not ring the lightly damped slow modes. Continuous in the state and in time."""
 
-    def __init__(self, params: RodParams, ramp: float = 2.0, axial: bool = False):
-        self.params, self.ramp, self.axial = params, ramp, axial
+    def __init__(self, params: RodParams, ramp: float = 2.0, axial: bool = False, ramp_rates: bool = True):
+        self.params, self.ramp, self.axial, self.ramp_rates = params, ramp, axial, ramp_rates
         self.grid = Grid(params.length, params.n_nodes)
         self.n_gravity = distal_weight(params, self.grid) if axial else None
         self.start = None   # (t0 [s], theta (N-1,), stretch (N-1,)) of the first state
@@ -166,6 +194,8 @@ class PhysicalOuterLoop:
         s, s_t, s_tt = ramp
         th0 = self.start[1]
         d = th - th0
+        if not self.ramp_rates:
+            return th0 + s * d, s * th_t, s * th_tt
         return th0 + s * d, s_t * d + s * th_t, s_tt * d + 2 * s_t * th_t + s * th_tt
 
     def n_c_star(self, state, target: TargetSample, theta_star: np.ndarray) -> np.ndarray:
@@ -197,7 +227,11 @@ class PhysicalInnerLoop:
         self.proj = SegmentProjection(self.grid, equal_segments(params.length, gains.segments), gains.modes)
         self.integral = np.zeros(gains.segments)   # [N m s] int G e dt on the segments
         self.integral_axial = np.zeros(gains.segments)   # [s] int mean_seg(|p_s| - lambda*) dt
+        self.steps = (np.zeros(gains.segments), np.zeros(gains.segments))   # this step's increments of both
         self.gain = None if pcc else task_gain(params, gains.segments)   # G (n_seg, 2N) [N m / m]
+        rod = Rod(params)
+        self.node_mass, self.element_inertia = rod.node_mass, rod.element_inertia   # (N,) [kg], (N-1,) [kg m^2]
+        self.last_theta_tt = self.last_n_c = None   # lead: the last step's theta*_tt, n_c* (N-1,)
 
     def shape_of(self, theta_star: np.ndarray) -> np.ndarray:
         """Node positions (N, 2) [m] of an unstretched, unsheared rod with rotations theta*."""
@@ -209,6 +243,70 @@ class PhysicalInnerLoop:
         a = (p[1:] - p[:-1]) / self.ds
         tau = self.ds * (a[:, 0] * self.n_gravity[:, 1] - a[:, 1] * self.n_gravity[:, 0])
         return np.cumsum(tau[::-1])[::-1]
+
+    def distal_load(self, theta, theta_t, theta_tt) -> np.ndarray:
+        """N (N-1, 2) [N], global: the force the nodes beyond each element put on it while the
+        unstretched rod (shape_of) moves along theta (N-1,) [rad], theta_t [rad/s], theta_tt
+        [rad/s^2]: sum_{j > e} m_j (g - p_tt_j - c_lin p_t_j), the momentum balance (eq. (linear
+        momentum)) integrated from the free tip. At rest it is distal_weight's N_g."""
+        c, s, ds = np.cos(theta), np.sin(theta), self.ds
+        v = np.cumsum(ds * np.stack([-c * theta_t, -s * theta_t], axis=1), axis=0)   # nodes 1..N-1
+        acc = np.cumsum(ds * np.stack([-c * theta_tt + s * theta_t**2, -s * theta_tt - c * theta_t**2], axis=1),
+                        axis=0)
+        c_lin = self.params.damping.viscous_linear
+        f = self.node_mass[1:, None] * (np.asarray(self.params.gravity)[None, :] - acc - c_lin * v)
+        return np.cumsum(f[::-1], axis=0)[::-1]
+
+    def moment(self, theta, theta_t, theta_tt) -> np.ndarray:
+        """M (N-1,) [N m]: the internal moment at each hinge that moves the unstretched rod along
+        theta*(t) (N-1,) [rad] with theta*_t, theta*_tt: the moment of the distal load
+        (distal_load) less the distal elements' rate of angular momentum and angular damping,
+        rho J ds (theta_tt + c_ang theta_t) (eq. (angular momentum)), summed from the free tip.
+        At rest it is gravity_moment(shape_of(theta))."""
+        a = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
+        load = self.distal_load(theta, theta_t, theta_tt)
+        c_ang = self.params.damping.viscous_angular
+        tau = self.ds * (a[:, 0] * load[:, 1] - a[:, 1] * load[:, 0]) - self.element_inertia * (
+            theta_tt + c_ang * theta_t)
+        return np.cumsum(tau[::-1])[::-1]
+
+    def _ahead(self, x: float, theta, theta_t, theta_tt, jerk):
+        """The theta* triple x [s] ahead, by Taylor to the jerk."""
+        return (theta + x * theta_t + x**2 / 2 * theta_tt + x**3 / 6 * jerk,
+                theta_t + x * theta_tt + x**2 / 2 * jerk, theta_tt + x * jerk)
+
+    def _hold(self, theta, theta_t, theta_tt) -> np.ndarray:
+        """m_c (N-1,) [N m] that makes the rod follow theta*(t) alone: K_2 u* + eta K_2 u*_t - M
+        (feedforward dynamic) or K_2 u* - M_g (static)."""
+        hl, k2 = self.grid.hinge_lengths, self.params.k2
+        if self.gains.feedforward == "static":
+            return k2 * curvature(theta, hl) - self.gravity_moment(self.shape_of(theta))
+        eta = self.params.damping.kelvin_voigt
+        return k2 * (curvature(theta, hl) + eta * curvature(theta_t, hl)) - self.moment(theta, theta_t, theta_tt)
+
+    def feedforward_moment(self, theta, theta_t, theta_tt) -> np.ndarray:
+        """m_c (N-1,) [N m], the command whose realisation through the valves (dead time d =
+        valve_dead_time, first-order lag tau = valve_tau) makes the rod follow theta* alone: the
+        inverse of the lag at theta* d ahead, F(t + d) + tau F'(t + d), F = _hold (theta* ahead by
+        Taylor, the jerk from the last step's theta*_tt; F' by a central difference over one
+        control period)."""
+        d, tau = self.gains.valve_dead_time, self.gains.valve_tau
+        if not d and not tau:
+            return self._hold(theta, theta_t, theta_tt)
+        jerk = np.zeros_like(theta) if self.last_theta_tt is None else (theta_tt - self.last_theta_tt) / self.dt
+        here = self._hold(*self._ahead(d, theta, theta_t, theta_tt, jerk))
+        if not tau:
+            return here
+        h = self.dt
+        rate = (self._hold(*self._ahead(d + h, theta, theta_t, theta_tt, jerk))
+                - self._hold(*self._ahead(d - h, theta, theta_t, theta_tt, jerk))) / (2 * h)
+        return here + tau * rate
+
+    def forget_rates(self) -> None:
+        """Drop the last step's theta*_tt and n_c* (the valves' lead differentiates them): the next
+        step is not the one after it (a jump in time, as the pre-flight's from the ramp's start to
+        the held target)."""
+        self.last_theta_tt = self.last_n_c = None
 
     def m_c(self, p, theta, omega, theta_star, theta_star_t, theta_star_tt=None, v=None) -> np.ndarray:
         """m_c (N-1,) [N m] for the measured p, v (N, 2) and the theta* triple (N-1,). The rotations
@@ -224,24 +322,55 @@ class PhysicalInnerLoop:
             # Quasi-static integral: the segment moments that would remove the shape error at rest
             # (G e, least squares), accumulated at the rate k_i.
             shape_error = self.shape_of(phi) - shape_star
-            self.integral = self.integral + self.dt * (self.gain @ shape_error.ravel())
+            step = self.dt * (self.gain @ shape_error.ravel())
+            self.integral = self.integral + step
+            self.steps = (step, self.steps[1])
             feedback = g.k_i * self.integral
         if g.k_p or g.k_d:
             e_t = curvature(phi_t, hl) - curvature(theta_star_t, hl)
             feedback = feedback + k2 * (self.proj.mean @ (g.k_p * error + g.k_d * e_t))
-        m_c = k2 * u_star - self.proj.spread @ feedback
-        return m_c if self.pcc else m_c - self.gravity_moment(shape_star)
+        if self.pcc:
+            return k2 * u_star - self.proj.spread @ feedback
+        if self.gains.feedforward == "static" and not (self.gains.valve_tau or self.gains.valve_dead_time):
+            return k2 * u_star - self.proj.spread @ feedback - self.gravity_moment(shape_star)
+        tt = np.zeros_like(theta_star) if theta_star_tt is None else theta_star_tt
+        m_c = self.feedforward_moment(theta_star, theta_star_t, tt) - self.proj.spread @ feedback
+        self.last_theta_tt = tt
+        return m_c
 
     def n_c(self, p: np.ndarray, theta_star: np.ndarray, n_c_star: np.ndarray) -> np.ndarray:
         """n_c (N-1,) [N] along b_3 for the measured p (N, 2) and the outer loop's n_c* (N-1,): n_c*
         less the integral of the segments' stretch error (axial: true). The target stretch
         lambda* is n_c*'s own (stretch_of, on this model), so the command carries it whole."""
+        lead, ahead = n_c_star, self.gains.valve_dead_time + self.gains.valve_tau
+        if ahead > 0.0:   # the valves' inverse to first order: n_c* + (d + tau) n_c*_t, the rate over a step
+            last = self.last_n_c
+            lead = n_c_star if last is None else n_c_star + ahead * (n_c_star - last) / self.dt
+            self.last_n_c = n_c_star
         if not self.gains.k_i_axial:
-            return n_c_star
+            return lead
         k_a = float(self.params.k1[1])
         error = element_stretch(p, self.ds) - stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
-        self.integral_axial = self.integral_axial + self.dt * (self.proj.elem_mean @ error)
-        return n_c_star - self.gains.k_i_axial * k_a * (self.proj.elem_spread @ self.integral_axial)
+        step = self.dt * (self.proj.elem_mean @ error)
+        self.integral_axial = self.integral_axial + step
+        self.steps = (self.steps[0], step)
+        return lead - self.gains.k_i_axial * k_a * (self.proj.elem_spread @ self.integral_axial)
+
+    def hold_unmet(self, unmet_m: np.ndarray, unmet_n: np.ndarray, tol_m: float, tol_n: float) -> None:
+        """Anti-windup (conditional integration): undo this step's increment of a segment's
+        integral where the chambers did not make the segment's designed moment (unmet_m (n_seg,)
+        [N m], designed less realised, beyond tol_m) and the increment asks for more of it; the
+        same for the stretch integral and the axial force (unmet_n [N], tol_n). The moment command
+        moves by -k_i x step, the axial one by -k_i_axial K_a x step."""
+        step_m, step_a = self.steps
+        if self.gains.k_i:
+            wind = (np.abs(unmet_m) > tol_m) & (-step_m * unmet_m > 0)
+            self.integral = self.integral - np.where(wind, step_m, 0.0)
+        if self.gains.k_i_axial:
+            wind = (np.abs(unmet_n) > tol_n) & (-step_a * unmet_n > 0)
+            self.integral_axial = self.integral_axial - np.where(wind, step_a, 0.0)
+        zero = np.zeros_like(step_m)
+        self.steps = (zero, zero)
 
 
 @lru_cache(maxsize=16)

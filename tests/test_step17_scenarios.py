@@ -1,0 +1,74 @@
+"""Step 17's scenarios (item 8): silicone_vacuum, thick_upright and silicone_tracking run through
+the node graph exactly as in process (the integral's rate designed by the launcher's pre-flight
+as by the in-process loop), and the static ones meet the static criterion in process."""
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from soft_arm_bringup.bag.read import read_bag
+from soft_arm_bringup.closed_loop import run_closed_loop
+from soft_arm_bringup.preflight import designed
+from soft_arm_bringup.scenario import load_scenario
+from soft_arm_study.population_report import GROWTH, GROWTH_FLOOR, SETTLE
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
+LAUNCH = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+SCENARIOS = ("silicone_vacuum", "thick_upright", "silicone_tracking")
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_a_step17_scenario_through_the_graph_is_its_in_process_run(name, tmp_path):
+    out = tmp_path / "run"
+    res = subprocess.run([str(LAUNCH), name, "--duration", "1.0", "--out", str(out)], capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, (res.stdout[-2000:], res.stderr[-2000:])
+    sc = load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": 1.0})
+    k_i = designed(sc, say=lambda _: None, warn=pytest.fail).sections["controller"]["physical"]["k_i"]
+    said = re.search(r"^\[main\] pre-flight: controller\.physical\.k_i = (\S+) 1/s from the model", res.stdout, re.M)
+    assert said and float(said.group(1)) == k_i, res.stdout[-2000:]
+    assert "pre-flight margin of the physical law" in res.stdout and "UNSTABLE" not in res.stdout
+    graph, ref = read_bag(out / "bag"), run_closed_loop(sc)
+    assert graph.p.shape == ref.p.shape == (201, sc.sim.rod.n_nodes, 2)
+    gap = max(np.abs(graph.p - ref.p).max(), np.abs(graph.theta - ref.theta).max())
+    print(f"\n{name}: k_i = {k_i:g} 1/s in both; graph vs in process over 200 steps: max |p, theta gap| = {gap:.1e}")
+    assert gap <= 1e-12   # a few units in the last place (2.1e-15 and 3.9e-15 on the static ones: the clock)
+
+
+@pytest.mark.parametrize(("name", "until"), [("silicone_vacuum", 30.0), ("thick_upright", 60.0)])
+def test_the_static_step17_scenarios_settle_to_1_percent_by_10_s_and_do_not_grow(name, until):
+    """Step 17's static criterion (item 5 for the upright arm), as the population report judges
+    it: ||p~||(10 s) <= 1 % of ||p~||(0), no growth (its max over the run's last 10 s at most
+    GROWTH x the 10 s value, or below GROWTH_FLOOR), pressures within the chambers' bounds."""
+    sc = load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": until})
+    log = run_closed_loop(sc)
+    assert log.error is None
+    ratio = log.p_err / log.p_err[0]
+    at_10 = ratio[np.searchsorted(log.t, 10.0)]
+    late = ratio[log.t >= until - 10.0 - 1e-9].max()
+    a = sc.sections["allocation"]
+    print(f"\n{name}: ||p~|| / ||p~||(0) {100 * at_10:.3g} % at 10 s, max over the last 10 s {100 * late:.3g} %, at "
+          f"{until:g} s {100 * ratio[-1]:.3g} %; pressures {log.pressures.min() / 1e3:.1f} to "
+          f"{log.pressures.max() / 1e3:.1f} kPa")
+    assert at_10 <= SETTLE and (late <= GROWTH * at_10 or late <= GROWTH_FLOOR)
+    assert a["p_min"] <= log.pressures.min() and log.pressures.max() <= a["p_max"]
+
+
+@pytest.mark.parametrize(("scale", "bound"), [({}, 0.05), ({"youngs_modulus": 0.8, "density": 1.1}, 0.15)])
+def test_silicone_tracking_follows_its_1_hz_program_within_item_4s_bounds(scale, bound):
+    """Step 17 item 4 at 1 Hz, in process: RMS of ||p~|| after 2 s over the motion's amplitude
+    <= 5 % with the exact model and <= 15 % with E -20 %, rho +10 %. The dynamic feedforward that
+    leads the valves (feedforward: dynamic, valve_tau, valve_dead_time) carries it: with the
+    static one the same loop tracks at 209 % (docs/physical_control.md)."""
+    from soft_arm_control.metrics import motion
+
+    sc = load_scenario(CONFIG / "silicone_tracking.yaml", {"controller.model": {"scale": scale}} if scale else {})
+    log = run_closed_loop(designed(sc, say=lambda _: None, warn=pytest.fail))
+    assert log.error is None
+    rms = motion(log.weights, log.p, log.p_star, log.t)["p_err_rms_rel"]
+    print(f"\nsilicone_tracking, model scale {scale or 'exact'}: RMS / amplitude {100 * rms:.3g} %; pressures "
+          f"{log.pressures.min() / 1e3:.1f} to {log.pressures.max() / 1e3:.1f} kPa")
+    assert rms <= bound
