@@ -26,37 +26,50 @@ def _runner_rows(tmp_path, study_file: str, limit: int) -> list:
     return pq.read_table(tmp_path / "out/results.parquet").to_pylist()
 
 
-def test_the_gains_study_on_the_runner_reproduces_its_table_to_the_last_digit(tmp_path):
-    """studies/gains.py runs studies/gains.yaml on the runner: the paper's gains, damped and
-    undamped, equal docs/gains_study.json's first row bitwise (all 18 rows did when it was ported)."""
+# The committed tables were computed with one machine's BLAS kernels (OpenBLAS picks them by CPU,
+# and some machines pin others with OPENBLAS_CORETYPE): on the same kernels a study reproduces them
+# bitwise, on others to the rounding the loop carries: 1e-11 to 1e-8 relative in these 10 s runs,
+# and 1e-15 of the initial error in a ratio that has fallen to 1e-7 of it.
+SAME_RUN, SAME_RATIO = 1e-8, 1e-12
+
+
+def test_the_gains_study_on_the_runner_reproduces_its_table(tmp_path):
+    """studies/gains.py runs studies/gains.yaml on the runner: the paper's gains on the damped
+    model equal docs/gains_study.json's first row to SAME_RUN (bitwise on the kernels that computed
+    it; all 18 rows were when it was ported). On the undamped model the loop diverges (the paper's
+    divergence, docs/paper.md) and so amplifies rounding to O(1): 0.438 against 0.525 m^1.5 at
+    the end across two kernel sets. Bitwise on the same kernels; across them, that it diverges as
+    the row says, its error growing more than twofold."""
     import json
 
     ref = json.loads((__import__("pathlib").Path(__file__).resolve().parents[1] / "docs/gains_study.json").read_text())
-    rows = _runner_rows(tmp_path, "gains.yaml", 2)
-    for r, model in zip(rows, ("paper_damped", "paper"), strict=True):
+    damped, undamped = _runner_rows(tmp_path, "gains.yaml", 2)
+    for r in (damped, undamped):
         assert r["variant"] == ref[0]["case"] == "paper gains"
-        want = ref[0][model]
-        assert (r["p_err_final"], r["p_err_ratio"], r["v_err_peak"]) == (want["p_err_final"], want["ratio"],
-                                                                         want["v_peak"]), model
+    want = ref[0]["paper_damped"]
+    assert (damped["p_err_final"], damped["p_err_ratio"], damped["v_err_peak"]) == pytest.approx(
+        (want["p_err_final"], want["ratio"], want["v_peak"]), rel=SAME_RUN, abs=0)
+    assert undamped["p_err_ratio"] > 2.0 and ref[0]["paper"]["ratio"] > 2.0 > 1.0 > want["ratio"]
 
 
-def test_the_allocation_study_on_the_runner_reproduces_its_table_to_the_last_digit(tmp_path):
+def test_the_allocation_study_on_the_runner_reproduces_its_table(tmp_path):
     """studies/allocation.py runs studies/allocation.yaml on the runner: its first case (the
-    paper's target on 1 segment) equals docs/allocation_study.json bitwise."""
+    paper's target on 1 segment) equals docs/allocation_study.json to SAME_RUN."""
     import json
 
     ref = json.loads((__import__("pathlib").Path(__file__).resolve().parents[1]
                       / "docs/allocation_study.json").read_text())["segments"]["paper target"]["1"]
     (r,) = _runner_rows(tmp_path, "allocation.yaml", 1)
     assert (r["variant"], r["variant_2"]) == ("paper target", "segments 1")
-    assert (r["p_err_final"], r["p_err_ratio"], r["alloc_residual_median"]) == (
-        ref["p_err_10s"], ref["ratio"], ref["alloc_residual_median"])
+    assert (r["p_err_final"], r["p_err_ratio"], r["alloc_residual_median"]) == pytest.approx((
+        ref["p_err_10s"], ref["ratio"], ref["alloc_residual_median"]), rel=SAME_RUN, abs=0)
 
 
-def test_the_physical_study_on_the_runner_reproduces_its_table_to_the_last_digit(tmp_path):
+def test_the_physical_study_on_the_runner_reproduces_its_table(tmp_path):
     """studies/physical.py runs studies/physical.yaml on the runner: its first two cases
     (silicone_hanging at 200 Hz, static, and static with the model 20 % soft and 10 % heavy, given
-    as controller.model.scale) equal docs/physical_study.json's rows in every number of the table."""
+    as controller.model.scale) equal docs/physical_study.json's rows in every number of the table,
+    to SAME_RUN."""
     import json
 
     from studies.physical import study_row
@@ -67,7 +80,10 @@ def test_the_physical_study_on_the_runner_reproduces_its_table_to_the_last_digit
     keys = ("arm", "rate_hz", "case", "p_err_0", "t_end", "blew_up_at_s", "ratio_10s", "max_ratio_last_10s",
             "rms_after_10s", "max_after_10s", "p_min_kpa", "p_max_kpa")
     for r, want in zip(rows, ref, strict=True):
-        assert {k: r[k] for k in keys} == {k: want[k] for k in keys}, r["case"]
+        got = {k: r[k] for k in keys}
+        near = {k: pytest.approx(v, rel=SAME_RUN, abs=SAME_RATIO) if isinstance(v, float) else v
+                for k, v in ((k, want[k]) for k in keys)}
+        assert got == near, r["case"]
 
 
 def test_the_population_margin_rows_are_reproduced_and_its_table_is_theirs():
@@ -90,3 +106,39 @@ def test_the_population_margin_rows_are_reproduced_and_its_table_is_theirs():
         for key in ("growth_rate", "frequency", "offset"):   # (growth_rate = ln(rho) / dt: 1e-8 of rho is 2e-6 1/s)
             assert again[key] == pytest.approx(committed[arm][key], rel=1e-4, abs=1e-5), (arm, key)
     assert STUDY.is_dir() and report(margins, measured_rows()) == (root / "summary.md").read_text()
+
+
+def test_a_step17_envelope_row_is_reproduced_and_its_table_is_the_rows(tmp_path):
+    """studies/step17_envelope.yaml: the Step 17 law on the vacuum arm (k_i from the model, in
+    the case's own process) computed again equals its committed row: the error at 10 s to 1e-7 of
+    its start, the pressures to 1e-5, the three figures of the error at 30-40 s (2e-6 of its
+    start) to 5 %. Rounding sets these bounds: the study's workers run numpy at one BLAS thread,
+    this process at two, and on other BLAS kernels (SAME_RUN) the row moved by 2.2e-9 of the start
+    at 10 s, 3.2e-7 in p_min and 1.2 % in the late figures. table.md is the table of the committed
+    rows."""
+    import math
+
+    import pyarrow.parquet as pq
+    from soft_arm_study.cases import expand
+    from soft_arm_study.run_case import run_case
+    from soft_arm_study.study_file import load_study
+
+    from studies.step17_envelope import RESULTS, table
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    study = load_study(root / "studies/step17_envelope.yaml")
+    committed = pq.read_table(RESULTS / "results.parquet").to_pylist()
+    assert (RESULTS / "table.md").read_text() == table(committed) + "\n"
+    case = next(c for c in expand(study) if c.labels == {"variant": "Step 17 law",
+                                                           "variant_2": "vacuum, p_min -60 kPa"})
+    want = next(r for r in committed if r["case"] == case.id)
+    got = run_case(study, tmp_path, case)
+    assert got["status"] == want["status"] == "ok"
+    late = ("growth", "p_err_ratio_max_last_10s", "p_err_rms_after_10s")
+    for m in study.metrics:
+        tol = {"rel_tol": 0.05} if m in late else {"rel_tol": 1e-5, "abs_tol": 1e-7 if "ratio" in m else 0.0}
+        assert (math.isnan(got[m]) and math.isnan(want[m])) or math.isclose(got[m], want[m], **tol), (
+            m, got[m], want[m])
+    assert want["p_err_ratio_10s"] < 0.01 < 0.1 < next(
+        r for r in committed if r["variant"] == "Step 10 law" and r["variant_2"] == case.labels["variant_2"]
+    )["p_err_ratio_10s"]

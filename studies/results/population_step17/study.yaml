@@ -1,0 +1,18 @@
+# Step 17: the Step 17 law on Step 16's population (seed 16, the same 200 arms and targets as
+# population_baseline.yaml, whose rows are the baselines, and population_candidate.yaml, the same
+# law without the dynamic feedforward): the axial design (m_c and n_c* per segment, realised by the
+# chambers in allocation.n_c_mode: design), the integral's rate from each arm's controller model
+# (preflight.design_k_i), and the feedforward that moves the rod along theta*(t) and leads the
+# arm's valves (feedforward: dynamic, preflight.design_lead; the ramp quasi-static). Each arm's
+# controller has its own model errors. Static 30 s and the program to 0.5 Hz (10 s), in arm order: the folder resumes.
+#   scripts/with_env.sh study studies/population_step17.yaml --out studies/results/population_step17 [--limit 40]
+name: population_step17
+description: "the Step 17 law (axial design, k_i from the model, dynamic feedforward leading the valves) on 200 arms (seed 16): static 30 s, program to 0.5 Hz 10 s"
+population: {size: 200, seed: 16, tasks: [static, program_0.5]}
+variants:
+  step17: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+           preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
+           preflight.design_lead: true}
+metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,
+          pressure_max, pressure_low, pressure_high, at_p_max_share, p_err_0, t_final]
+time_limit: 600

@@ -1,0 +1,50 @@
+"""Step 17's table (docs/physical_control.md) from studies/results/step17_envelope/results.parquet,
+the rows of studies/step17_envelope.yaml: one row a change to silicone_hanging, one column a law.
+A still target: ||p~||(10 s) / ||p~||(0) and the max over 30-40 s; a moving one: the RMS of ||p~||
+after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows give it).
+
+    scripts/with_env.sh study studies/step17_envelope.yaml --out studies/results/step17_envelope
+    python -m studies.step17_envelope     # writes table.md beside results.parquet
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "studies/results/step17_envelope"
+
+
+def cell(r: dict) -> str:
+    """One case's figure, as the table gives it."""
+    if r["status"] != "ok":
+        return f"{r['status']}: {r['error'][:60]}"
+    if r["motion_amplitude"]:
+        text = f"RMS {100 * r['p_err_rms_rel']:.3g} %"
+        if r["t_final"] > 10:
+            text += f" (after 10 s {100 * r['p_err_rms_after_10s'] / r['motion_amplitude']:.3g} %)"
+        return text
+    return f"{100 * r['p_err_ratio_10s']:.3g} % at 10 s, max 30-40 s {100 * r['p_err_ratio_max_last_10s']:.3g} %"
+
+
+def table(rows: list[dict]) -> str:
+    rows = sorted(rows, key=lambda r: r["index"])
+    laws = list(dict.fromkeys(r["variant"] for r in rows))
+    changes = list(dict.fromkeys(r["variant_2"] for r in rows))
+    by = {(r["variant"], r["variant_2"]): r for r in rows}
+    lines = ["| change to silicone_hanging | " + " | ".join(laws) + " |", "|---|" + "---|" * len(laws)]
+    lines += [f"| {c} | " + " | ".join(cell(by[law, c]) if (law, c) in by else "-" for law in laws) + " |"
+              for c in changes]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    text = table(pq.read_table(RESULTS / "results.parquet").to_pylist())
+    (RESULTS / "table.md").write_text(text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
