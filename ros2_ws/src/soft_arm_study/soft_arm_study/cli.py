@@ -5,7 +5,8 @@
 Every case is checked by the scenario layer before any runs. Finished cases have a row in
 DIR/cases/ and are not run again: a study stopped half-way (Ctrl-C, a lost machine) goes on where
 it was when started again with the same file and --out. At the end: DIR/results.parquet (one row
-a case), the plots and DIR/summary.md. Exit 0 when every case has a row (its status says how it
+a case), the plots and DIR/summary.md (and DIR/failures.md, every failure by cause, for a
+population study). Exit 0 when every case has a row (its status says how it
 went), 2 for a study that cannot be run (one line naming the field), 130 on Ctrl-C.
 """
 from __future__ import annotations
@@ -77,6 +78,9 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
     figures = report.plots(study, rows, Path(out))
     md = Path(out) / "summary.md"
     md.write_text(report.summary(study, rows, figures, table))
+    listed = report.failures(study, rows)
+    if listed is not None:
+        (Path(out) / "failures.md").write_text(listed)
     counts = dict(Counter(r["status"] for r in rows))
     return {"table": table, "summary": md, "figures": figures, "counts": counts, "ran": len(todo),
             "resumed": len(cases) - len(todo)}

@@ -1,7 +1,8 @@
 """A study's plots (PNG) and summary (Markdown): a scatter per pair of axes coloured by the first
 metric (a line over the values of a single axis), a histogram per metric for a random or Latin
 hypercube design (Monte Carlo), and summary.md with the counts by status, each metric's range,
-the best case and every failure."""
+the best case and every failure; for a population study, failures.md (every case that fails its
+criterion, by cause)."""
 from __future__ import annotations
 
 import math
@@ -75,6 +76,18 @@ def plots(study: Study, rows: list[dict], out: Path) -> list[Path]:
     return made
 
 
+def failures(study: Study, rows: list[dict]) -> str | None:
+    """failures.md of a population study: every case that fails its task's criterion, by cause
+    (population_report.failure_list); None for other studies."""
+    if study.population is None:
+        return None
+    from .population_report import failure_list
+
+    return (f"# Study {study.name}: every failure, by cause\n\nThe criteria and the causes: "
+            f"soft_arm_study/population_report.py (criteria_of, cause_of); the counts: summary.md.\n\n"
+            f"{failure_list(rows)}\n")
+
+
 def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) -> str:
     by_status = {s: sum(1 for r in rows if r["status"] == s) for s in dict.fromkeys(r["status"] for r in rows)}
     bases = ", ".join(f"`{p.name}`" for p in ([p for _, p in study.bases] or [study.base]))
@@ -103,7 +116,7 @@ def summary(study: Study, rows: list[dict], figures: list[Path], table: Path) ->
         from .population_report import tables
 
         lines += ["", "## Criteria (definitions: soft_arm_study/population_report.py, docs/population.md)", "",
-                  tables(rows)]
+                  tables(rows), "", "Every case that fails its criterion, with its cause and figures: `failures.md`."]
     elif ok and study.axes:
         m = study.metrics[0]
         best = min(ok, key=lambda r: r[m] if math.isfinite(r[m]) else math.inf)

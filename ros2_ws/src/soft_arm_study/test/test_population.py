@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from soft_arm_study.cases import expand
 from soft_arm_study.population import MAX_ELEMENTS, TASKS, buckling_length, draw_arm, n_nodes_for, population
-from soft_arm_study.population_report import criteria_of, quartiles, tables
+from soft_arm_study.population_report import cause_of, criteria_of, failure_list, failures, quartiles, tables
 from soft_arm_study.study_file import StudyError, load_study
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -138,6 +138,41 @@ def test_a_small_population_study_runs_through_the_cli(tmp_path):
     assert math.isnan(rows[2]["p_err_ratio"]) and rows[0]["p_err_ratio"] > 0   # a program starts on the arm
     summary = (tmp_path / "out/summary.md").read_text()
     assert "| criterion | physical | pd |" in summary and "| dynamic_1 |" in summary
+    listed = (tmp_path / "out/failures.md").read_text()   # a 2.5 s static run cannot have settled at 10 s
+    failing = [r for r in rows if cause_of(r) is not None]
+    assert failing and all(f"| {r['variant']} | {r['task']} | 0 |" in listed for r in failing)
+
+
+def test_every_failure_has_its_cause():
+    arm = {"orientation": "sideways", "vacuum": False, "p_min": 0.0, "viscous": 0.08, "rate": 100,
+           "damping_decade": -2, "model_e_error": -0.12, "variant": "a"}
+    static = {**arm, "status": "ok", "task": "static", "p_err_ratio_10s": 0.005, "p_err_ratio_max_last_10s": 0.004,
+              "at_p_max_share": 0.0}
+    assert cause_of(static) is None
+    cases = {   # the row's changes -> its cause, and a figure the cause gives
+        "failed run": ({"status": "blew_up", "error": "non-finite state at t = 3 s"}, "non-finite state"),
+        "pinned": ({"p_err_ratio_10s": 0.3, "p_err_ratio_max_last_10s": 0.9, "at_p_max_share": 0.25}, "25.0 %"),
+        "grows": ({"p_err_ratio_10s": 0.02, "p_err_ratio_max_last_10s": 0.05}, "2.5 x"),
+        "slow": ({"p_err_ratio_10s": 0.04, "p_err_ratio_max_last_10s": 0.04 * math.exp(-1.0)}, "decay about 0.1 1/s"),
+        "floor": ({"p_err_ratio_10s": 0.04, "p_err_ratio_max_last_10s": 0.041}, "4 % at 10 s"),
+    }
+    rows = [{**static, "arm": 0}]
+    for k, (cause, (change, figure)) in enumerate(cases.items(), start=1):
+        row = {**static, **change, "arm": k}
+        found = cause_of(row)
+        assert found[0] == cause and figure in found[1], (cause, found)
+        rows.append(row)
+    dyn = {**arm, "status": "ok", "task": "program_0.5", "p_err_rms_rel": 0.25, "at_p_max_share": 0.0, "arm": 9}
+    assert cause_of(dyn) == ("lags", "RMS ||p~|| 25 % of the amplitude (bound 10 %)")
+    assert cause_of({**dyn, "p_err_rms_rel": 0.05}) is None
+    assert cause_of({**dyn, "at_p_max_share": 0.02})[0] == "pinned"
+    assert cause_of({**static, "task": "program_7"}) is None   # a task without a criterion
+    text = failures(rows + [dyn])
+    assert "| slow | 1 |" in text and "| lags | 1 |" in text and "| floor | 1 |" in text
+    listed = failure_list(rows + [dyn]).splitlines()
+    assert len(listed) == 2 + 6   # a header and a row for each failing case, the holding one left out
+    assert listed[2].startswith("| a | program_0.5 | 9 | sideways | 0 kPa | 0.08 | 100 | -12 % | lags |")
+    assert [line.split(" | ")[8] for line in listed[3:]] == list(cases)   # by cause, in CAUSES' order
 
 
 def test_an_arm_prints_as_a_scenario_file(tmp_path):
