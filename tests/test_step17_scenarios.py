@@ -72,3 +72,28 @@ def test_silicone_tracking_follows_its_1_hz_program_within_item_4s_bounds(scale,
     print(f"\nsilicone_tracking, model scale {scale or 'exact'}: RMS / amplitude {100 * rms:.3g} %; pressures "
           f"{log.pressures.min() / 1e3:.1f} to {log.pressures.max() / 1e3:.1f} kPa")
     assert rms <= bound
+
+
+STEP17_LAW = {"controller.physical.axial": True, "allocation.n_c_mode": "design", "preflight.design_k_i": True,
+              "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
+              "preflight.design_lead": True}
+
+
+def test_damping_from_feedback_settles_a_lightly_damped_arm():
+    """Step 17 item 3: silicone_hanging at viscous damping 0.05 1/s (damping ratio of its first
+    mode about 0.004) under the Step 17 law: with damping_ratio 0.3 from the feedback ||p~|| is
+    within 1 % of ||p~||(0) at 10 s and does not grow to 20 s; without it, the same law is ten
+    times further off at 10 s (1.07 % against 0.017 %, docs/physical_control.md)."""
+    at_10 = {}
+    for zeta in (0.0, 0.3):
+        sc = load_scenario(CONFIG / "silicone_hanging.yaml", {
+            **STEP17_LAW, "controller.physical.damping_ratio": zeta, "rod.viscous_linear": 0.05,
+            "rod.viscous_angular": 0.05, "sim.duration": 20.0})
+        log = run_closed_loop(designed(sc, say=lambda _: None, warn=pytest.fail))
+        assert log.error is None
+        ratio = log.p_err / log.p_err[0]
+        at_10[zeta] = ratio[np.searchsorted(log.t, 10.0)]
+        late = ratio[log.t >= 10.0 - 1e-9].max()
+        print(f"\ndamping_ratio {zeta}: {100 * at_10[zeta]:.3g} % at 10 s, max over 10-20 s {100 * late:.3g} %")
+    assert at_10[0.3] <= SETTLE and (late <= GROWTH * at_10[0.3] or late <= GROWTH_FLOOR)
+    assert at_10[0.3] <= 0.1 * at_10[0.0]

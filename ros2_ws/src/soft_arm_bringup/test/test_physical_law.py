@@ -219,3 +219,67 @@ def test_the_ramp_carries_its_rates_or_is_quasi_static():
     assert np.allclose(exact[1], rate, rtol=1e-6, atol=1e-9 * np.abs(rate).max()) and np.abs(rate).max() > 0.1
     quasi = at(loops[False], t)
     assert np.array_equal(quasi[0], exact[0]) and not quasi[1].any() and not quasi[2].any()
+
+
+def test_the_slowest_mode_is_the_cantilevers_and_the_filter_a_projection():
+    """slow_modes without gravity: omega_1 of the clamped-free beam, 1.8751^2 sqrt(EI / (rho A l^4))
+    (Euler-Bernoulli; shear and rotary inertia move it by under 0.1 % at l/r = 50), within 0.5 %
+    at N = 51; omega_2 / omega_1 = (4.6941 / 1.8751)^2 within 1 %. The filter is a projection (P P
+    = P) that keeps the slow shapes and removes a shape made of the fast modes."""
+    from soft_arm_control.physical import slow_modes
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {"rod.gravity": [0.0, 0.0]})
+    rod = sc.sim.rod
+    omega, modal = slow_modes(rod, 8, 2)
+    r, e, rho, length = 0.01, 1.0e6, 1070.0, 0.5
+    beam = 1.8751**2 * np.sqrt(e * np.pi * r**4 / 4 / (rho * np.pi * r**2 * length**4))
+    print(f"\nomega_1 = {omega[0]:.5f} rad/s, the beam's {beam:.5f}; omega_2 / omega_1 = {omega[1] / omega[0]:.4f}")
+    assert omega[0] == pytest.approx(beam, rel=5e-3)
+    assert omega[1] / omega[0] == pytest.approx((4.6941 / 1.8751) ** 2, rel=1e-2)
+    assert np.allclose(modal @ modal, modal, atol=1e-9 * np.abs(modal).max())
+    s = np.linspace(0.0, length, rod.n_nodes)
+    slow = np.stack([s**2, np.zeros_like(s)], axis=1).ravel()   # a smooth bend: mostly the first mode
+    wiggle = np.stack([np.sin(40 * np.pi * s / length) * s, np.zeros_like(s)], axis=1).ravel()
+    assert np.linalg.norm(modal @ slow - slow) < 0.05 * np.linalg.norm(slow)
+    assert np.linalg.norm(modal @ wiggle) < 0.05 * np.linalg.norm(wiggle)
+
+
+def test_the_damping_acts_on_the_rate_of_the_error_only():
+    """damping_ratio: an arm on theta*(t) (its shape shape_of(theta*), moving at its rate) gets the
+    command without damping, to rounding; at rest while theta* moves, the damping pushes it along
+    (the command changes), by 2 zeta / omega_1 G P (rate error)."""
+    from soft_arm_control.physical import PhysicalGains, PhysicalInnerLoop, slow_modes, task_gain
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    rod, dt = sc.sim.rod, sc.sim.control_period
+    n = rod.n_nodes - 1
+    theta, theta_t = np.linspace(0.0, 0.4, n), np.linspace(0.0, 0.3, n)
+    loops = {z: PhysicalInnerLoop(rod, PhysicalGains(k_i=0.0, damping_ratio=z), dt) for z in (0.0, 0.3)}
+    p = loops[0.0].shape_of(theta)
+    v = loops[0.0].shape_rate(theta, theta_t)
+    on = {z: loop.m_c(p, theta, theta_t, theta, theta_t, v=v) for z, loop in loops.items()}
+    assert np.allclose(on[0.3], on[0.0], rtol=0.0, atol=1e-12 * np.abs(on[0.0]).max())
+    still = {z: loop.m_c(p, theta, theta_t, theta, theta_t, v=np.zeros_like(v)) for z, loop in loops.items()}
+    omega, modal = slow_modes(rod, 8, 2)
+    expected = -loops[0.3].proj.spread @ (2 * 0.3 / omega[0] * (task_gain(rod, 8) @ (modal @ -v.ravel())))
+    assert np.allclose(still[0.3] - still[0.0], expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    assert np.abs(expected).max() > 1e-3 * np.abs(still[0.0]).max()
+
+
+def test_the_dampings_filter_keeps_the_modes_the_command_lags_by_45_degrees_at_most():
+    """rate_gain: with the valves modelled at tau = 0.1 s the second mode (18.5 rad/s) lags by
+    0.046 + atan(1.85) = 1.13 rad > pi/4 and is left out, the first (5.9 rad/s, 0.55 rad) kept; at
+    tau = 1 s even the first lags by 1.41 rad: no damping. Without valves both are kept."""
+    from soft_arm_control.physical import DAMPING_PHASE, PhysicalGains, PhysicalInnerLoop, slow_modes
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    rod, dt = sc.sim.rod, sc.sim.control_period
+    omega, two = slow_modes(rod, 8, 2)
+    for tau, kept in ((0.0, 2), (0.1, 1)):
+        loop = PhysicalInnerLoop(rod, PhysicalGains(damping_ratio=0.3, valve_tau=tau), dt)
+        assert np.count_nonzero(loop.phase_lag(omega) <= DAMPING_PHASE) == kept
+        gain, modal = loop.rate_gain()
+        assert gain == pytest.approx(0.6 / omega[0], rel=1e-12)
+        assert np.array_equal(modal, two if kept == 2 else slow_modes(rod, 8, 1)[1])
+    late = PhysicalInnerLoop(rod, PhysicalGains(damping_ratio=0.3, valve_tau=1.0), dt)
+    assert late.phase_lag(omega[0]) > DAMPING_PHASE and late.rate_gain() == (0.0, None)

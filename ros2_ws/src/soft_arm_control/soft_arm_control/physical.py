@@ -31,6 +31,18 @@ inner loop adds an integral of the stretch error, per segment,
 which removes what the model's K_a and weight get wrong (the axial mode is fast and stiff, so
 its static compliance 1/K_a is local). The chambers realise the pair in allocation.n_c_mode
 design (or the actuation is ideal).
+Damping from feedback (`damping_ratio` zeta > 0, Step 17 item 3): the same quasi-static inverse
+G acts on the rate of the shape error, filtered to the model's slowest modes,
+    m_c -= W (2 zeta / omega_1) G P_slow (d/dt shape_of(phi) - d/dt shape_of(theta*)),
+P_slow the projection onto the unstretched shapes of the model rod's damping_modes slowest modes
+of free vibration about its equilibrium, omega_1 the slowest one's frequency (slow_modes). G P_slow
+turns a slow mode's rate into the moment that would hold that displacement (its modal stiffness
+omega^2 M), so the gain adds up to zeta omega_1^2 / omega to that mode's decay rate, zeta omega_1
+to the slowest (less where G, a least-squares inverse over the segments, misses the mode, and the
+valves lag: on silicone_hanging at c = 0.05 1/s the pre-flight predicts 0.020 -> 0.92 1/s for
+zeta = 0.3, against zeta omega_1 = 1.77). The filter keeps the fast modes, which the hold and the
+valves' lag turn against a rate feedback, out of it: unfiltered (damping_modes 0) zeta = 0.024
+already makes the model's 61 Hz mode grow at 1.0 1/s; filtered, zeta = 1.2 is stable (4.7 1/s).
 Optional k_p, k_d (a PD on the smoothed segment curvature, in units of K_2) are kept for the
 study; they destabilise the arm through the hold (docs/physical_control.md) and default to 0.
 """
@@ -40,6 +52,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
+from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import check_fields, from_dataclass, spec
 from soft_arm_model.chambers import SegmentProjection, equal_segments
 from soft_arm_model.grid import Grid, curvature
@@ -56,6 +69,16 @@ class PhysicalGains:
 
     k_i: float = field(default=0.5, metadata=spec("1/s", "rate of the quasi-static integral: the segment curvature "
                                                   "error it removes per second, as a fraction", dynamic=True, low=0.0))
+    damping_ratio: float = field(default=0.0, metadata=spec("-", "zeta: damping the feedback adds to the model's "
+                                                            "slowest mode (of free vibration about its equilibrium "
+                                                            "under gravity, omega_1), through a gain 2 zeta / omega_1 "
+                                                            "[s] on the rate of the shape error's slow modes (0: none)",
+                                                            dynamic=True, low=0.0, high=2.0))
+    damping_modes: int = field(default=2, metadata=spec("-", "the damping sees the shape error's rate projected onto "
+                                                        "the model's slowest modes, at most this many, those the "
+                                                        "command lags by at most 45 degrees through the hold and the "
+                                                        "valves (0: unfiltered)",
+                                                        integer=True, low=0))
     k_p: float = field(default=0.0, metadata=spec("-", "added curvature stiffness / K_2 on the smoothed error "
                                                   "(0: see docs/physical_control.md)", dynamic=True, low=0.0))
     k_d: float = field(default=0.0, metadata=spec("s", "curvature damping / K_2 on the smoothed error (0: see "
@@ -106,6 +129,8 @@ class PhysicalGains:
     def __post_init__(self):
         check_fields(self)
 
+
+DAMPING_PHASE = np.pi / 4   # [rad] the damping's filter keeps the modes the command lags by at most this
 
 PHYSICAL = from_dataclass(PhysicalGains, "controller.physical", doc="The physical law (physical.py)")
 
@@ -238,6 +263,12 @@ class PhysicalInnerLoop:
         a = np.stack([-np.sin(theta_star), np.cos(theta_star)], axis=1)
         return np.concatenate([np.zeros((1, 2)), np.cumsum(self.ds * a, axis=0)])
 
+    def shape_rate(self, theta: np.ndarray, theta_t: np.ndarray) -> np.ndarray:
+        """d/dt shape_of(theta) (N, 2) [m/s] for rotations theta (N-1,) [rad] moving at theta_t
+        [rad/s]: cumsum ds (-cos theta, -sin theta) theta_t, node 0 fixed."""
+        return np.concatenate([np.zeros((1, 2)), np.cumsum(
+            self.ds * np.stack([-np.cos(theta) * theta_t, -np.sin(theta) * theta_t], axis=1), axis=0)])
+
     def gravity_moment(self, p: np.ndarray) -> np.ndarray:
         """M_g (N-1,) [N m]: the internal moment at each hinge that holds the distal weight."""
         a = (p[1:] - p[:-1]) / self.ds
@@ -302,6 +333,28 @@ class PhysicalInnerLoop:
                 - self._hold(*self._ahead(d - h, theta, theta_t, theta_tt, jerk))) / (2 * h)
         return here + tau * rate
 
+    def phase_lag(self, omega: np.ndarray) -> np.ndarray:
+        """[rad] at omega [rad/s]: the command's lag through the hold (half a control period), the
+        valves' dead time and their first-order lag, as the controller models them (valve_tau,
+        valve_dead_time): omega (dt / 2 + d) + atan(omega tau)."""
+        g = self.gains
+        return omega * (0.5 * self.dt + g.valve_dead_time) + np.arctan(omega * g.valve_tau)
+
+    def rate_gain(self) -> tuple[float, np.ndarray | None]:
+        """(2 zeta / omega_1 [s], P_slow (2N, 2N) or None: unfiltered) of the damping: the filter
+        keeps the slowest damping_modes modes whose phase_lag is at most DAMPING_PHASE (a rate
+        feedback lagged by phi damps by cos phi, and turns against a mode past pi / 2); no damping
+        (0) when even the slowest lags more."""
+        g = self.gains
+        omega, _ = slow_modes(self.params, g.segments, max(g.damping_modes, 1))
+        if self.phase_lag(omega[0]) > DAMPING_PHASE:
+            return 0.0, None
+        gain = 2.0 * g.damping_ratio / float(omega[0])
+        if not g.damping_modes:
+            return gain, None
+        kept = int(np.count_nonzero(self.phase_lag(omega) <= DAMPING_PHASE))
+        return gain, slow_modes(self.params, g.segments, kept)[1]
+
     def forget_rates(self) -> None:
         """Drop the last step's theta*_tt and n_c* (the valves' lead differentiates them): the next
         step is not the one after it (a jump in time, as the pre-flight's from the ramp's start to
@@ -326,6 +379,13 @@ class PhysicalInnerLoop:
             self.integral = self.integral + step
             self.steps = (step, self.steps[1])
             feedback = g.k_i * self.integral
+        if g.damping_ratio:
+            # Damping through the same quasi-static inverse: G maps the error in the rate of the
+            # unstretched shape, d/dt shape_of(phi) - d/dt shape_of(theta*), filtered to the slow modes
+            gain, modal = self.rate_gain()
+            if gain:
+                rate = (self.shape_rate(phi, phi_t) - self.shape_rate(theta_star, theta_star_t)).ravel()
+                feedback = feedback + gain * (self.gain @ (rate if modal is None else modal @ rate))
         if g.k_p or g.k_d:
             e_t = curvature(phi_t, hl) - curvature(theta_star_t, hl)
             feedback = feedback + k2 * (self.proj.mean @ (g.k_p * error + g.k_d * e_t))
@@ -373,13 +433,26 @@ class PhysicalInnerLoop:
         self.steps = (zero, zero)
 
 
+def _shape_map(grid: Grid, eq, dx: np.ndarray) -> np.ndarray:
+    """d shape_of(phi) (N, 2, k) [m] of state changes dx (3(N-1), k) about the equilibrium eq:
+    the tangent rotation phi of the centreline, linearised, and the unstretched shape of it."""
+    n = grid.n_nodes
+    k = dx.shape[1]
+    dp = np.concatenate([np.zeros((1, 2, k)), dx[:2 * (n - 1)].reshape(n - 1, 2, k)])
+    a = (eq.p[1:] - eq.p[:-1]) / grid.ds               # phi = atan2(-a_y, a_z), linearised
+    da = (dp[1:] - dp[:-1]) / grid.ds
+    dphi = (-da[:, 0] * a[:, 1, None] + da[:, 1] * a[:, 0, None]) / (a[:, 0, None] ** 2 + a[:, 1, None] ** 2)
+    phi = np.arctan2(-a[:, 0], a[:, 1])
+    # d shape_of(phi) = cumsum ds (-cos phi, -sin phi) dphi, node 0 fixed.
+    return np.concatenate([np.zeros((1, 2, k)), np.cumsum(
+        grid.ds * np.stack([-np.cos(phi)[:, None] * dphi, -np.sin(phi)[:, None] * dphi], axis=1), axis=0)])
+
+
 @lru_cache(maxsize=16)
-def task_gain(params: RodParams, n_segments: int) -> np.ndarray:
-    """G (n_seg, 2N): the segment moments [N m] that best remove (least squares in L2 over s) a
-    small task-space error of the centreline's shape at rest, linearised about the model rod's
-    equilibrium under gravity (a quasi-static inverse: tension stiffens a hanging arm far beyond
-    K_2, and only n_seg moments are actuated). The error is that of the unstretched shapes of
-    the tangent rotations (shape_of), so that stretch and shear do not enter it."""
+def _linearised(params: RodParams, n_segments: int):
+    """(rod, its equilibrium under gravity, grid, J_x, J_m): the residual of the rod at rest
+    (accelerations times masses, (3(N-1),)) linearised in the state (p, theta) and in the segment
+    moments, by forward differences."""
     rod, n = Rod(params), params.n_nodes
     eq = solve_static(params)
     grid = Grid(params.length, n)
@@ -399,14 +472,49 @@ def task_gain(params: RodParams, n_segments: int) -> np.ndarray:
     jx = np.stack([(residual(x0 + h * e, m0) - r0) / h for e in np.eye(nx)], axis=1)
     hm = 1e-3 * params.k2
     jm = np.stack([(residual(x0, m0 + hm * e) - r0) / hm for e in np.eye(nseg)], axis=1)
+    return rod, eq, grid, jx, jm
+
+
+@lru_cache(maxsize=16)
+def task_gain(params: RodParams, n_segments: int) -> np.ndarray:
+    """G (n_seg, 2N): the segment moments [N m] that best remove (least squares in L2 over s) a
+    small task-space error of the centreline's shape at rest, linearised about the model rod's
+    equilibrium under gravity (a quasi-static inverse: tension stiffens a hanging arm far beyond
+    K_2, and only n_seg moments are actuated). The error is that of the unstretched shapes of
+    the tangent rotations (shape_of), so that stretch and shear do not enter it."""
+    _, eq, grid, jx, jm = _linearised(params, n_segments)
+    n, nseg = params.n_nodes, jm.shape[1]
     dx = -np.linalg.solve(jx, jm)                      # d(state) / d(m_seg)
-    dp = np.concatenate([np.zeros((1, 2, nseg)), dx[:2 * (n - 1)].reshape(n - 1, 2, nseg)])
-    a = (eq.p[1:] - eq.p[:-1]) / grid.ds               # phi = atan2(-a_y, a_z), linearised
-    da = (dp[1:] - dp[:-1]) / grid.ds
-    dphi = (-da[:, 0] * a[:, 1, None] + da[:, 1] * a[:, 0, None]) / (a[:, 0, None] ** 2 + a[:, 1, None] ** 2)
-    phi = np.arctan2(-a[:, 0], a[:, 1])
-    # d shape_of(phi) = cumsum ds (-cos phi, -sin phi) dphi, node 0 fixed.
-    dshape = np.concatenate([np.zeros((1, 2, nseg)), np.cumsum(
-        grid.ds * np.stack([-np.cos(phi)[:, None] * dphi, -np.sin(phi)[:, None] * dphi], axis=1), axis=0)])
+    dshape = _shape_map(grid, eq, dx)
     w = np.sqrt(np.repeat(grid.node_weights, 2))[:, None]
     return np.linalg.pinv(w * dshape.reshape(2 * n, nseg)) * w.T
+
+
+@lru_cache(maxsize=16)
+def slow_modes(params: RodParams, n_segments: int, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(omega (max(n_modes, 1),) [rad/s], P (2N, 2N)): the model rod's slowest modes of free
+    vibration about its equilibrium under gravity (J_x phi = -omega^2 M phi, undamped), and the
+    least-squares projection (L2 over s) of a centreline shape (rate) onto the unstretched shapes
+    of n_modes of them (the identity for 0): the damping's modal filter, so that it sees the slow
+    bending and not the fast modes that the hold and the valves' lag turn against it. Modes with
+    omega^2 <= 0 (a rest that is a saddle: the static solve of a very soft model, sideways, can
+    find one) are left out; a ParameterError when no mode is left."""
+    rod, eq, grid, jx, _ = _linearised(params, n_segments)
+    n = params.n_nodes
+    mass = np.concatenate([rod.node_mass[1:].repeat(2), rod.element_inertia])
+    # -M^-1 J_x: not symmetric (the discrete internal forces of a bent rod are not a potential's
+    # exact gradient), its eigenvalues omega^2 real to rounding for a stable rest
+    lam, vec = np.linalg.eig(-jx / mass[:, None])
+    order = np.argsort(lam.real)
+    lam, vec = lam.real[order], vec[:, order].real
+    stable = lam > 0.0   # a very soft model's static solve may find a saddle: its divergent modes are skipped
+    if not stable.any():
+        raise ParameterError("controller.physical.damping_ratio: the model rod at rest has no stable mode to damp "
+                             f"(omega^2 from {lam[0]:.3g} to {lam[-1]:.3g} 1/s^2)")
+    lam, vec = lam[stable], vec[:, stable]
+    k = max(n_modes, 1)
+    if not n_modes:
+        return np.sqrt(lam[:k]), np.eye(2 * n)
+    shapes = _shape_map(grid, eq, vec[:, :k]).reshape(2 * n, k)
+    w = np.sqrt(np.repeat(grid.node_weights, 2))[:, None]
+    return np.sqrt(lam[:k]), shapes @ np.linalg.pinv(w * shapes) * w.T
