@@ -1,10 +1,12 @@
 """Step 17's table (docs/physical_control.md) from studies/results/step17_envelope/results.parquet,
-the rows of studies/step17_envelope.yaml: one row a change to silicone_hanging, one column a law.
+the rows of studies/step17_envelope.yaml, with the column of step17_envelope_damped beside them
+where that study has run: one row a change to silicone_hanging, one column a law.
 A still target: ||p~||(10 s) / ||p~||(0) and the max over 30-40 s; a moving one: the RMS of ||p~||
 after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows give it).
 
     scripts/with_env.sh study studies/step17_envelope.yaml --out studies/results/step17_envelope
-    python -m studies.step17_envelope     # writes table.md beside results.parquet
+    scripts/with_env.sh study studies/step17_envelope_damped.yaml --out studies/results/step17_envelope_damped
+    python -m studies.step17_envelope     # writes table.md beside the first results.parquet
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import pyarrow.parquet as pq
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "studies/results/step17_envelope"
+DAMPED = ROOT / "studies/results/step17_envelope_damped"
 
 
 def cell(r: dict) -> str:
@@ -28,8 +31,9 @@ def cell(r: dict) -> str:
     return f"{100 * r['p_err_ratio_10s']:.3g} % at 10 s, max 30-40 s {100 * r['p_err_ratio_max_last_10s']:.3g} %"
 
 
-def table(rows: list[dict]) -> str:
-    rows = sorted(rows, key=lambda r: r["index"])
+def table(rows: list[dict], *more: list[dict]) -> str:
+    """The Markdown table of a study's rows, with the columns of more studies' rows after its own."""
+    rows = [r for part in (rows, *more) for r in sorted(part, key=lambda r: r["index"])]
     laws = list(dict.fromkeys(r["variant"] for r in rows))
     changes = list(dict.fromkeys(r["variant_2"] for r in rows))
     by = {(r["variant"], r["variant_2"]): r for r in rows}
@@ -40,7 +44,9 @@ def table(rows: list[dict]) -> str:
 
 
 def main() -> int:
-    text = table(pq.read_table(RESULTS / "results.parquet").to_pylist())
+    parts = [pq.read_table(d / "results.parquet").to_pylist() for d in (RESULTS, DAMPED)
+             if (d / "results.parquet").exists()]
+    text = table(*parts)
     (RESULTS / "table.md").write_text(text + "\n")
     print(text)
     return 0
