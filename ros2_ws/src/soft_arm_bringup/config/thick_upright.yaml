@@ -22,8 +22,9 @@ controller:
   law: physical
   # k_i from the model (preflight); the feedforward moves the rod along theta*(t) and leads the valves
   # (preflight.design_lead: their time constant and dead time as sim: has them); the start's ramp is
-  # quasi-static (ramp_rates: false: a pressure-only pair cannot make the ramp's inertia)
-  physical: {axial: true, ramp: 2.0, ramp_rates: false, feedforward: dynamic}
+  # quasi-static (ramp_rates: false: a pressure-only pair cannot make the ramp's inertia); the feedback
+  # adds damping to the model's slowest mode (damping_ratio, through the shape error's slow modes)
+  physical: {axial: true, ramp: 2.0, ramp_rates: false, feedforward: dynamic, damping_ratio: 0.3}
 allocation:
   n_segments: 8
   offsets: [0.011, -0.011]
