@@ -83,7 +83,7 @@ def test_damping_from_feedback_settles_a_lightly_damped_arm():
     """Step 17 item 3: silicone_hanging at viscous damping 0.05 1/s (damping ratio of its first
     mode about 0.004) under the Step 17 law: with damping_ratio 0.3 from the feedback ||p~|| is
     within 1 % of ||p~||(0) at 10 s and does not grow to 20 s; without it, the same law is ten
-    times further off at 10 s (1.07 % against 0.017 %, docs/physical_control.md)."""
+    times further off at 10 s (1.07 % against 0.013 %, docs/physical_control.md)."""
     at_10 = {}
     for zeta in (0.0, 0.3):
         sc = load_scenario(CONFIG / "silicone_hanging.yaml", {

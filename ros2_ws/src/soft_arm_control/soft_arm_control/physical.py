@@ -492,10 +492,10 @@ def task_gain(params: RodParams, n_segments: int) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def slow_modes(params: RodParams, n_segments: int, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
-    """(omega (max(n_modes, 1),) [rad/s], P (2N, 2N)): the model rod's slowest modes of free
+    """(omega (n_modes,) [rad/s], P (2N, 2N)): the model rod's slowest modes of free
     vibration about its equilibrium under gravity (J_x phi = -omega^2 M phi, undamped), and the
     least-squares projection (L2 over s) of a centreline shape (rate) onto the unstretched shapes
-    of n_modes of them (the identity for 0): the damping's modal filter, so that it sees the slow
+    of n_modes >= 1 of them: the damping's modal filter, so that it sees the slow
     bending and not the fast modes that the hold and the valves' lag turn against it. Modes with
     omega^2 <= 0 (a rest that is a saddle: the static solve of a very soft model, sideways, can
     find one) are left out; a ParameterError when no mode is left."""
@@ -512,9 +512,7 @@ def slow_modes(params: RodParams, n_segments: int, n_modes: int) -> tuple[np.nda
         raise ParameterError("controller.physical.damping_ratio: the model rod at rest has no stable mode to damp "
                              f"(omega^2 from {lam[0]:.3g} to {lam[-1]:.3g} 1/s^2)")
     lam, vec = lam[stable], vec[:, stable]
-    k = max(n_modes, 1)
-    if not n_modes:
-        return np.sqrt(lam[:k]), np.eye(2 * n)
+    k = n_modes
     shapes = _shape_map(grid, eq, vec[:, :k]).reshape(2 * n, k)
     w = np.sqrt(np.repeat(grid.node_weights, 2))[:, None]
     return np.sqrt(lam[:k]), shapes @ np.linalg.pinv(w * shapes) * w.T
