@@ -97,8 +97,9 @@ def test_compare_keeps_both_runs_apart(graph_run, tmp_path):
 
 def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, tmp_path):
     """A stranger's RodState and Target with N = 21 in the run's bag (one of them at a
-    step the run also has, written before the run's own): info, analyze and replay --regression
-    read the bag on the run's grid and report what they set aside."""
+    step the run also has, written before the run's own), and state 0 offered twice (as a loaded
+    machine's start-up retry does): info, analyze and replay --regression read the bag on the run's
+    grid and report what they set aside."""
     import subprocess
 
     from rosbags.rosbag2 import Reader
@@ -130,12 +131,19 @@ def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, 
                     msg = Target(header=head, step=5, s=s, p_y=z, p_z=s, v_y=z, v_z=z, a_y=z, a_z=z)
                 w.write(conn.topic, stamp, ts.serialize_cdr(msg, conn.msgtype))
             w.write(conn.topic, stamp, raw)
+            if conn.topic in ("/soft_arm/state", "/soft_arm/target") and stamp == 0:
+                w.write(conn.topic, stamp, raw)   # state 0 offered again, as on a loaded machine
     w.close()
 
     d = read_bag(bag)
     assert d.p.shape == (201, 11, 2) and d.p_star.shape == (201, 11, 2)
-    assert sorted(t for t, _, _ in d.set_aside) == ["/soft_arm/state", "/soft_arm/target"], d.set_aside
-    assert all("21" in why for _, _, why in d.set_aside)
+    # State 0 offered again (lockstep start_retry, which a loaded machine may also have put in the
+    # run's own bag) is set aside as a repeat; the stranger's two messages are set aside by size.
+    sized = [(t, why) for t, _, why in d.set_aside if "21" in why]
+    assert sorted(t for t, _ in sized) == ["/soft_arm/state", "/soft_arm/target"], d.set_aside
+    repeats = {t for t, stamp, why in d.set_aside if "21" not in why}
+    assert repeats == {"/soft_arm/state", "/soft_arm/target"}, d.set_aside
+    assert all(stamp == 0 and "a second" in why for _, stamp, why in d.set_aside if "21" not in why), d.set_aside
     r = regression(bag)
     assert r["steps"] == 201 and r["passed"], r
     exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/soft_arm_bag"
@@ -143,7 +151,7 @@ def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, 
         res = subprocess.run([str(exe), verb, str(bag)], capture_output=True, text=True, timeout=120)
         assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
         if verb == "info":
-            assert "set aside: 2 message(s)" in res.stdout, res.stdout
+            assert f"set aside: {len(d.set_aside)} message(s)" in res.stdout, res.stdout
 
 
 def test_the_axial_solver_runs_through_the_graph_and_replays_exactly(tmp_path):
