@@ -110,7 +110,8 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
         if k == n_steps:
             break
         try:
-            m_c, n_c, _ = envelope.clip(act.m_c, act.n_c, applied)
+            m_c, n_c = sim.valves(act.m_c, act.n_c, None if a is None else a.pressures)
+            m_c, n_c, _ = envelope.clip(m_c, n_c, applied)
             sim.step(m_c, n_c)
             applied = m_c
         except BlowUpError as e:

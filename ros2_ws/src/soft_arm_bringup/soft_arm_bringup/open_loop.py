@@ -55,6 +55,9 @@ class Trajectory:
 def run(scenario, progress=print) -> tuple[Trajectory, Simulator]:
     cfg = scenario.sim
     sim = Simulator.from_scenario(scenario)
+    if sim.slew is not None:
+        raise ParameterError(f"sim.actuator_slew = {cfg.actuator_slew!r}: an open-loop run (actuation:) prescribes "
+                             "m_c, not chamber pressures, and the valves' slew limit acts on pressures; set it to 0")
     n_steps = round(cfg.duration / cfg.control_period)
     traj = Trajectory(n_steps, cfg.rod.n_nodes)
     fn = moment_fn(scenario.actuation)

@@ -31,7 +31,7 @@ from pathlib import Path
 import yaml
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_control.allocation import ALLOCATION
+from soft_arm_control.allocation import ALLOCATION, allocation_on
 from soft_arm_control.controller import check_controller_section
 from soft_arm_control.targets import check_target_section
 from soft_arm_model.rod_params import ROD, RodParams
@@ -216,7 +216,8 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     apply_overrides(data, overrides)
     validate(data, origin)
     name = check_name(str(data.get("name", Path(origin).stem)))
-    sim = sim_config_from_dicts(data.get("rod") or {}, data.get("sim") or {})
+    alloc = data.get("allocation")
+    sim = sim_config_from_dicts(data.get("rod") or {}, data.get("sim") or {}, alloc if allocation_on(alloc) else None)
     initial = INITIAL.merge(data.get("initial"))["type"]
     out = OUTPUT.merge(data.get("output"))
     return Scenario(name=name, sim=sim, initial=initial, actuation=data.get("actuation") or {"type": "none"},

@@ -3,8 +3,9 @@ section and by the controller-side nodes (ROS-free).
 
     control_period [s]   the period of states, targets, commands and actuation (the paper's dt)
     marker_every   [-]   the shape markers' rate (the simulator's rod, the target node's target)
-    substeps, cfl, actuator_tau, actuator_dead_time, initial   how the simulator steps the arm and from where: the
-                         sim's, and the target node's for a pressure_program (the arm's response)
+    substeps, cfl, actuator_tau, actuator_dead_time, actuator_slew, initial
+                         how the simulator steps the arm and from where: the sim's, and the target
+                         node's for a pressure_program (the arm's response)
 """
 from __future__ import annotations
 
@@ -28,5 +29,8 @@ ACTUATOR_TAU_PARAM = Param("actuator_tau", 0.03, "s", "first-order lag of every 
 ACTUATOR_DEAD_TIME_PARAM = Param("actuator_dead_time", 0.0, "s", "valve dead time: each command reaches the "
                                  "chambers (their lag) this long after it is sent (actuator.py); 0: none", low=0.0,
                                  high=1.0)
+ACTUATOR_SLEW_PARAM = Param("actuator_slew", 0.0, "Pa/s", "valve slew limit: each control period, every chamber's "
+                             "pressure command moves at most actuator_slew * control_period toward the one sent "
+                             "(actuator.py; needs the chambers: an allocation: section); 0: none", low=0.0)
 INITIAL_PARAM = Param("initial", "straight", doc="straight (paper eq. (IC)) or static (equilibrium under gravity)",
                       choices=("straight", "static"))

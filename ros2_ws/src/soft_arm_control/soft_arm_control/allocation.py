@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
-from soft_arm_model.chambers import CHAMBER_PARAMS, ChamberGeometry, SegmentProjection
+from soft_arm_model.chambers import CHAMBER_PARAMS, ChamberGeometry, SegmentProjection, geometry_of
 from soft_arm_model.grid import Grid
 
 
@@ -143,11 +143,7 @@ ALLOCATION = Section("allocation", (
 def geometry_from_section(section: dict, length: float) -> ChamberGeometry:
     """The chambers of a scenario's `allocation:` section (or of the allocation.* parameters) for
     a rod of this length, validated whether or not allocation is on (allocation_on)."""
-    v = ALLOCATION.merge(section)
-    boundaries = None if v["boundaries"] in ((), (-1.0,)) else v["boundaries"]
-    return ChamberGeometry(length=length, n_segments=v["n_segments"], offsets=v["offsets"], areas=v["areas"],
-                           p_min=v["p_min"], p_max=v["p_max"], boundaries=boundaries, n_c_mode=v["n_c_mode"],
-                           cancel_weight=v["cancel_weight"], pressure_weight=v["pressure_weight"])
+    return geometry_of(ALLOCATION.merge(section), length)
 
 
 def allocation_on(section: dict | None) -> bool:

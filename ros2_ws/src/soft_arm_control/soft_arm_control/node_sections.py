@@ -6,6 +6,7 @@ from soft_arm_common.schema import Section
 from soft_arm_common.sources import SOURCES
 from soft_arm_common.timing import (
                                    ACTUATOR_DEAD_TIME_PARAM,
+                                   ACTUATOR_SLEW_PARAM,
                                    ACTUATOR_TAU_PARAM,
                                    CFL_PARAM,
                                    CONTROL_PERIOD,
@@ -13,6 +14,7 @@ from soft_arm_common.timing import (
                                    MARKER_EVERY,
                                    SUBSTEPS_PARAM,
 )
+from soft_arm_model.chambers import GEOMETRY_FIELDS
 from soft_arm_model.rod_params import ROD
 
 from .allocation import ALLOCATION
@@ -21,8 +23,9 @@ from .physical import PHYSICAL
 from .targets import TARGET
 
 # A pressure_program target is the simulator's response: the target node steps its own copy of the
-# arm as the simulator does (its sub-steps, lag and initial state).
-RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, ACTUATOR_TAU_PARAM, ACTUATOR_DEAD_TIME_PARAM),
+# arm as the simulator does (its sub-steps, lag, dead time, valves' slew limit and initial state).
+RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, ACTUATOR_TAU_PARAM, ACTUATOR_DEAD_TIME_PARAM,
+                           ACTUATOR_SLEW_PARAM),
                    "The simulator's stepping, for a pressure_program target (the arm's response)")
 TARGET_OWN = Section("", (MARKER_EVERY, INITIAL_PARAM), "The target node's marker rate (as the simulator's) and, "
                      "for a pressure_program target, the arm's initial state (as the simulator's)")
@@ -32,7 +35,7 @@ TARGET_OWN = Section("", (MARKER_EVERY, INITIAL_PARAM), "The target node's marke
 # - the controllers take the controller's own rod model (the scenario's rod with controller.model);
 #   of the physical law, the outer loop applies the ramp (and its rates) and the n_c* design, the
 #   inner loop the rest and reads axial too (anti_windup: auto acts with the axial design).
-CHAMBERS = ALLOCATION.only(("n_segments", "offsets", "areas", "p_min", "p_max", "boundaries", "n_c_mode"),
+CHAMBERS = ALLOCATION.only(GEOMETRY_FIELDS,
                            "The chambers a pressure_* target is made of (allocation's geometry)")
 PHYSICAL_OUTER = PHYSICAL.only(("ramp", "ramp_rates", "axial"),
                                "The physical law's theta* ramp and n_c* design (physical.py)")

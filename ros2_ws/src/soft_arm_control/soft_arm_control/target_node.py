@@ -50,7 +50,8 @@ class TargetNode(ControllerNode):
             from soft_arm_sim.response import OpenLoopResponse
 
             sim = {**self.values(RESPONSE, overrides), "control_period": self.control_period}
-            response = OpenLoopResponse(sim_config_from_dicts(self.values(ROD), sim), own["initial"])
+            config = sim_config_from_dicts(self.values(ROD), sim, self.values(CHAMBERS, overrides))
+            response = OpenLoopResponse(config, own["initial"])
         return build_target(values, self.rod, geometry, response), own["marker_every"]
 
     def apply(self, configured):

@@ -22,6 +22,7 @@ import numpy as np
 from soft_arm_common.errors import InputError, ParameterError
 from soft_arm_common.schema import Param, Section
 from soft_arm_model.chambers import SegmentProjection
+from soft_arm_model.chambers import chamber_fields as fields_of_pressures
 from soft_arm_model.grid import Grid
 from soft_arm_model.rod_params import RodParams
 from soft_arm_model.statics import StaticSolveError, solve_static
@@ -145,19 +146,10 @@ def _needs_chambers(geometry) -> None:
 
 
 def chamber_fields(params: RodParams, geometry, pressures: np.ndarray, with_n_c: bool = True):
-    """The realised m_c (..., N-1) [N m] on the hinges and n_c (..., N-1, 2) [N] (local, axial in
-    column 1) of chamber pressures (..., n_seg, alpha) [Pa], as the allocation realises them
-    (Allocator.allocate: cell averages of the segment values) and the simulator applies them."""
+    """The realised m_c (..., N-1) [N m] and n_c (..., N-1, 2) [N] of chamber pressures
+    (..., n_seg, alpha) [Pa] on this rod's grid (soft_arm_model.chambers.chamber_fields)."""
     cells = SegmentProjection(Grid(params.length, params.n_nodes), geometry.boundaries)
-    m_seg, n_seg = geometry.segment_values(pressures)
-    n_c = np.zeros((*m_seg.shape[:-1], params.n_nodes - 1, 2))
-    if m_seg.ndim == 1:   # one pattern: pressure_shape's products as they were (bitwise the same targets)
-        if with_n_c:
-            n_c[:, 1] = cells.elem_spread @ n_seg
-        return cells.spread @ m_seg, n_c
-    if with_n_c:
-        n_c[..., 1] = n_seg @ cells.elem_spread.T
-    return m_seg @ cells.spread.T, n_c
+    return fields_of_pressures(cells, geometry, pressures, with_n_c)
 
 
 def pressure_equilibrium(params: RodParams, geometry, pressures: np.ndarray, with_n_c: bool) -> np.ndarray:
@@ -286,8 +278,9 @@ def build_target(section: dict | None, params: RodParams, geometry=None, respons
     """A scenario's `target:` section (the fields of its type only) as a target p*(t); the
     pressure_* types need the chamber geometry (allocation.geometry_from_section), and
     pressure_program the arm's response: an object with the control period `dt` [s], called with
-    m_c (K, N-1) [N m] and n_c (K, N-1, 2) [N] for K control steps, that returns the arm's p and
-    p_t (K + 1, N, 2) at the steps (soft_arm_sim.response.OpenLoopResponse)."""
+    m_c (K, N-1) [N m], n_c (K, N-1, 2) [N] and the pressures (K, n_seg, alpha) [Pa] that make them
+    for K control steps, that returns the arm's p and p_t (K + 1, N, 2) at the steps
+    (soft_arm_sim.response.OpenLoopResponse)."""
     d = dict(section or {"type": "static_shape", "curvature": 2.0})
     v = check_target_section(d)
     kind = v["type"]
@@ -319,7 +312,7 @@ def _build(kind: str, v: dict, params: RodParams, geometry, response=None):
                                  "(Target.from_scenario; the in-process run and the studies make it)")
         pressures = pressure_program(geometry, v["fraction"], v["seed"], v["frequency"], v["duration"], response.dt)
         m_c, n_c = chamber_fields(params, geometry, pressures[:-1])
-        p, p_t = response(m_c, n_c)
+        p, p_t = response(m_c, n_c, pressures[:-1])
         return ResponseTarget(response.dt, p, p_t)
     if kind == "static_shape":
         _check_turn("target.curvature", v["curvature"], params.length)

@@ -110,6 +110,40 @@ class ChamberGeometry:
         return overlap(self.boundaries, edges)
 
 
+# The fields that say where the chambers are and what they bear (the rest of allocation: says how
+# the controller allocates to them): what the simulator's valves (soft_arm_sim.actuator.SlewLimit)
+# and a pressure_* target (soft_arm_control.targets) are made of.
+GEOMETRY_FIELDS = ("n_segments", "offsets", "areas", "p_min", "p_max", "boundaries", "n_c_mode")
+
+
+def geometry_of(values: dict, length: float) -> ChamberGeometry:
+    """The chambers of merged allocation values on a rod of this length [m]: the GEOMETRY_FIELDS
+    but n_c_mode are needed, n_c_mode, cancel_weight and pressure_weight taken when given (else
+    ChamberGeometry's defaults), others ignored; boundaries [-1] or [] mean equal segments."""
+    boundaries = None if tuple(values["boundaries"]) in ((), (-1.0,)) else values["boundaries"]
+    extra = {k: values[k] for k in ("n_c_mode", "cancel_weight", "pressure_weight") if k in values}
+    return ChamberGeometry(length=length, n_segments=values["n_segments"], offsets=values["offsets"],
+                           areas=values["areas"], p_min=values["p_min"], p_max=values["p_max"],
+                           boundaries=boundaries, **extra)
+
+
+def chamber_fields(cells: SegmentProjection, geometry: ChamberGeometry, pressures: np.ndarray,
+                   with_n_c: bool = True):
+    """The realised m_c (..., N-1) [N m] on the hinges and n_c (..., N-1, 2) [N] (local, axial in
+    column 1) of chamber pressures (..., n_seg, alpha) [Pa] on the cells of `cells`: cell averages
+    of the segment values (ChamberGeometry.segment_values), as the allocation realises them and the
+    simulator applies them."""
+    m_seg, n_seg = geometry.segment_values(pressures)
+    n_c = np.zeros((*m_seg.shape[:-1], cells.spread.shape[0], 2))
+    if m_seg.ndim == 1:   # one pattern: as Allocator.allocate computes it (bitwise the same fields)
+        if with_n_c:
+            n_c[:, 1] = cells.elem_spread @ n_seg
+        return cells.spread @ m_seg, n_c
+    if with_n_c:
+        n_c[..., 1] = n_seg @ cells.elem_spread.T
+    return m_seg @ cells.spread.T, n_c
+
+
 def overlap(boundaries, edges: np.ndarray) -> np.ndarray:
     """W (cells, n_seg): fraction of each cell [edges[k], edges[k+1]] [m] that lies in each segment
     [boundaries[i], boundaries[i+1]] [m]."""

@@ -31,7 +31,7 @@ from soft_arm_common.sources import SOURCES
 from soft_arm_common.timing import INITIAL_PARAM, MARKER_EVERY
 from soft_arm_model.rod_params import ROD
 
-from .config import SIM, SimConfig
+from .config import SIM, VALVES, SimConfig
 from .safety import SAFETY, Envelope
 from .stepper import BlowUpError, Simulator
 
@@ -47,7 +47,7 @@ LOCKSTEP = Section("", (
           "topic:min_subscribers:min_publishers (the loop's links and the recorder)", dynamic=True),
     INITIAL_PARAM,
 ), "The simulator node's own: run policy (lockstep.py), markers, start condition, initial state")
-SIM_NODE_SECTIONS = (ROD, SIM, LOCKSTEP, SAFETY, SOURCES)
+SIM_NODE_SECTIONS = (ROD, SIM, VALVES, LOCKSTEP, SAFETY, SOURCES)
 
 SLOW_STEP = 0.05  # [s] a lockstep round trip longer than this is counted as slow
 
@@ -79,8 +79,8 @@ class LockstepDriver:
         self.exit_code = 0
         self.stale_commands = self.timeouts = self.start_retries = self.slow_steps = 0
         self.slowest_step = 0.0       # [s] the longest lockstep round trip
-        self._latest = None           # realtime: (step, m_c, n_c) of the newest valid actuation
-        self._held = (None, None)     # last applied (m_c, n_c)
+        self._latest = None           # realtime: (step, m_c, n_c, pressures) of the newest valid actuation
+        self._held = (None, None, None)   # last applied (m_c, n_c, pressures)
         self._timed_out = False
         self._wall0 = self._ready_since = None
         self._final_rtf = None
@@ -109,10 +109,13 @@ class LockstepDriver:
         return True
 
     # --- inputs ---------------------------------------------------------------------------------
-    def on_actuation(self, step: int, stamp_ns: int, m_c, n_c) -> str | None:
-        """A valid actuation for state `step` at `stamp_ns`; returns the reason when it is refused."""
+    def on_actuation(self, step: int, stamp_ns: int, m_c, n_c, pressures=None) -> str | None:
+        """A valid actuation for state `step` at `stamp_ns` (pressures: its chamber pressures [Pa],
+        which the valves' slew limit takes); returns the reason when it is refused."""
         if self.finished:
             return None
+        if self.sim.slew is not None:
+            pressures = self.sim.slew.sent(pressures, m_c, n_c)   # InputError: the sender is told
         if self.lockstep:
             if stamp_ns != self.stamp_ns() or step != self.step:
                 return (f"Actuation for step {step} (stamp {stamp_ns} ns) does not match the current state "
@@ -121,25 +124,25 @@ class LockstepDriver:
                 self._timed_out = False
                 self.out.record("info", "command_resumed", f"actuation resumed at step {self.step}")
                 self.out.log("info", f"actuation resumed at step {self.step}")
-            self._advance(m_c, n_c)
+            self._advance(m_c, n_c, pressures)
             return None
         if self._latest is not None and step < self._latest[0]:
             return f"Actuation step {step} is older than the held step {self._latest[0]}"
-        self._latest = (step, m_c, n_c)
+        self._latest = (step, m_c, n_c, pressures)
         return None
 
     def realtime_tick(self) -> None:
         """One period of the wall timer (realtime mode): advance with the newest command held."""
         if self.finished:
             return
-        m_c = n_c = None
+        m_c = n_c = pressures = None
         if self._latest is not None:
-            k, m_c, n_c = self._latest
+            k, m_c, n_c, pressures = self._latest
             # A command answers the state one period back at best (it is computed after that state
             # went out); anything older means the controller missed a period.
             if k < self.step - 1:
                 self.stale_commands += 1
-        self._advance(m_c, n_c)
+        self._advance(m_c, n_c, pressures)
 
     def watchdog(self) -> None:
         """Missing commands (lockstep): re-offer state 0 at start-up; after command_timeout apply the
@@ -168,7 +171,7 @@ class LockstepDriver:
             if just_timed_out or since_offer >= timeout:
                 self._offer(republish=True)  # so that a restarted controller can pick the loop up
         else:
-            self._advance(*(self._held if policy == "hold" else (None, None)))
+            self._advance(*(self._held if policy == "hold" else (None, None, None)))
 
     # --- stepping -------------------------------------------------------------------------------
     def _offer(self, republish: bool = False) -> None:
@@ -185,7 +188,8 @@ class LockstepDriver:
             self.out.log("info", f"t = {t:.2f} s sim, real-time factor {t / max(self.now() - self._wall0, 1e-9):.2f}, "
                                  f"stale={self.stale_commands}")
 
-    def _advance(self, m_c, n_c) -> None:
+    def _advance(self, m_c, n_c, pressures=None) -> None:
+        m_c, n_c = self.sim.valves(m_c, n_c, pressures)
         m_c, n_c, clipped = self.envelope.clip(m_c, n_c, self._held[0])
         if clipped:
             self.clipped_steps += 1
@@ -198,7 +202,7 @@ class LockstepDriver:
             self.exit_code = 3
             self._finish()
             return
-        self._held = (m_c, n_c)
+        self._held = (m_c, n_c, pressures)
         if self.lockstep:  # state out -> actuation back: the graph's round trip
             loop_time = self.now() - self._awaiting_since
             self.slowest_step = max(self.slowest_step, loop_time)

@@ -6,8 +6,9 @@ publishing its state in sim time.
   pub  markers      visualization_msgs/MarkerArray  the rod every `marker_every` steps
   pub  events       soft_arm_msgs/SimEvent          rejected inputs, timeouts, blow-up, end of run
   sub  actuation    soft_arm_msgs/Actuation         m_c (and n_c) for the stamped state
-Parameters: rod.*, sim.* (config.py) and the node's own (lockstep.LOCKSTEP); docs/parameters.md
-lists them all.
+Parameters: rod.*, sim.* (config.py), the chambers the valves' slew limit acts on (allocation.*:
+config.VALVES, read with sim.actuator_slew > 0) and the node's own (lockstep.LOCKSTEP);
+docs/parameters.md lists them all.
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ from soft_arm_model.rod_params import ROD
 from soft_arm_msgs.msg import Actuation, RodState, SimEvent
 from visualization_msgs.msg import MarkerArray
 
-from .config import SIM, sim_config_from_dicts
+from .config import SIM, VALVES, sim_config_from_dicts
 from .lockstep import LOCKSTEP, SIM_NODE_SECTIONS, LockstepDriver, Timing
 from .safety import SAFETY, Envelope
 from .stepper import Simulator
@@ -56,7 +57,8 @@ class SimNode(SoftArmNode):
             f"substeps={sim.substeps} (stability limit {sim.dt_limit:.3e} s), mode={config.mode}")
 
     def configure(self, overrides):
-        config = sim_config_from_dicts(self.values(ROD, overrides), self.values(SIM, overrides))
+        config = sim_config_from_dicts(self.values(ROD, overrides), self.values(SIM, overrides),
+                                       self.values(VALVES, overrides))
         started = getattr(self, "driver", None)
         if started is not None and started.config.duration > 0 and not config.duration > 0:
             raise ParameterError(f"sim.duration = {config.duration!r}: this run was started with a finite duration "
@@ -85,9 +87,11 @@ class SimNode(SoftArmNode):
             return
         try:
             m_c, n_c = actuation_fields(msg, self.driver.sim.params.n_nodes)
+            pressures = None
             if len(msg.pressures):
                 self.driver.envelope.check_pressures(msg.pressures)
-            refused = self.driver.on_actuation(int(msg.step), stamp_to_ns(msg.header.stamp), m_c, n_c)
+                pressures = msg.pressures
+            refused = self.driver.on_actuation(int(msg.step), stamp_to_ns(msg.header.stamp), m_c, n_c, pressures)
         except InputError as e:
             refused = str(e)
         if refused:

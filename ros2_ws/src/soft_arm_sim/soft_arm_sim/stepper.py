@@ -14,8 +14,8 @@ from soft_arm_model.stability import max_frequency, max_stable_dt, substeps_for
 from soft_arm_model.statics import solve_static
 
 from . import kernels
-from .actuator import DeadTime, FirstOrderLag
-from .config import SIM, SimConfig
+from .actuator import DeadTime, FirstOrderLag, SlewLimit
+from .config import SIM, SimConfig, check_valves
 
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
 
@@ -33,10 +33,12 @@ class Simulator:
 
     def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
                  state: RodKinematics | None = None, compiled: bool = True, actuator_tau: float = 0.0,
-                 actuator_dead_time: float = 0.0):
+                 actuator_dead_time: float = 0.0, actuator_slew: float = 0.0, chambers=None):
         """actuator_tau [s]: first-order lag of the actuation (actuator.py); 0: ideal, the inputs
         act as given over the control period. actuator_dead_time [s]: each command reaches the
-        actuator this long after it is given (actuator.DeadTime); 0: at once."""
+        actuator this long after it is given (actuator.DeadTime); 0: at once. actuator_slew
+        [Pa/s]: the valves' slew limit on the chambers (soft_arm_model.chambers.ChamberGeometry)
+        that `valves` applies (actuator.SlewLimit); 0: none."""
         SIM["control_period"].check(control_dt, "control_dt")
         SIM["cfl"].check(cfl, "cfl")
         self.params = params
@@ -53,6 +55,9 @@ class Simulator:
         SIM["actuator_dead_time"].check(actuator_dead_time, "actuator_dead_time")
         self.dead_time = DeadTime(actuator_dead_time, self.control_dt, params.n_nodes - 1) \
             if actuator_dead_time > 0 else None
+        SIM["actuator_slew"].check(actuator_slew, "actuator_slew")
+        check_valves(actuator_slew, chambers)
+        self.slew = SlewLimit(actuator_slew, self.control_dt, chambers, self.rod.grid) if actuator_slew > 0 else None
         # what acts at the end of the last sub-step, with a dead time and no lag (else the lag's); public
         # for the pre-flight, which carries it as a state
         self.delayed_applied = (np.zeros(params.n_nodes - 1), np.zeros((params.n_nodes - 1, 2)))
@@ -74,7 +79,8 @@ class Simulator:
         """The simulator of a validated SimConfig (config.py), starting straight (paper eq. (IC)) or,
         with initial "static", from the rod's equilibrium under gravity (statics.solve_static)."""
         sim = cls(config.rod, config.control_period, config.substeps, config.cfl, actuator_tau=config.actuator_tau,
-                  actuator_dead_time=config.actuator_dead_time)
+                  actuator_dead_time=config.actuator_dead_time, actuator_slew=config.actuator_slew,
+                  chambers=config.chambers)
         if initial == "static":
             sim.state = solve_static(config.rod)
         return sim
@@ -90,6 +96,16 @@ class Simulator:
         """Call after changing `state` in place between steps: the accelerations cached for the old
         state are recomputed at the next step."""
         self._acc = None
+
+    def valves(self, m_c=None, n_c=None, pressures=None):
+        """The fields (m_c, n_c) the valves let through this control period for a command: the
+        chamber pressures sent (n_seg x alpha [Pa]; None with no fields: vent) and the fields they
+        realise. Without a slew limit (sim.actuator_slew 0) the fields as given; with one, the
+        fields of the limited pressures (actuator.SlewLimit; InputError for pressures that do not
+        fit the chambers). Call once per control period, before `step`."""
+        if self.slew is None:
+            return m_c, n_c
+        return self.slew.command(pressures, m_c, n_c)
 
     def step(self, m_c=None, n_c=None, loads=None) -> RodKinematics:
         """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads

@@ -1,5 +1,6 @@
-"""The actuator lag (soft_arm_sim.actuator) against its analytic step response, inside and outside
-the simulator, and the lagged simulator's compiled path against its numpy path bit for bit."""
+"""The actuator (soft_arm_sim.actuator): the lag against its analytic step response, inside and
+outside the simulator, the lagged simulator's compiled path against its numpy path bit for bit, the
+dead time, and the valves' slew limit on the chambers' pressures."""
 import math
 
 import numpy as np
@@ -106,3 +107,104 @@ def test_nothing_acts_before_the_dead_time():
 def test_bad_dead_time_is_refused():
     with pytest.raises(ValueError, match=r"actuator_dead_time = -0.01: must be in \[0, 1\]"):
         Simulator(RodParams.paper(), 0.005, actuator_dead_time=-0.01)
+
+
+def _chambers(length: float, n_segments: int = 2):
+    from soft_arm_model.chambers import ChamberGeometry
+
+    return ChamberGeometry(length=length, n_segments=n_segments, offsets=(0.005, -0.005), areas=(3.85e-5, 3.85e-5),
+                           p_min=0.0, p_max=1e5)
+
+
+def test_the_slew_limit_moves_each_chamber_at_most_rate_times_the_period():
+    """SlewLimit (rate 1e5 Pa/s at T = 5 ms: 500 Pa per period): a step of 2 kPa on one chamber
+    and -1.2 kPa on another reaches the valves as ramps of 500 Pa per period, each ending on its
+    command; the fields are those of the limited pressures (chamber_fields); a period in which no
+    chamber is limited passes the fields sent, the same arrays."""
+    from soft_arm_model.chambers import SegmentProjection, chamber_fields
+    from soft_arm_model.grid import Grid
+    from soft_arm_sim.actuator import SlewLimit
+
+    grid = Grid(0.5, 11)
+    geometry = _chambers(0.5)
+    valves = SlewLimit(1e5, 0.005, geometry, grid)
+    cells = SegmentProjection(grid, geometry.boundaries)
+    cmd = np.array([[2000.0, 0.0], [0.0, 1200.0]])
+    m_sent, n_sent = chamber_fields(cells, geometry, cmd)
+    seen = []
+    for _ in range(6):
+        m, n = valves.command(cmd.ravel(), m_sent, n_sent)
+        seen.append(valves.pressures.copy())
+        if m is not m_sent:
+            m_ref, n_ref = chamber_fields(cells, geometry, valves.pressures)
+            assert np.array_equal(m, m_ref) and np.array_equal(n, n_ref)
+    assert [p[0, 0] for p in seen] == [500.0, 1000.0, 1500.0, 2000.0, 2000.0, 2000.0]
+    assert [p[1, 1] for p in seen] == [500.0, 1000.0, 1200.0, 1200.0, 1200.0, 1200.0]
+    assert valves.limited == 3
+    assert m is m_sent and n is n_sent          # within the limit: the fields sent, untouched
+    m, n = valves.command(None, None, None)     # vent: back at the same rate
+    assert np.array_equal(valves.pressures, [[1500.0, 0.0], [0.0, 700.0]]) and m.shape == (10,)
+
+
+def test_the_valves_refuse_pressures_that_do_not_fit_the_chambers():
+    from soft_arm_common.errors import InputError
+    from soft_arm_model.grid import Grid
+    from soft_arm_sim.actuator import SlewLimit
+
+    valves = SlewLimit(1e5, 0.005, _chambers(0.5), Grid(0.5, 11))
+    with pytest.raises(InputError, match=r"pressures: 3 values, but the arm's valves take n_segments x chambers = "
+                                         r"2 x 2 = 4"):
+        valves.command(np.zeros(3), np.zeros(10), None)
+    with pytest.raises(InputError, match=r"pressures: none given with m_c, but the valves' slew limit "
+                                         r"\(sim.actuator_slew = 100000 Pa/s\)"):
+        valves.command(None, np.zeros(10), None)
+    assert not valves.pressures.any()
+
+
+def test_the_chambers_pressure_obeys_the_slew_limit_through_the_lag_and_the_dead_time():
+    """A full-range step (0 to 100 kPa on chamber 0 of segment 0) through the simulator's valves
+    (1e5 Pa/s), dead time (10 ms) and lag (30 ms): the applied moment of that segment, m = P A r,
+    changes by at most rate T A r per period, and it follows the limited ramp (1 s to the top,
+    2 periods late) to within the lag's steady ramp error rate tau A r (3 kPa of pressure)."""
+    p = RodParams.silicone(n_nodes=11)
+    geometry = _chambers(p.length)
+    sim = Simulator(p, 0.005, actuator_tau=TAU, actuator_dead_time=0.010, actuator_slew=1e5, chambers=geometry)
+    arm = geometry.moment_arm[0]                       # [m^3]
+    cmd = np.zeros((2, 2))
+    cmd[0, 0] = 1e5
+    from soft_arm_model.chambers import SegmentProjection, chamber_fields
+
+    m_sent, n_sent = chamber_fields(SegmentProjection(sim.rod.grid, geometry.boundaries), geometry, cmd)
+    hinge = 2                                          # a hinge inside segment 0
+    applied = [0.0]
+    for _ in range(240):
+        sim.step(*sim.valves(m_sent, n_sent, cmd))
+        applied.append(float(sim.actuator.m_c[hinge]))
+    rate = np.diff(applied) / arm / 0.005               # [Pa/s] of the chamber
+    ramp = np.clip(1e5 * 0.005 * (np.arange(241) - 2), 0.0, 1e5)   # P_v, two periods of dead time late
+    lag_error = np.abs(np.array(applied) / arm - ramp)[:200].max()
+    print(f"\nslew 1e5 Pa/s through dead time 10 ms and lag 30 ms: max chamber rate {rate.max():.6g} Pa/s, "
+          f"max |P - the limited ramp| over the ramp {lag_error:.4g} Pa (tau * rate = {TAU * 1e5:g} Pa)")
+    assert rate.max() <= 1e5 * (1 + 1e-9) and rate.min() >= -1e-9
+    assert lag_error <= TAU * 1e5 * 1.05
+    assert sim.slew.limited == 199 and sim.slew.pressures[0, 0] == 1e5
+
+
+def test_without_a_slew_limit_the_valves_pass_the_fields_untouched():
+    sim = Simulator(RodParams.silicone(n_nodes=11), 0.005, actuator_tau=TAU)
+    m, n = np.ones(10), np.ones((10, 2))
+    assert sim.slew is None and all(a is b for a, b in zip(sim.valves(m, n, np.ones(4)), (m, n), strict=True))
+
+
+def test_a_slew_limit_without_chambers_is_refused_by_name():
+    from soft_arm_common.errors import ParameterError
+    from soft_arm_sim.config import sim_config_from_dicts
+
+    with pytest.raises(ParameterError, match=r"sim.actuator_slew = 100000.0: a slew limit acts on chamber pressures, "
+                                             r"and this arm has no chambers"):
+        Simulator(RodParams.silicone(n_nodes=11), 0.005, actuator_slew=1e5)
+    with pytest.raises(ParameterError, match=r"sim.actuator_slew = 100000.0: a slew limit acts on chamber"):
+        sim_config_from_dicts({}, {"actuator_slew": 1e5})
+    with pytest.raises(ParameterError, match=r"sim.actuator_slew = -1.0: must be >= 0"):
+        sim_config_from_dicts({}, {"actuator_slew": -1.0}, {})
+    assert sim_config_from_dicts({}, {"actuator_slew": 1e5}, {"n_segments": 2}).chambers.n_segments == 2

@@ -141,6 +141,11 @@ def test_realtime_holds_the_newest_command_and_counts_stale_periods():
 
 def test_a_blow_up_stops_the_run_with_exit_code_3_and_an_error_event():
     class BlowingUp:  # the stepper's signal; the real blow-up is tested through the graph (test_faults)
+        slew = None   # no valves' slew limit: they pass the fields
+
+        def valves(self, m_c, n_c, pressures):
+            return m_c, n_c
+
         def step(self, m_c, n_c):
             raise BlowUpError("element stretch 151 > 100 at t = 0.005 s: numerical blow-up")
 
@@ -152,3 +157,35 @@ def test_a_blow_up_stops_the_run_with_exit_code_3_and_an_error_event():
     assert d.finished and d.exit_code == 3 and out.finished == 1 and d.step == 0
     assert out.events[-1] == ("error", "blow_up", "element stretch 151 > 100 at t = 0.005 s: numerical blow-up")
     assert out.offers == [(0, False)]  # nothing offered after the blow-up
+
+
+def test_an_actuation_whose_pressures_do_not_fit_the_valves_is_refused_and_the_valves_ramp():
+    """With the valves' slew limit (sim.actuator_slew) the driver takes each actuation's chamber
+    pressures: the wrong number of them is refused by name (the step does not advance), and a
+    step of the command reaches the rod as the limited ramp; the hold policy keeps the valves
+    moving toward the held command."""
+    from soft_arm_common.errors import InputError
+    from soft_arm_model.chambers import ChamberGeometry
+
+    chambers = {"n_segments": 2, "offsets": (0.005, -0.005), "areas": (3.85e-5, 3.85e-5), "p_min": 0.0,
+                "p_max": 1e5}
+    cfg = sim_config_from_dicts({}, {"duration": 1.0, "actuator_slew": 1e5, "timeout_policy": "hold",
+                                     "command_timeout": 1.0}, chambers)
+    assert isinstance(cfg.chambers, ChamberGeometry)
+    sim = Simulator.from_config(cfg)
+    out, clock = Out(), Clock()
+    d = LockstepDriver(sim, cfg, out, Timing(settle_time=1.0, start_retry=0.5), now=clock)
+    d.try_start(True)
+    clock.t += 2.0
+    d.try_start(True)
+    m = np.full(cfg.rod.n_nodes - 1, 1e-3)
+    with pytest.raises(InputError, match=r"pressures: 3 values, but the arm's valves take n_segments x chambers = "
+                                        r"2 x 2 = 4"):
+        d.on_actuation(0, 0, m, None, np.zeros(3))
+    assert d.step == 0 and not sim.slew.pressures.any()
+    cmd = np.array([2000.0, 0.0, 0.0, 0.0])
+    assert d.on_actuation(0, 0, m, None, cmd) is None
+    assert d.step == 1 and sim.slew.pressures[0, 0] == 500.0
+    clock.t += 1.5                         # no actuation for step 1: hold
+    d.watchdog()
+    assert d.step == 2 and sim.slew.pressures[0, 0] == 1000.0 and "command_timeout" in out.codes()
