@@ -19,14 +19,24 @@ LAUNCH = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_gr
 SCENARIOS = ("silicone_vacuum", "thick_upright", "silicone_tracking")
 
 
+# The valves' slew limit binds within the first second at 20 kPa/s (the shipped 100 kPa/s binds
+# after 2 s, when the program has faded in).
+SLOW_VALVES = {"sim.actuator_slew": 2e4}
+
+
 @pytest.mark.ros
-@pytest.mark.parametrize("name", SCENARIOS)
-def test_a_step17_scenario_through_the_graph_is_its_in_process_run(name, tmp_path):
+@pytest.mark.parametrize(("name", "sets"), [*((n, {}) for n in SCENARIOS), ("silicone_tracking", SLOW_VALVES)],
+                         ids=[*SCENARIOS, "silicone_tracking, slow valves"])
+def test_a_step17_scenario_through_the_graph_is_its_in_process_run(name, sets, tmp_path):
     out = tmp_path / "run"
-    res = subprocess.run([str(LAUNCH), name, "--duration", "1.0", "--out", str(out)], capture_output=True,
+    args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
+    res = subprocess.run([str(LAUNCH), name, "--duration", "1.0", "--out", str(out), *args], capture_output=True,
                          text=True, timeout=600)
     assert res.returncode == 0, (res.stdout[-2000:], res.stderr[-2000:])
-    sc = load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": 1.0})
+    sc = load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": 1.0, **sets})
+    if sets == SLOW_VALVES:   # the limit binds: the run differs from one with free valves
+        free = run_closed_loop(load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": 1.0, "sim.actuator_slew": 0}))
+        assert np.abs(free.p - run_closed_loop(sc).p).max() > 1e-6
     k_i = designed(sc, say=lambda _: None, warn=pytest.fail).sections["controller"]["physical"]["k_i"]
     said = re.search(r"^\[main\] pre-flight: controller\.physical\.k_i = (\S+) 1/s from the model", res.stdout, re.M)
     assert said and float(said.group(1)) == k_i, res.stdout[-2000:]
@@ -60,7 +70,8 @@ def test_the_static_step17_scenarios_settle_to_1_percent_by_10_s_and_do_not_grow
 @pytest.mark.parametrize(("scale", "bound"), [({}, 0.05), ({"youngs_modulus": 0.8, "density": 1.1}, 0.15)])
 def test_silicone_tracking_follows_its_1_hz_program_within_item_4s_bounds(scale, bound):
     """Step 17 item 4 at 1 Hz, in process: RMS of ||p~|| after 2 s over the motion's amplitude
-    <= 5 % with the exact model and <= 15 % with E -20 %, rho +10 %. The dynamic feedforward that
+    <= 5 % with the exact model and <= 15 % with E -20 %, rho +10 %, through valves that slew at
+    100 kPa/s (0.93 % and 4.06 %; free valves 0.347 % and 3.91 %). The dynamic feedforward that
     leads the valves (feedforward: dynamic, valve_tau, valve_dead_time) carries it: with the
     static one the same loop tracks at 209 % (docs/physical_control.md)."""
     from soft_arm_control.metrics import motion

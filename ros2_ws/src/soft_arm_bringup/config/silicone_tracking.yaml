@@ -2,7 +2,10 @@
 # the arm's own response to a seeded program of chamber pressures (Step 16's pressure_program:
 # five sinusoids up to 1 Hz, faded in over 2 s), so it is reachable at speed; its first bending
 # mode is near 0.9 Hz. The law and the actuators are silicone_vacuum's, on the shipped chambers
-# (0 to 100 kPa). docs/physical_control.md reports what the law tracks here.
+# (0 to 100 kPa), with valves that slew at most 100 kPa/s (sim.actuator_slew: the full range in 1 s,
+# a slow proportional valve on a long line): the law's commands reach 142 kPa/s here, so the limit
+# binds, and the target (the arm's response) is made through the same valves. docs/physical_control.md
+# reports what the law tracks here.
 name: silicone_tracking
 rod:
   model: physical
@@ -16,7 +19,7 @@ rod:
   viscous_linear: 1.0
   viscous_angular: 1.0
   kelvin_voigt: 1.0e-4
-sim: {control_period: 0.005, duration: 10.0, actuator_tau: 0.03, actuator_dead_time: 0.01}
+sim: {control_period: 0.005, duration: 10.0, actuator_tau: 0.03, actuator_dead_time: 0.01, actuator_slew: 1.0e+5}
 initial: {type: static}
 target: {type: pressure_program, fraction: 0.5, seed: 1, frequency: 1.0, duration: 10.0}
 controller:
