@@ -1,6 +1,7 @@
 # silicone_hanging with vacuum-capable chambers (Step 17 items 1, 2, 6 and 8): the same arm, its
-# chambers driven from -60 kPa (vacuum) to 100 kPa gauge, through a 30 ms lag and a 10 ms valve
-# dead time. Step 10's law leaves an 18.7 % floor here: the allocation splits each moment
+# chambers driven from -60 kPa (vacuum) to 100 kPa gauge, through valves that slew at most
+# 100 kPa/s (the law's commands stay below 48 kPa/s here), a 10 ms valve dead time and a 30 ms
+# lag. Step 10's law leaves an 18.7 % floor here: the allocation splits each moment
 # antagonistically and drops the target's stretch. This law designs both m_c and n_c* per segment
 # (controller.physical.axial; the chambers realise the pair, allocation.n_c_mode: design) and
 # takes the integral's rate from the controller's model before the run (preflight.design_k_i).
@@ -18,7 +19,7 @@ rod:
   viscous_linear: 1.0
   viscous_angular: 1.0
   kelvin_voigt: 1.0e-4
-sim: {control_period: 0.005, duration: 30.0, actuator_tau: 0.03, actuator_dead_time: 0.01}
+sim: {control_period: 0.005, duration: 30.0, actuator_tau: 0.03, actuator_dead_time: 0.01, actuator_slew: 1.0e+5}
 initial: {type: static}
 target: {type: pressure_shape, fraction: 0.5, chamber: 0}
 controller:

@@ -15,7 +15,7 @@ rod:
   viscous_linear: 1.0
   viscous_angular: 1.0
   kelvin_voigt: 1.0e-4
-sim: {control_period: 0.005, duration: 60.0, actuator_tau: 0.03, actuator_dead_time: 0.01}
+sim: {control_period: 0.005, duration: 60.0, actuator_tau: 0.03, actuator_dead_time: 0.01, actuator_slew: 1.0e+5}
 initial: {type: static}
 target: {type: pressure_shape, fraction: 0.5, chamber: 0}
 controller:
