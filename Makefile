@@ -14,11 +14,12 @@ run: setup        ## the main job (see README); on failure it names launch_graph
 	  echo "make run: (make itself then exits with 2; scripts/with_env.sh $(LAUNCH) ... returns $$rc)" >&2; fi; \
 	  exit $$rc
 
-# make test spreads the test files over TEST_WORKERS processes (pytest-xdist; a file stays in one
-# worker, so its session fixtures run once there) and lists the slowest tests. TEST_WORKERS=0: one process.
+# make test spreads the tests over TEST_WORKERS processes (pytest-xdist; worksteal: an idle worker takes
+# tests queued on a busy one, so one long file does not hold the run up) and lists the slowest tests.
+# TEST_WORKERS=0: one process.
 TEST_WORKERS ?= 2
 test: setup       ## the test suite (what .ci/run runs); "no tests collected" (pytest exit 5) fails
-	@$(ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=30 tests ros2_ws/src/*/test $(PYTEST_ARGS); rc=$$?; \
+	@$(ENV) python -m pytest -n $(TEST_WORKERS) --dist worksteal --durations=30 tests ros2_ws/src/*/test $(PYTEST_ARGS); rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 docker-test: setup  ## the image built and the graph run in it, one container per node (scripts/docker_test.sh)
