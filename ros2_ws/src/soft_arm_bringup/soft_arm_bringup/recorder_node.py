@@ -158,9 +158,12 @@ class RecorderNode(Node):
                                                                        f"{', '.join(publishers)}" if foreign else ""))
 
     def add_topic(self, topic: str, msgtype: str, qos) -> None:
-        """The topic in the bag (the events topic may be there already: the recorder's own events)."""
+        """The topic in the bag. The events topic may be there already, with the recorder's own QoS
+        (its own event, e.g. a foreign topic capped, came before the graph's events were
+        discovered): it keeps that QoS. The MCAP channel carries it from its first message, and a
+        reader (rosbags) takes a topic's messages only from the channel whose QoS metadata.yaml
+        gives, so the two must agree: a later change in metadata.yaml alone lost those events."""
         if topic in self.bag.topics:
-            self.bag.set_offered_qos(topic, qos)
             return
         self.bag.add_topic(topic, msgtype, qos)
 

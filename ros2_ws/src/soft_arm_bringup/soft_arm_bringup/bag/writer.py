@@ -149,10 +149,6 @@ class BagWriter:
         self.topics[topic] = {"id": channel, "type": msgtype, "qos": qos, "hash": rihs01}
         self.counts[topic] = 0
 
-    def set_offered_qos(self, topic: str, qos_profiles) -> None:
-        """The offered QoS that metadata.yaml gives a topic added before its publishers were known."""
-        self.topics[topic]["qos"] = _dump_qos(qos_profiles)[0]
-
     def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
         self.pending.append((timestamp_ns, topic, self._arrival, bytes(data)))
         self._arrival += 1
