@@ -283,3 +283,20 @@ def test_the_dampings_filter_keeps_the_modes_the_command_lags_by_45_degrees_at_m
         assert np.array_equal(modal, two if kept == 2 else slow_modes(rod, 8, 1)[1])
     late = PhysicalInnerLoop(rod, PhysicalGains(damping_ratio=0.3, valve_tau=1.0), dt)
     assert late.phase_lag(omega[0]) > DAMPING_PHASE and late.rate_gain() == (0.0, None)
+
+
+def test_the_sheared_hold_holds_a_sideways_arm_with_the_feedforward_alone():
+    """silicone_hanging turned sideways, the exact model, no integral: the base element carries the
+    whole weight as shear, so its section turns from the tangent by the shear angle over half an
+    element, which K_2 u(theta*) misses at the base hinge. The sheared hold (hold_inputs on the
+    model) makes the feedforward exact: 0.32 % at 5 s against 9.75 % (measured)."""
+    sideways = {"sim.duration": 5.0, "rod.gravity": [9.81, 0.0], "controller.physical.k_i": 0.0,
+                "controller.physical.k_i_axial": 0.0, "controller.physical.axial": True,
+                "allocation.n_c_mode": "design"}
+    sc = CONFIG / "silicone_hanging.yaml"
+    sheared, unsheared = (run_closed_loop(load_scenario(sc, {**sideways, "controller.physical.shear_hold": on}))
+                          for on in (True, False))
+    r_s, r_u = (log.p_err[-1] / log.p_err[0] for log in (sheared, unsheared))
+    print(f"\nsideways, feedforward alone: {100 * r_s:.3f} % sheared hold, {100 * r_u:.2f} % unsheared")
+    assert sheared.error is None and unsheared.error is None
+    assert r_s <= 0.01 and r_u >= 0.05

@@ -31,6 +31,15 @@ inner loop adds an integral of the stretch error, per segment,
 which removes what the model's K_a and weight get wrong (the axial mode is fast and stiff, so
 its static compliance 1/K_a is local). The chambers realise the pair in allocation.n_c_mode
 design (or the actuation is ideal).
+The sheared hold (`shear_hold`, Step 17 items 5 and 7): K_2 u(theta*) - M_g is the hold of an
+unsheared, unstretched rod. A rod's section turns from its tangent by the shear angle, and at
+the base of a sideways arm the first element carries the whole weight across it, over half an
+element: K_2 u there misses K_2 (shear angle) / (ds / 2). The sheared hold is the exact one of the
+model (soft_arm_model.statics.hold_inputs, closed form) at the centreline of theta*'s tangents
+with the target's stretch lambda* (n_c*'s): its m_c replaces the hold's (the dynamic feedforward
+keeps its inertia and damping terms), its n_c replaces n_c*, and the integrals keep their
+references. With the exact model and no integral it holds population arms sideways to 1e-4 %
+where the unsheared hold leaves 27 and 47 % (docs/physical_control.md).
 Damping from feedback (`damping_ratio` zeta > 0, Step 17 item 3): the same quasi-static inverse
 G acts on the rate of the shape error, filtered to the model's slowest modes,
     m_c -= W (2 zeta / omega_1) G P_slow (d/dt shape_of(phi) - d/dt shape_of(theta*)),
@@ -58,7 +67,7 @@ from soft_arm_model.chambers import SegmentProjection, equal_segments
 from soft_arm_model.grid import Grid, curvature
 from soft_arm_model.rod import Rod, local_strain
 from soft_arm_model.rod_params import RodParams
-from soft_arm_model.statics import solve_static
+from soft_arm_model.statics import distal_weight, hold_inputs, solve_static
 
 from .targets import TargetSample
 
@@ -114,6 +123,12 @@ class PhysicalGains:
     valve_dead_time: float = field(default=0.0, metadata=spec("s", "the valves' dead time as the controller models "
                                                               "it (sim.actuator_dead_time): the feedforward is that "
                                                               "of theta* this far ahead (0: not)", low=0.0, high=1.0))
+    shear_hold: bool = field(default=False, metadata=spec("-", "the hold carries the model's shear and stretch: "
+                                                          "m_c and n_c that hold the centreline with theta*'s "
+                                                          "tangents and the target's stretch at rest, exactly "
+                                                          "(soft_arm_model.statics.hold_inputs); false: the "
+                                                          "unsheared, unstretched hold K_2 u(theta*) - M_g (Step "
+                                                          "10's, and Step 17's as it first shipped)"))
     anti_windup: str = field(default="auto", metadata=spec("-", "with chambers: a segment's integral does not "
                                                            "grow a moment (or axial force) that its chambers "
                                                            "already fail to make (conditional integration). "
@@ -158,13 +173,6 @@ def element_stretch(p: np.ndarray, ds: float) -> np.ndarray:
     """lambda (N-1,) [-]: |p_s| on each element, the stretch of the centreline (shear-free)."""
     d = (p[1:] - p[:-1]) / ds
     return np.hypot(d[:, 0], d[:, 1])
-
-
-def distal_weight(params: RodParams, grid: Grid) -> np.ndarray:
-    """N_g (N-1, 2) [N], global: the weight of the nodes beyond each element, sum_{j > e} m_j g,
-    which the element carries at rest (the momentum balance integrated from the free tip)."""
-    node_mass = params.rho_sigma * grid.node_weights
-    return np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
 
 
 def _along_b3(theta: np.ndarray, force: np.ndarray) -> np.ndarray:
@@ -257,6 +265,7 @@ class PhysicalInnerLoop:
         rod = Rod(params)
         self.node_mass, self.element_inertia = rod.node_mass, rod.element_inertia   # (N,) [kg], (N-1,) [kg m^2]
         self.last_theta_tt = self.last_n_c = None   # lead: the last step's theta*_tt, n_c* (N-1,)
+        self.stretch_star = None   # lambda* (N-1,) of this step's n_c* (shear_hold; None: unstretched)
 
     def shape_of(self, theta_star: np.ndarray) -> np.ndarray:
         """Node positions (N, 2) [m] of an unstretched, unsheared rod with rotations theta*."""
@@ -274,6 +283,19 @@ class PhysicalInnerLoop:
         a = (p[1:] - p[:-1]) / self.ds
         tau = self.ds * (a[:, 0] * self.n_gravity[:, 1] - a[:, 1] * self.n_gravity[:, 0])
         return np.cumsum(tau[::-1])[::-1]
+
+    def sheared_hold(self, theta: np.ndarray):
+        """(dm (N-1,) [N m], n_c (N-1,) [N]) of shear_hold: the exact hold (hold_inputs) of the
+        centreline with tangent rotations theta (N-1,) [rad] and this step's target stretch
+        lambda* (stretch_star), dm less the unsheared, unstretched K_2 u(theta) - M_g. On a
+        sideways arm most of dm is at the base hinge, whose section turns from the tangent by the
+        shear angle of the whole weight."""
+        lam = np.ones_like(theta) if self.stretch_star is None else self.stretch_star
+        a = lam[:, None] * np.stack([-np.sin(theta), np.cos(theta)], axis=1)
+        held = hold_inputs(self.params, np.concatenate([np.zeros((1, 2)), np.cumsum(self.ds * a, axis=0)]))
+        unsheared = self.params.k2 * curvature(theta, self.grid.hinge_lengths) - self.gravity_moment(
+            self.shape_of(theta))
+        return held.m_c - unsheared, held.n_c
 
     def distal_load(self, theta, theta_t, theta_tt) -> np.ndarray:
         """N (N-1, 2) [N], global: the force the nodes beyond each element put on it while the
@@ -311,9 +333,11 @@ class PhysicalInnerLoop:
         (feedforward dynamic) or K_2 u* - M_g (static)."""
         hl, k2 = self.grid.hinge_lengths, self.params.k2
         if self.gains.feedforward == "static":
-            return k2 * curvature(theta, hl) - self.gravity_moment(self.shape_of(theta))
-        eta = self.params.damping.kelvin_voigt
-        return k2 * (curvature(theta, hl) + eta * curvature(theta_t, hl)) - self.moment(theta, theta_t, theta_tt)
+            m_c = k2 * curvature(theta, hl) - self.gravity_moment(self.shape_of(theta))
+        else:
+            eta = self.params.damping.kelvin_voigt
+            m_c = k2 * (curvature(theta, hl) + eta * curvature(theta_t, hl)) - self.moment(theta, theta_t, theta_tt)
+        return m_c + self.sheared_hold(theta)[0] if self.gains.shear_hold else m_c
 
     def feedforward_moment(self, theta, theta_t, theta_tt) -> np.ndarray:
         """m_c (N-1,) [N m], the command whose realisation through the valves (dead time d =
@@ -392,7 +416,8 @@ class PhysicalInnerLoop:
         if self.pcc:
             return k2 * u_star - self.proj.spread @ feedback
         if self.gains.feedforward == "static" and not (self.gains.valve_tau or self.gains.valve_dead_time):
-            return k2 * u_star - self.proj.spread @ feedback - self.gravity_moment(shape_star)
+            m_c = k2 * u_star - self.proj.spread @ feedback - self.gravity_moment(shape_star)
+            return m_c + self.sheared_hold(theta_star)[0] if self.gains.shear_hold else m_c
         tt = np.zeros_like(theta_star) if theta_star_tt is None else theta_star_tt
         m_c = self.feedforward_moment(theta_star, theta_star_t, tt) - self.proj.spread @ feedback
         self.last_theta_tt = tt
@@ -400,16 +425,20 @@ class PhysicalInnerLoop:
 
     def n_c(self, p: np.ndarray, theta_star: np.ndarray, n_c_star: np.ndarray) -> np.ndarray:
         """n_c (N-1,) [N] along b_3 for the measured p (N, 2) and the outer loop's n_c* (N-1,): n_c*
-        less the integral of the segments' stretch error (axial: true). The target stretch
-        lambda* is n_c*'s own (stretch_of, on this model), so the command carries it whole."""
+        (with shear_hold, the sheared hold's n_c of the same stretch) less the integral of the
+        segments' stretch error (axial: true). The target stretch lambda* is n_c*'s own
+        (stretch_of, on this model), so the command carries it whole."""
+        k_a = float(self.params.k1[1])
         lead, ahead = n_c_star, self.gains.valve_dead_time + self.gains.valve_tau
+        if self.gains.shear_hold:   # the exact hold of theta* with the stretch n_c* holds unsheared
+            self.stretch_star = stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
+            lead = self.sheared_hold(theta_star)[1]
         if ahead > 0.0:   # the valves' inverse to first order: n_c* + (d + tau) n_c*_t, the rate over a step
-            last = self.last_n_c
-            lead = n_c_star if last is None else n_c_star + ahead * (n_c_star - last) / self.dt
-            self.last_n_c = n_c_star
+            last, now = self.last_n_c, lead
+            lead = now if last is None else now + ahead * (now - last) / self.dt
+            self.last_n_c = now
         if not self.gains.k_i_axial:
             return lead
-        k_a = float(self.params.k1[1])
         error = element_stretch(p, self.ds) - stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
         step = self.dt * (self.proj.elem_mean @ error)
         self.integral_axial = self.integral_axial + step

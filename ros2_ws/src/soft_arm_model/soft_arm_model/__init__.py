@@ -5,7 +5,7 @@
     rod          state (RodKinematics), strains, internal forces, accelerations, energy
     kernels      the accelerations compiled (numba), bit for bit rod.py's
     forcing      external loads
-    statics      equilibria (solve_static)
+    statics      equilibria (solve_static) and the inputs that hold a centreline (hold_inputs)
     stability    the linearisation's top frequency and the explicit step's stability limit
     chambers     fluidic chambers (eq. actuator model) and the segment projection
     references   analytic solutions the simulator is verified against

@@ -5,15 +5,19 @@ local strain q_e, and positions follow by p_{e+1} = p_e + ds R(theta_e) q_e. Rot
 never fight the stiff axial and shear springs, which makes plain Newton converge on large
 deflections. The Jacobian is built by finite differences (dense, 3(N-1) columns). Load
 stepping (the factor multiplies gravity, m_c, n_c and external loads together) is adaptive.
+
+The inverse, hold_inputs: the inputs a chamber can make (m_c at the hinges, n_c along b_3) that
+hold a given centreline at rest, in closed form on the same discrete loads.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .forcing import ExternalLoads
-from .rod import Rod, RodKinematics
+from .grid import Grid, curvature
+from .rod import Q_BAR, Rod, RodKinematics, local_strain, shear_torque
 from .rod_params import Damping, RodParams
 
 
@@ -90,3 +94,50 @@ def _newton(residual, z, max_iter):
         if np.abs(dz).max() <= 1e-12:
             return z
     return None
+
+
+def distal_weight(params: RodParams, grid: Grid) -> np.ndarray:
+    """N_g (N-1, 2) [N], global: the weight of the nodes beyond each element, sum_{j > e} m_j g,
+    which the element carries at rest (the momentum balance integrated from the free tip)."""
+    node_mass = params.rho_sigma * grid.node_weights
+    return np.cumsum(node_mass[1:][::-1])[::-1][:, None] * np.asarray(params.gravity)[None, :]
+
+
+@dataclass(frozen=True)
+class HeldInputs:
+    """What holds a centreline at rest (hold_inputs). Shapes (N-1,)."""
+
+    m_c: np.ndarray     # [N m] at the hinges
+    n_c: np.ndarray     # [N] along each element's b_3 (local axial)
+    theta: np.ndarray   # [rad] the elements' section rotations (the tangent's, less the shear angle)
+
+
+def hold_inputs(params: RodParams, p: np.ndarray) -> HeldInputs:
+    """The inputs m_c (hinges) and n_c (along b_3, no shear part: a chamber's) that hold the
+    centreline p (N, 2) [m] at rest under gravity: the exact inverse of solve_static on the same
+    discrete loads (rod.py), in closed form.
+      - Each element carries the weight beyond it, N_e = N_g (distal_weight: the node balances).
+      - Its section rotation theta_e makes the shear force elastic, K_1,2 q_e,2 = (R^T N_e)_2 with
+        q_e = R^T a_e, a_e = (p_{e+1} - p_e) / ds: (c, s) is normal to K_1,2 a_e - N_e (theta
+        continuous along the rod, so an arm that curls past pi keeps its curvature).
+      - Its axial part gives n_c,e = K_1,3 (q_e,3 - 1) - (R^T N_e)_3.
+      - The element torque balances, m_{e+1} - m_e + ds (q_e x n_e) = 0 from m = 0 beyond the tip,
+        give the hinge moments m, and m_c = K_2 u(theta) - m.
+    On a sideways arm the base carries the whole weight as shear: theta there differs from the
+    tangent's rotation by the shear angle, over half an element, which K_2 u(theta) sees whole."""
+    grid = Grid(params.length, params.n_nodes)
+    k1 = np.asarray(params.k1)
+    k1_t = k1 if params.k1_torque is None else np.asarray(params.k1_torque)
+    weight = distal_weight(params, grid)
+    a = (p[1:] - p[:-1]) / grid.ds
+    w = k1[0] * a - weight
+    theta = np.unwrap(np.arctan2(-w[:, 0], w[:, 1]))   # continuous from the base (theta(0) = 0) on
+    c, s = np.cos(theta), np.sin(theta)
+    q = local_strain(a, c, s)
+    n_local = local_strain(weight, c, s)          # R^T N_e: (shear, axial)
+    n_c = k1[1] * (q[:, 1] - Q_BAR[1]) - n_local[:, 1]
+    n_t = k1_t * (q - Q_BAR)
+    n_t[:, 1] -= n_c
+    tau = shear_torque(q, n_t, grid.ds)
+    m = np.cumsum(tau[::-1])[::-1]
+    return HeldInputs(params.k2 * curvature(theta, grid.hinge_lengths) - m, n_c, theta)

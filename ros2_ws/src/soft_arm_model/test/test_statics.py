@@ -1,0 +1,75 @@
+"""hold_inputs (statics.py), the inverse of solve_static: it recovers the chamber-like inputs that
+made an equilibrium, the equilibrium of its inputs is the centreline it was given, and the
+section at the base of a sideways arm turns from the tangent by the shear angle of the weight."""
+import numpy as np
+import pytest
+from soft_arm_model.grid import Grid
+from soft_arm_model.rod_params import RodParams
+from soft_arm_model.statics import distal_weight, hold_inputs, solve_static
+
+G = 9.81
+GRAVITY = {"hanging": (0.0, G), "sideways": (G, 0.0), "upright": (0.0, -G)}
+
+
+def soft_arm(orientation, n=25):
+    """A soft silicone arm (0.3 m, r = 1 cm, E = 0.15 MPa): its weight bends it far sideways."""
+    return RodParams.physical(n_nodes=n, length=0.3, density=1100.0, youngs_modulus=0.15e6, radius=0.01,
+                              poisson_ratio=0.48, gravity=GRAVITY[orientation])
+
+
+def chamber_like_inputs(params, seed):
+    """m_c (N-1,) constant on 4 segments and n_c (N-1, 2) along b_3 only, as chambers make them."""
+    rng = np.random.default_rng(seed)
+    seg = np.minimum((np.arange(params.n_nodes - 1) * 4) // (params.n_nodes - 1), 3)
+    m_c = rng.uniform(-0.5, 0.5, 4)[seg] * params.k2 / params.length
+    n_c = np.zeros((params.n_nodes - 1, 2))
+    n_c[:, 1] = rng.uniform(0.0, 0.05, 4)[seg] * params.k1[1]
+    return m_c, n_c
+
+
+@pytest.mark.parametrize("orientation", sorted(GRAVITY))
+def test_hold_inputs_recovers_the_inputs_of_an_equilibrium(orientation):
+    params = soft_arm(orientation)
+    m_c, n_c = chamber_like_inputs(params, 3)
+    eq = solve_static(params, m_c=m_c, n_c=n_c)
+    held = hold_inputs(params, eq.p)
+    scale_m, scale_n = np.abs(m_c).max(), np.abs(n_c[:, 1]).max()
+    assert np.abs(held.m_c - m_c).max() <= 1e-8 * scale_m, np.abs(held.m_c - m_c).max() / scale_m
+    assert np.abs(held.n_c - n_c[:, 1]).max() <= 1e-8 * scale_n, np.abs(held.n_c - n_c[:, 1]).max() / scale_n
+    assert np.abs(held.theta - eq.theta).max() <= 1e-9
+
+
+def test_the_equilibrium_of_the_held_inputs_is_the_centreline_given():
+    params = soft_arm("sideways")
+    m_c, n_c = chamber_like_inputs(params, 5)
+    p = solve_static(params, m_c=m_c, n_c=n_c).p
+    held = hold_inputs(params, p)
+    n_held = np.zeros((params.n_nodes - 1, 2))
+    n_held[:, 1] = held.n_c
+    again = solve_static(params, m_c=held.m_c, n_c=n_held).p
+    err = np.abs(again - p).max() / params.length
+    assert err <= 1e-9, err
+
+
+def test_a_sideways_bases_section_turns_from_the_tangent_by_the_weights_shear_angle():
+    """The base element carries the weight beyond it across the arm: its shear strain is that
+    force over K_1,2 (the shear stiffness), so theta and the tangent's rotation differ by it there,
+    and a straight, unloaded rod needs no input at all."""
+    params = soft_arm("sideways")
+    eq = solve_static(params)
+    held = hold_inputs(params, eq.p)
+    a = (eq.p[1] - eq.p[0]) / Grid(params.length, params.n_nodes).ds
+    tangent = np.arctan2(-a[0], a[1])
+    weight = distal_weight(params, Grid(params.length, params.n_nodes))[0]
+    across = abs(weight[0] * np.cos(tangent) + weight[1] * np.sin(tangent))   # the base's local shear force
+    shear_angle = across / params.k1[0]
+    assert abs(abs(held.theta[0] - tangent) - shear_angle) <= 0.05 * shear_angle, (held.theta[0] - tangent,
+                                                                                  shear_angle)
+    assert shear_angle > 1e-3   # the case is not trivial: the base turns visibly
+    assert np.abs(held.m_c).max() <= 1e-9 * params.k2 / params.length
+    straight = RodParams.physical(n_nodes=11, length=0.3, density=1100.0, youngs_modulus=0.15e6, radius=0.01,
+                                  gravity=(0.0, 0.0))
+    p = np.zeros((11, 2))
+    p[:, 1] = np.linspace(0.0, 0.3, 11)
+    zero = hold_inputs(straight, p)
+    assert np.abs(zero.m_c).max() <= 1e-12 and np.abs(zero.n_c).max() <= 1e-12 * straight.k1[1] and not zero.theta.any()
