@@ -20,7 +20,9 @@ Its spectral radius rho gives the slowest mode's rate sigma = ln(rho) / dt [1/s]
 the decay rate -sigma, thin below preflight.min_decay, unstable at rho >= 1 (states that keep
 their value, an exact eigenvalue 1, are constants, not modes: inert). The fixed point's miss of the target,
 ||p(x*) - p*|| / ||p(0) - p*||, is the static floor the law leaves on its model (max_offset).
-design_k_i gives the integral's rate from the open loop's margin.
+design_k_i gives the integral's rate from the open loop's margin, and with preflight.k_i_rule
+disturbance from the closed loop's J the rate that best removes a constant segment moment
+(disturbance_scan).
 
 Left out, as they are inactive about a fixed point: the safety envelope's clip (its rate limit
 compares with the previous command), the ramp of theta* (over by then) and the lag of the shear
@@ -54,6 +56,13 @@ PREFLIGHT = Section("preflight", (
     Param("design_k_i", False, doc="before the run, set controller.physical.k_i from the controller's model "
           "(design_k_i: 2/3 of the open loop's slowest decay, to 3 significant digits), in the launcher and in "
           "process alike; where the model gives no rate the scenario's k_i is kept, with a warning"),
+    Param("k_i_rule", "decay", doc="design_k_i's rule. decay: 2/3 of the open loop's slowest decay (the rule for "
+          "the slowest mode; the slowest decay may be a mode the integral hardly reaches). disturbance: from there, "
+          "the rate that best removes a constant moment on any one segment (what a wrong model leaves) over "
+          "[settle_time, 3 settle_time], on the closed loop's linearisation (disturbance_scan)",
+          choices=("decay", "disturbance")),
+    Param("settle_time", 10.0, "s", "the disturbance rule weighs a segment disturbance's error from this time "
+          "after it to 3 times it", low=0.0, low_open=True),
     Param("design_lead", False, doc="before the run, set controller.physical.valve_tau and valve_dead_time to "
           "the valves the pre-flight models (sim.actuator_tau, sim.actuator_dead_time), so that the feedforward "
           "leads them; in the launcher and in process alike"),
@@ -220,6 +229,15 @@ class LoopMap:
     def names(self) -> list[str]:
         return [name for name, _, _ in self.parts]
 
+    def slice(self, name: str) -> slice:
+        """Where the part `name` lies in x."""
+        i = 0
+        for part, get, _ in self.parts:
+            if part == name:
+                return slice(i, i + get().size)
+            i += get().size
+        raise KeyError(name)
+
 def jacobian(f: LoopMap, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     """dF/dx at x by central differences, step h times each state's scale."""
     scales = f.scales()
@@ -294,12 +312,10 @@ def neutral(lam: np.ndarray) -> tuple[np.ndarray, int]:
     return lam[~still], int(still.sum())
 
 
-def loop_margin(scenario, newton: int = 30) -> Margin:
-    """The margin of the scenario's physical law on its controller's model (module docstring).
-    J is taken at the start x_0 for a chord-Newton solve of F(x*) = x*, again where that stalls
-    (the allocation is piecewise linear: a chamber at a bound changes J), and at x*."""
-    t0 = time.perf_counter()
-    f = LoopMap(scenario)
+def loop_point(f: LoopMap, newton: int = 30) -> tuple[np.ndarray, float]:
+    """(x*, residual): the loop's fixed point, F(x*) = x*. J is taken at the start x_0 for a
+    chord-Newton solve, again where that stalls (the allocation is piecewise linear: a chamber at a
+    bound changes J). NoFixedPoint where none is near."""
     x = f.start()
     for _ in range(2):   # the second with J where the first stalled
         x, residual = fixed_point(f, x, jacobian(f, x), newton)
@@ -313,13 +329,52 @@ def loop_margin(scenario, newton: int = 30) -> Margin:
         raise NoFixedPoint(f"the loop on the controller's model has no fixed point near its start (residual "
                            f"{residual:.2g} after chord-Newton): a chamber at a pressure bound, or a target out of the "
                            f"model's reach, leaves the integral winding up{bounds}")
-    j = jacobian(f, x)
+    return x, residual
+
+
+def modes(j: np.ndarray) -> tuple[np.ndarray, int]:
+    """(the eigenvalues of the loop's J that are modes, largest |lambda| first; how many neutral):
+    the inert states and the neutral eigenvalues left out."""
     keep = ~inert(j)
     lam, still = neutral(np.linalg.eigvals(j[np.ix_(keep, keep)]))
-    lam = lam[np.argsort(-np.abs(lam))]
+    return lam[np.argsort(-np.abs(lam))], still
+
+
+def loop_margin(scenario, newton: int = 30) -> Margin:
+    """The margin of the scenario's physical law on its controller's model (module docstring):
+    J at the fixed point (loop_point)."""
+    t0 = time.perf_counter()
+    f = LoopMap(scenario)
+    x, residual = loop_point(f, newton)
+    j = jacobian(f, x)
+    lam, still = modes(j)
     offset, bounds = f.describe(x)
     return Margin(float(abs(lam[0])), f.dt, hertz(lam[0], f.dt), x.size, residual, time.perf_counter() - t0,
                   lam[:8], offset, bounds, still)
+
+
+@dataclass
+class KiScan:
+    """The disturbance rule (disturbance_scan): the rates tried and, at each, the closed loop's
+    spectral radius and the worst segment disturbance's error over [T, 3T]. Shapes (k,)."""
+
+    k_i: np.ndarray       # [1/s]
+    rho: np.ndarray       # [-] (modes only: inert and neutral states left out)
+    worst: np.ndarray     # [-] max over segments and times of ||p(t)||_L2 / ||p_open||_L2
+    settle_time: float    # [s] T
+
+    @property
+    def best(self) -> int:
+        """The index of the rate chosen: the smallest worst error among the stable rates."""
+        return int(np.argmin(np.where(self.rho < 1.0, self.worst, np.inf)))
+
+    def text(self, rule_k_i: float) -> str:
+        i, first = self.best, int(np.argmin(np.abs(self.k_i - rule_k_i)))
+        t = self.settle_time
+        return (f"k_i = {self.k_i[i]:.3g} 1/s leaves {100 * self.worst[i]:.3g} % of a segment disturbance's static "
+                f"deflection over [{t:g}, {3 * t:g}] s (at 2/3 x the open loop's slowest decay, {rule_k_i:.3g} 1/s: "
+                f"{100 * self.worst[first]:.3g} %; {int(np.count_nonzero(self.rho < 1.0))} of {self.k_i.size} rates "
+                f"up to {self.k_i[-1]:.3g} 1/s stable)")
 
 
 @dataclass
@@ -327,15 +382,86 @@ class KiDesign:
     """k_i from the model (design_k_i): the open loop's margin, the rate chosen, the loop at it."""
 
     open_loop: Margin     # k_i = 0: the passive arm under the feedforward, with the hold and the lag
-    k_i: float            # [1/s] 2/3 of the open loop's slowest decay rate (0 if it does not decay)
-    closed_loop: Margin | None   # at k_i (None when k_i is 0)
+    k_i: float            # [1/s] the rate chosen (0 if the open loop does not decay)
+    closed_loop: Margin | None   # at k_i (None when k_i is 0, or not asked for)
+    rule_k_i: float = 0.0        # [1/s] 2/3 of the open loop's slowest decay rate
+    scan: KiScan | None = None   # the disturbance rule's (preflight.k_i_rule disturbance)
+    note: str = ""               # why the disturbance rule kept rule_k_i
 
     def text(self) -> str:
-        if self.closed_loop is None:
+        if self.k_i <= 0:
             return (f"the passive arm under the feedforward does not decay on the model ({self.open_loop.text()}): "
                     f"no integral rate stabilises it")
-        return (f"k_i = 2/3 x the open loop's slowest decay {self.open_loop.decay:.4g} 1/s = {self.k_i:.4g} 1/s; "
-                f"the closed loop at it: {self.closed_loop.text()}")
+        out = f"2/3 x the open loop's slowest decay {self.open_loop.decay:.4g} 1/s = {self.rule_k_i:.4g} 1/s"
+        if self.scan is not None:
+            out += f"; the disturbance rule: {self.scan.text(self.rule_k_i)}"
+        elif self.note:
+            out += f" (kept: {self.note})"
+        return out + (f"; the closed loop at {self.k_i:.4g} 1/s: {self.closed_loop.text()}" if self.closed_loop
+                      else "")
+
+
+SCAN = 2.0 ** (np.arange(13) / 2.0)   # the disturbance rule's rates: 1 to 64 x the decay rule's
+LATE = 16                             # samples of (T, 3T]
+
+
+def _powers(j: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(J^n, sum_{m < n} J^m) by doubling."""
+    eye = np.eye(j.shape[0])
+    power, total = eye, np.zeros_like(j)       # the result so far: J^0, the empty sum
+    base, base_sum = j, eye                    # J^(2^b), sum_{m < 2^b} J^m
+    while n:
+        if n & 1:
+            power, total = power @ base, total + power @ base_sum
+        n >>= 1
+        if n:
+            base, base_sum = base @ base, base_sum + base @ base_sum
+    return power, total
+
+
+def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int = 30) -> KiScan:
+    """The integral's rate that best removes what a wrong model leaves, on the closed loop's
+    linearisation at rule_k_i (x*, J_1): a constant moment on segment j enters as the integral
+    does, b_j = dF/d(k_i I_j), and k_i only scales the integral's columns of the other states'
+    rows, so J(k) is J_1 with that block times k / rule_k_i (exact: the fixed point's shape does
+    not move with k). From rest at x*, the disturbance's error is x_n = sum_{m < n} J^m b_j; its
+    worst ||p||_L2 over n dt in [T, 3T] and over the segments, over the same disturbance's static
+    deflection without the integral (||p_open||, J_1's other states alone), for k = rule_k_i x
+    SCAN."""
+    f = LoopMap(with_k_i(scenario, rule_k_i))
+    x, _ = loop_point(f, newton)
+    j1 = jacobian(f, x)
+    integral = f.slice("integral")
+    rest = np.ones(x.size, dtype=bool)
+    rest[integral] = False
+    b = np.where(rest[:, None], j1[:, integral] / rule_k_i, 0.0)   # (n, n_seg)
+    p_rows = np.zeros(x.size, dtype=bool)
+    p_rows[f.slice("p")] = True
+    w = np.repeat(f.sim.rod.grid.node_weights[1:], 2)[:, None]
+
+    def norm(xs):   # ||p||_L2 of each column
+        return np.sqrt((w * xs[p_rows] ** 2).sum(axis=0))
+
+    a = j1[np.ix_(rest, rest)]
+    open_static = np.zeros_like(b)
+    open_static[rest] = np.linalg.lstsq(np.eye(a.shape[0]) - a, b[rest], rcond=None)[0]
+    scale = norm(open_static)
+    steps = max(1, round(settle_time / f.dt))
+    h = max(1, round(2 * steps / LATE))
+    ks, rho, worst = rule_k_i * SCAN, [], []
+    for k in ks:
+        jk = j1.copy()
+        jk[np.ix_(rest, np.flatnonzero(~rest))] *= k / rule_k_i
+        lam, _ = modes(jk)
+        rho.append(float(abs(lam[0])) if lam.size else 0.0)
+        _, total = _powers(jk, steps)
+        late_power, late_sum = _powers(jk, h)
+        xs, err = total @ b, 0.0
+        for _ in range(LATE + 1):
+            err = max(err, float(np.max(norm(xs) / scale)))
+            xs = late_power @ xs + late_sum @ b
+        worst.append(err)
+    return KiScan(ks, np.array(rho), np.array(worst), settle_time)
 
 
 def with_k_i(scenario, k_i: float):
@@ -362,12 +488,25 @@ def design_k_i(scenario, closed_loop: bool = True) -> KiDesign:
     omega_1) the quasi-static integral closes s^3 + 2 sigma_1 s^2 + omega_1^2 s + k_i omega_1^2,
     stable for k_i < 2 sigma_1 and fastest near k_i = 2 sigma_1 / 3, where the integral's root and
     the mode's pair decay alike. sigma_1 is the open loop's margin (k_i = 0, the hold and the lag
-    included), so the rule holds whatever the arm's damping (docs/physical_control.md)."""
+    included), so the rule holds whatever the arm's damping (docs/physical_control.md).
+    preflight.k_i_rule disturbance goes on from there (disturbance_scan): the slowest decay can be
+    a mode the integral hardly reaches (a third bending mode, the damping having sped the first
+    two), and the rule then holds the integral far below what the arm takes. Where the closed
+    loop at 2 sigma_1 / 3 has no fixed point the rule's rate is kept, and the reason noted."""
     open_loop = loop_margin(with_k_i(scenario, 0.0))
     if open_loop.decay <= 0:
         return KiDesign(open_loop, 0.0, None)
     k_i = float(f"{2.0 * open_loop.decay / 3.0:.3g}")   # 3 digits: a gain as a YAML file gives it
-    return KiDesign(open_loop, k_i, loop_margin(with_k_i(scenario, k_i)) if closed_loop else None)
+    settings = preflight_settings(scenario)
+    scan, note, chosen = None, "", k_i
+    if settings["k_i_rule"] == "disturbance":
+        try:
+            scan = disturbance_scan(scenario, k_i, settings["settle_time"])
+            chosen = float(f"{scan.k_i[scan.best]:.3g}")
+        except NoFixedPoint as e:
+            note = str(e)
+    return KiDesign(open_loop, chosen, loop_margin(with_k_i(scenario, chosen)) if closed_loop else None, k_i,
+                    scan, note)
 
 
 def hertz(eigenvalue: complex, dt: float) -> float:
@@ -404,8 +543,12 @@ def designed(scenario, say=print, warn=None):
     if design.k_i <= 0:
         (warn or _warn)(f"preflight.design_k_i: {design.text()}; controller.physical.k_i = {kept:g} kept")
         return scenario
-    say(f"[main] pre-flight: controller.physical.k_i = {design.k_i:g} 1/s from the model (2/3 x the open loop's "
-        f"slowest decay {design.open_loop.decay:.4g} 1/s; was {kept:g})")
+    if design.scan is None and not design.note:
+        say(f"[main] pre-flight: controller.physical.k_i = {design.k_i:g} 1/s from the model (2/3 x the open "
+            f"loop's slowest decay {design.open_loop.decay:.4g} 1/s; was {kept:g})")
+    else:
+        say(f"[main] pre-flight: controller.physical.k_i = {design.k_i:g} 1/s from the model ({design.text()}; "
+            f"was {kept:g})")
     return with_k_i(scenario, design.k_i)
 
 

@@ -141,3 +141,68 @@ def test_design_k_i_keeps_the_scenarios_rate_where_the_model_gives_none(monkeypa
     assert designed(sc, say=pytest.fail, warn=warned.append) is sc
     assert warned == ["preflight.design_k_i: no rate from the model (the loop on the controller's model has no "
                       "fixed point near its start (test)); controller.physical.k_i = 0.5 kept"]
+
+
+def test_powers_by_doubling_are_the_products():
+    from soft_arm_bringup.preflight import _powers
+
+    j = np.random.default_rng(2).normal(size=(6, 6)) / 3.0
+    for n in (1, 2, 7, 64, 100):
+        power, total = _powers(j, n)
+        direct = [np.linalg.matrix_power(j, m) for m in range(n + 1)]
+        assert np.allclose(power, direct[n], rtol=1e-10, atol=1e-12)
+        assert np.allclose(total, sum(direct[:n]), rtol=1e-10, atol=1e-12)
+
+
+def test_the_integrals_rate_only_scales_its_columns_of_the_loops_jacobian():
+    """disturbance_scan's premise: J(k) is J(k_1) with the integral's columns of the other states'
+    rows times k / k_1, as the fixed point's shape does not move with k. Each J is taken from its own
+    fixed point by central differences, on silicone_hanging at viscous 0.3 1/s. Their other entries
+    agree to the differences' noise at the allocation's kinks (1.5e-4 of the largest), and the
+    spectra to 1 % in the slowest rate (measured)."""
+    from soft_arm_bringup.preflight import LoopMap, jacobian, loop_point, modes, with_k_i
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {**LOW_DAMPING, "rod.n_nodes": 21})
+    k_1, k_2 = 0.1, 0.4
+    maps = [LoopMap(with_k_i(sc, k)) for k in (k_1, k_2)]
+    points = [loop_point(f)[0] for f in maps]
+    j_1, j_2 = (jacobian(f, x) for f, x in zip(maps, points, strict=True))
+    integral = maps[0].slice("integral")
+    rest = np.ones(points[0].size, dtype=bool)
+    rest[integral] = False
+    size = np.maximum(maps[0].scales(), np.abs(points[0]))   # each state's step scale, or its value
+    moved = (np.abs(points[0] - points[1]) / size)[rest]
+    assert moved.max() <= 1e-5, moved.max()
+    scaled = j_1.copy()
+    scaled[np.ix_(rest, np.flatnonzero(~rest))] *= k_2 / k_1
+    dt = maps[0].dt
+    rate_direct, rate_scaled, rate_1 = (float(np.log(abs(modes(j)[0][0])) / dt) for j in (j_2, scaled, j_1))
+    print(f"\nslowest rate at k_i {k_2}: {rate_direct:.4f} 1/s from its own J, {rate_scaled:.4f} 1/s scaled from "
+          f"k_i {k_1} ({rate_1:.4f} 1/s there)")
+    assert abs(rate_scaled - rate_direct) <= 0.05 * abs(rate_direct)
+    assert abs(rate_1 - rate_direct) > 10 * abs(rate_scaled - rate_direct)   # k moves the rate: not trivial
+
+
+def test_the_disturbance_rule_settles_a_population_arm_the_decay_rule_leaves_slow():
+    """Seed 16's arm 0 (sideways, c 0.099 1/s, the controller's E 18 % high): the open loop's
+    slowest decay (0.144 1/s) is a 4.8 Hz mode the integral hardly reaches, and 2/3 of it leaves
+    18.8 % at 10 s; the disturbance rule's rate settles it (measured 0.133 %)."""
+    from soft_arm_study.population import draw_arm
+
+    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+           "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
+           "controller.physical.ramp_rates": False, "preflight.design_lead": True,
+           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True, "sim.duration": 10.0}
+    base = draw_arm(16, 0).scenario("static")
+    ratios, said = {}, []
+    for rule in ("decay", "disturbance"):
+        sc = load_scenario(base, {**law, "preflight.k_i_rule": rule})
+        if rule == "disturbance":
+            designed(sc, say=said.append, warn=pytest.fail)
+        log = run_closed_loop(sc)
+        assert log.error is None
+        ratios[rule] = log.p_err[-1] / log.p_err[0]
+    print(f"\n{said[-1]}\nat 10 s: decay rule {100 * ratios['decay']:.3g} %, disturbance rule "
+          f"{100 * ratios['disturbance']:.3g} %")
+    assert ratios["decay"] > 0.1 and ratios["disturbance"] <= 0.01
+    assert "the disturbance rule: k_i = " in said[-1]
