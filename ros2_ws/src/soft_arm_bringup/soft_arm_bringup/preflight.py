@@ -353,6 +353,13 @@ def loop_margin(scenario, newton: int = 30) -> Margin:
                   lam[:8], offset, bounds, still)
 
 
+SCAN = 2.0 ** (np.arange(13) / 2.0)   # the disturbance rule's rates: 1 to 64 x the decay rule's
+LATE = 16                             # samples of (T, 3T]
+GOAL = 0.01          # the share of a disturbance's deflection left over [T, 3T] that is enough: the static
+                     # criterion's 1 % for a model error as large as the initial error
+GAIN_MARGIN = 2.0    # the rate chosen is at most the scan's slowest unstable one over this
+
+
 @dataclass
 class KiScan:
     """The disturbance rule (disturbance_scan): the rates tried and, at each, the closed loop's
@@ -364,9 +371,24 @@ class KiScan:
     settle_time: float    # [s] T
 
     @property
+    def allowed(self) -> np.ndarray:
+        """The rates (bool mask) the rule may choose: stable, and within a gain margin of GAIN_MARGIN
+        below the slowest unstable rate of the scan (the arm is not its model)."""
+        stable = self.rho < 1.0
+        unstable = self.k_i[~stable]
+        return stable & (self.k_i <= unstable.min() / GAIN_MARGIN) if unstable.size else stable
+
+    @property
     def best(self) -> int:
-        """The index of the rate chosen: the smallest worst error among the stable rates."""
-        return int(np.argmin(np.where(self.rho < 1.0, self.worst, np.inf)))
+        """The index of the rate chosen: among the allowed rates the slowest that leaves at most
+        GOAL of a disturbance, else the one that leaves least; the decay rule's (0) if none is."""
+        allowed = self.allowed
+        if not allowed.any():
+            return 0
+        meets = allowed & (self.worst <= GOAL)
+        if meets.any():
+            return int(np.argmax(meets))
+        return int(np.argmin(np.where(allowed, self.worst, np.inf)))
 
     def text(self, rule_k_i: float) -> str:
         i, first = self.best, int(np.argmin(np.abs(self.k_i - rule_k_i)))
@@ -401,10 +423,6 @@ class KiDesign:
                       else "")
 
 
-SCAN = 2.0 ** (np.arange(13) / 2.0)   # the disturbance rule's rates: 1 to 64 x the decay rule's
-LATE = 16                             # samples of (T, 3T]
-
-
 def _powers(j: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """(J^n, sum_{m < n} J^m) by doubling."""
     eye = np.eye(j.shape[0])
@@ -420,7 +438,7 @@ def _powers(j: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int = 30) -> KiScan:
-    """The integral's rate that best removes what a wrong model leaves, on the closed loop's
+    """The integral's rate that removes what a wrong model leaves (KiScan.best), on the closed loop's
     linearisation at rule_k_i (x*, J_1): a constant moment on segment j enters as the integral
     does, b_j = dF/d(k_i I_j), and k_i only scales the integral's columns of the other states'
     rows, so J(k) is J_1 with that block times k / rule_k_i (exact: the fixed point's shape does

@@ -206,3 +206,20 @@ def test_the_disturbance_rule_settles_a_population_arm_the_decay_rule_leaves_slo
           f"{100 * ratios['disturbance']:.3g} %")
     assert ratios["decay"] > 0.1 and ratios["disturbance"] <= 0.01
     assert "the disturbance rule: k_i = " in said[-1]
+
+
+def test_the_disturbance_rule_chooses_the_slowest_rate_that_is_enough_within_a_gain_margin():
+    from soft_arm_bringup.preflight import GAIN_MARGIN, GOAL, KiScan
+
+    k = 0.1 * 2.0 ** (np.arange(8) / 2.0)   # 0.1 ... 1.13
+    rho = np.array([0.99, 0.98, 0.97, 0.97, 0.975, 0.99, 1.001, 1.01])   # unstable from k[6] = 0.8
+    worst = np.array([0.5, 0.2, 0.05, 0.008, 0.002, 0.0001, 1e-6, 10.0])
+    scan = KiScan(k, rho, worst, 10.0)
+    assert GAIN_MARGIN == 2.0 and GOAL == 0.01
+    assert list(scan.allowed) == [True] * 5 + [False] * 3   # k <= 0.8 / 2
+    assert scan.best == 3        # the slowest within 1 %, not the least error (k[5], past the margin)
+    scan = KiScan(k, rho, np.array([0.5, 0.2, 0.05, 0.03, 0.04, 0.0001, 1e-6, 10.0]), 10.0)
+    assert scan.best == 3        # none allowed is within 1 %: the least error among the allowed
+    scan = KiScan(k, np.full(8, 1.01), worst, 10.0)
+    assert scan.best == 0        # none stable: the decay rule's own rate
+    assert "k_i = 0.1 1/s" in scan.text(0.1)
