@@ -63,6 +63,10 @@ PREFLIGHT = Section("preflight", (
           choices=("decay", "disturbance")),
     Param("settle_time", 10.0, "s", "the disturbance rule weighs a segment disturbance's error from this time "
           "after it to 3 times it", low=0.0, low_open=True),
+    Param("design_damping", False, doc="with design_k_i: where the passive arm under the feedforward does not "
+          "decay on the model with controller.physical.damping_ratio (its modal filter, taken about the rest under "
+          "gravity, can let a fast mode of the bent arm through), halve the ratio, to a quarter, then to 0, and run "
+          "the first that decays"),
     Param("design_lead", False, doc="before the run, set controller.physical.valve_tau and valve_dead_time to "
           "the valves the pre-flight models (sim.actuator_tau, sim.actuator_dead_time), so that the feedforward "
           "leads them; in the launcher and in process alike"),
@@ -489,6 +493,33 @@ def with_k_i(scenario, k_i: float):
     return load_scenario(scenario.sections, {"controller.physical.k_i": float(k_i)})
 
 
+def with_damping(scenario, ratio: float):
+    """The scenario with controller.physical.damping_ratio = ratio [-]."""
+    from .scenario import load_scenario
+
+    return load_scenario(scenario.sections, {"controller.physical.damping_ratio": float(ratio)})
+
+
+DAMPING_STEPS = (0.5, 0.25, 0.0)   # design_damping's tries, as fractions of the scenario's ratio
+
+
+def damping_that_decays(scenario, design: KiDesign, say=print):
+    """(scenario, its KiDesign): where the open loop does not decay (design.k_i 0) with the
+    scenario's damping_ratio zeta > 0, the first of zeta x DAMPING_STEPS with which it does (said),
+    else the scenario and design as given."""
+    zeta = float(PHYSICAL.merge((scenario.sections.get("controller") or {}).get("physical"))["damping_ratio"])
+    if design.k_i > 0 or zeta <= 0:
+        return scenario, design
+    for step in DAMPING_STEPS:
+        tried = with_damping(scenario, zeta * step)
+        d = design_k_i(tried, closed_loop=False)
+        if d.k_i > 0:
+            say(f"[main] pre-flight: controller.physical.damping_ratio = {zeta * step:g} (at {zeta:g} the passive "
+                f"arm under the feedforward does not decay on the model: {design.open_loop.text()})")
+            return tried, d
+    return scenario, design
+
+
 def with_valves(scenario, say=print):
     """The scenario with controller.physical.valve_tau and valve_dead_time [s] those of the valves
     the pre-flight (and the simulator) model, sim.actuator_tau and sim.actuator_dead_time."""
@@ -539,7 +570,9 @@ def preflight_settings(scenario) -> dict:
 def designed(scenario, say=print, warn=None):
     """The scenario as it runs: with preflight.design_lead on (physical law), the valves' lag and
     dead time in the law (with_valves); with preflight.design_k_i on, controller.physical.k_i
-    set from the model (design_k_i, the open loop only); unchanged otherwise. Where the model gives
+    set from the model (design_k_i, the open loop only), and with preflight.design_damping the
+    damping ratio lowered where the open loop does not decay (damping_that_decays); unchanged
+    otherwise. Where the model gives
     no rate (no fixed point, an open loop that does not decay, or a model rest or loop that cannot
     be computed) the scenario's k_i is kept and the reason warned. The launcher and the in-process
     loop both call it, so both run one k_i."""
@@ -554,6 +587,8 @@ def designed(scenario, say=print, warn=None):
     kept = float(PHYSICAL.merge((scenario.sections.get("controller") or {}).get("physical"))["k_i"])
     try:
         design = design_k_i(scenario, closed_loop=False)
+        if settings["design_damping"]:
+            scenario, design = damping_that_decays(scenario, design, say)
     except (NoFixedPoint, StaticSolveError, BlowUpError) as e:
         (warn or _warn)(f"preflight.design_k_i: no rate from the model ({e}); controller.physical.k_i = {kept:g} "
                         f"kept")

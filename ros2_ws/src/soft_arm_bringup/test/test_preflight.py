@@ -1,6 +1,7 @@
 """The pre-flight margin (preflight.py): the closed loop's spectral radius on the controller's model,
 against the growth or decay rate the simulated loop shows, and the launcher's warn / refuse."""
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -223,3 +224,59 @@ def test_the_disturbance_rule_chooses_the_slowest_rate_that_is_enough_within_a_g
     scan = KiScan(k, np.full(8, 1.01), worst, 10.0)
     assert scan.best == 0        # none stable: the decay rule's own rate
     assert "k_i = 0.1 1/s" in scan.text(0.1)
+
+
+def test_design_damping_lowers_the_ratio_until_the_open_loop_decays(monkeypatch):
+    from soft_arm_bringup import preflight
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {"controller.physical.damping_ratio": 0.4,
+                                                         "preflight.design_k_i": True,
+                                                         "preflight.design_damping": True})
+    tried = []
+
+    def decays_below(limit):
+        def design(scenario, closed_loop=True):
+            zeta = scenario.sections["controller"]["physical"]["damping_ratio"]
+            tried.append(zeta)
+            grows = SimpleNamespace(text=lambda: "a 10.8 Hz mode grows", decay=-0.9)   # a Margin's face
+            return preflight.KiDesign(grows, 0.2 if zeta < limit else 0.0, None, 0.2)
+        return design
+
+    monkeypatch.setattr(preflight, "design_k_i", decays_below(0.15))
+    said = []
+    out = designed(sc, say=said.append, warn=pytest.fail)
+    assert tried == [0.4, 0.2, 0.1] and out.sections["controller"]["physical"]["damping_ratio"] == 0.1
+    assert out.sections["controller"]["physical"]["k_i"] == 0.2
+    assert said[0].startswith("[main] pre-flight: controller.physical.damping_ratio = 0.1 (at 0.4 the passive arm")
+    tried.clear()
+    monkeypatch.setattr(preflight, "design_k_i", decays_below(-1.0))   # never decays: all tried, the ratio kept
+    warned = []
+    out = designed(sc, say=pytest.fail, warn=warned.append)
+    assert tried == [0.4, 0.2, 0.1, 0.0] and out.sections["controller"]["physical"]["damping_ratio"] == 0.4
+    assert len(warned) == 1 and "controller.physical.k_i = 0.5 kept" in warned[0]
+
+
+def test_design_damping_holds_a_sideways_arm_whose_damping_turns_a_fast_mode_unstable():
+    """Seed 16's arm 17 (sideways, 200 Hz): with damping_ratio 0.3 the passive arm under the
+    feedforward grows on the model (a 10.8 Hz mode at 0.88 1/s: the modal filter, taken about the
+    rest under gravity, lets it through where the arm is bent), so no k_i is designed and the arm
+    grew to 76 %; design_damping runs 0.075, and the arm settles (0.232 % at 10 s, measured)."""
+    from soft_arm_study.population import draw_arm
+
+    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+           "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
+           "controller.physical.ramp_rates": False, "preflight.design_lead": True,
+           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+           "preflight.k_i_rule": "disturbance", "sim.duration": 10.0}
+    base = draw_arm(16, 17).scenario("static")
+    warned = []
+    designed(load_scenario(base, law), say=lambda _: None, warn=warned.append)
+    assert len(warned) == 1 and "does not decay on the model" in warned[0]
+    sc = load_scenario(base, {**law, "preflight.design_damping": True})
+    said = []
+    run = designed(sc, say=said.append, warn=pytest.fail)
+    assert run.sections["controller"]["physical"]["damping_ratio"] == pytest.approx(0.075)
+    log = run_closed_loop(sc)
+    ratio = log.p_err[-1] / log.p_err[0]
+    print(f"\n{said[1]}\n{said[2]}\nat 10 s: {100 * ratio:.3g} %")
+    assert log.error is None and ratio <= 0.01
