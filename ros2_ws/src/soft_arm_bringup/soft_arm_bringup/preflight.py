@@ -263,6 +263,10 @@ ACCEPTED = 1e-7    # a chord-Newton stall below this is a fixed point: the comma
                    # are states, and carry the allocation's rounding (2e-8 of their scale on silicone_vacuum)
 
 
+class NoAuthority(RuntimeError):
+    """disturbance_scan: no segment's integral acts on the loop at its fixed point."""
+
+
 def fixed_point(f: LoopMap, x: np.ndarray, j: np.ndarray, iterations: int) -> tuple[np.ndarray, float]:
     """(x, residual): chord Newton on F(x) = x with J (taken near x), each step halved until the
     residual (max |F(x) - x| / scale) falls, until it is below TOLERANCE or stalls."""
@@ -447,7 +451,8 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
     does, b_j = dF/d(k_i I_j), and k_i only scales the integral's columns of the other states'
     rows, so J(k) is J_1 with that block times k / rule_k_i (exact: the fixed point's shape does
     not move with k). From rest at x*, the disturbance's error is x_n = sum_{m < n} J^m b_j; its
-    worst ||p||_L2 over n dt in [T, 3T] and over the segments, over the same disturbance's static
+    worst ||p||_L2 over n dt in [T, 3T] and over the segments (those whose integral acts at x*: one
+    held at a bound deflects nothing), over the same disturbance's static
     deflection without the integral (||p_open||, J_1's other states alone), for k = rule_k_i x
     SCAN."""
     f = LoopMap(with_k_i(scenario, rule_k_i))
@@ -468,6 +473,13 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
     open_static = np.zeros_like(b)
     open_static[rest] = np.linalg.lstsq(np.eye(a.shape[0]) - a, b[rest], rcond=None)[0]
     scale = norm(open_static)
+    # A segment whose integral has no authority at x* (its chambers at a bound: the anti-windup
+    # holds it, its column of J is 0) deflects nothing; it is left out, not divided by 0.
+    seen = scale > 1e-12 * scale.max(initial=0.0)
+    if not seen.any():
+        raise NoAuthority("no segment's moment moves the model's arm at the loop's fixed point (every "
+                          "segment's chambers at a bound): no disturbance to scan")
+    b, scale = b[:, seen], scale[seen]
     steps = max(1, round(settle_time / f.dt))
     h = max(1, round(2 * steps / LATE))
     ks, rho, worst = rule_k_i * SCAN, [], []
@@ -552,7 +564,7 @@ def design_k_i(scenario, closed_loop: bool = True) -> KiDesign:
         try:
             scan = disturbance_scan(scenario, k_i, settings["settle_time"])
             chosen = float(f"{scan.k_i[scan.best]:.3g}")
-        except NoFixedPoint as e:
+        except (NoFixedPoint, NoAuthority) as e:
             note = str(e)
     return KiDesign(open_loop, chosen, loop_margin(with_k_i(scenario, chosen)) if closed_loop else None, k_i,
                     scan, note)

@@ -209,6 +209,30 @@ def test_the_disturbance_rule_settles_a_population_arm_the_decay_rule_leaves_slo
     assert "the disturbance rule: k_i = " in said[-1]
 
 
+def test_a_segment_held_at_a_bound_is_left_out_of_the_disturbance_scan(monkeypatch):
+    """A loop of one node (p: 2 states) and two segments' integrals, the second held by the
+    anti-windup (its column of J is 0 in the node's rows, and its row is e_i): its disturbance
+    deflects nothing. It must be left out, not divided by 0: 0 / 0 made every sample NaN, and
+    max(err, NaN) kept 0, so the scan saw no error at any rate (arm 11 of seed 17)."""
+    from soft_arm_bringup import preflight
+
+    a, c, g = 0.99, 0.01, 0.5   # p_{k+1} = a p + c I_1; I_1 += g p_y (the integral removes p_y's error)
+    j = np.array([[a, 0.0, c, 0.0], [0.0, a, 0.0, 0.0], [-g, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    slices = {"p": slice(0, 2), "integral": slice(2, 4)}
+    fake = SimpleNamespace(slice=slices.__getitem__, dt=0.01,
+                           sim=SimpleNamespace(rod=SimpleNamespace(grid=SimpleNamespace(node_weights=np.ones(2)))))
+    monkeypatch.setattr(preflight, "with_k_i", lambda scenario, k: scenario)
+    monkeypatch.setattr(preflight, "LoopMap", lambda scenario: fake)
+    monkeypatch.setattr(preflight, "loop_point", lambda f, newton=30: (np.zeros(4), 0.0))
+    monkeypatch.setattr(preflight, "jacobian", lambda f, x: j)
+    scan = preflight.disturbance_scan(None, 1.0, 1.0)
+    assert np.all(np.isfinite(scan.worst)) and scan.worst[0] > 0.01   # k = 1: p decays slowly, 5 % at 1 s
+    assert scan.worst[2] < scan.worst[0] and scan.rho[-1] > 1.0   # faster removes more, until unstable
+    j[:2, 2] = 0.0   # both held: nothing to scan
+    with pytest.raises(preflight.NoAuthority, match="no disturbance to scan"):
+        preflight.disturbance_scan(None, 1.0, 1.0)
+
+
 def test_the_disturbance_rule_chooses_the_slowest_rate_that_is_enough_within_a_gain_margin():
     from soft_arm_bringup.preflight import GAIN_MARGIN, GOAL, KiScan
 
