@@ -8,10 +8,12 @@ N_SEGMENTS, N_CHAMBERS = 16, 4
 def message_types():
     from soft_arm_msgs import msg
 
-    return [msg.RodState, msg.Target, msg.OuterLoopCommand, msg.Actuation, msg.SimEvent]
+    return [msg.RodState, msg.Target, msg.OuterLoopCommand, msg.Actuation, msg.SimEvent, msg.MocapMarkers]
 
 
 def _length(field):
+    if field == "visible":   # MocapMarkers: one per marker, as its s, p_y, p_z (N_NODES of them here)
+        return N_NODES
     if field in ("pressures", "saturated"):
         return N_SEGMENTS * N_CHAMBERS
     if field in ("s_m", "s_n", "s_theta", "theta", "omega", "theta_star", "theta_star_t", "theta_star_tt",
@@ -33,6 +35,8 @@ def make(msg_type, seed=0):
             setattr(msg, field, rng.standard_normal(_length(field)))
         elif ftype == "sequence<uint8>":
             setattr(msg, field, rng.integers(0, 3, _length(field)).astype(np.uint8).tolist())
+        elif ftype == "sequence<boolean>":
+            setattr(msg, field, [bool(x) for x in rng.integers(0, 2, _length(field))])
         elif ftype == "double":
             setattr(msg, field, float(rng.standard_normal()))
         elif ftype in ("uint8", "uint32", "uint64"):

@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/OuterLoopCommand.msg"
   "msg/Actuation.msg"
   "msg/SimEvent.msg"
+  "msg/MocapMarkers.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             "sim_node = soft_arm_sim.sim_node:main",
+            "mocap_node = soft_arm_sim.mocap_node:main",
         ],
     },
 )

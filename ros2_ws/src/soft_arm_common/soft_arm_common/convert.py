@@ -11,6 +11,7 @@ InputError naming the field and the value, so that a node can log it, record an 
 from __future__ import annotations
 
 import array as _array
+import math
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from .names import FRAME_ID
 
 __all__ = ["InputError", "f64", "stamp_to_ns", "set_time", "header", "array", "pair", "check_grid",
            "state_to_msg", "state_fields", "target_to_msg", "target_fields", "command_to_msg", "command_fields",
-           "command_k_v", "command_n_c", "actuation_to_msg", "actuation_fields"]
+           "command_k_v", "command_n_c", "actuation_to_msg", "actuation_fields", "mocap_to_msg", "mocap_fields"]
 
 
 def f64(x) -> _array.array:
@@ -177,3 +178,56 @@ def actuation_fields(msg, n: int):
         return m_c, None
     zero = np.zeros(n - 1)
     return m_c, np.stack([zero if n2 is None else n2, zero if n3 is None else n3], axis=1)
+
+
+# --- soft_arm_msgs/MocapMarkers -----------------------------------------------------------------
+def mocap_to_msg(msg, sample, index: int, t_ns: int):
+    """Fill a MocapMarkers from a sensor sample (soft_arm_sim.mocap.MocapSample: s (K,), p (K, 2)
+    with NaN where not visible, visible (K,), noise, pressures (n_seg, alpha) or None), taken at
+    t_ns [ns], sample `index` of the sensor's clock."""
+    set_time(msg.header.stamp, t_ns)
+    msg.header.frame_id = FRAME_ID
+    msg.sample = int(index)
+    msg.s = f64(sample.s)
+    msg.p_y, msg.p_z = f64(sample.p[:, 0]), f64(sample.p[:, 1])
+    msg.visible = [bool(v) for v in sample.visible]
+    msg.noise = float(sample.noise)
+    msg.pressures = f64(np.zeros(0) if sample.pressures is None else np.ravel(sample.pressures))
+    return msg
+
+
+def mocap_fields(msg, n_pressures: int = 0):
+    """(s (K,) [m], p (K, 2) [m], visible (K,) bool, noise [m], pressures (n_pressures,) [Pa] or None)
+    of a MocapMarkers, checked: one entry per marker in every array, s finite and increasing, a
+    visible marker's position finite (a hidden one's is not read), noise finite and >= 0, the
+    pressures empty or n_pressures finite values. InputError names the field and the value."""
+    name = type(msg).__name__
+    s = np.asarray(msg.s, dtype=float)
+    k = s.size
+    if k == 0:
+        raise InputError(f"{name}.s: no markers")
+    bad = ~np.isfinite(s)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InputError(f"{name}.s[{i}] = {float(s[i])!r}: must be finite")
+    if k > 1 and np.any(np.diff(s) <= 0):
+        i = int(np.argmax(np.diff(s) <= 0)) + 1
+        raise InputError(f"{name}.s[{i}] = {float(s[i])!r}: must be greater than s[{i - 1}] = {float(s[i - 1])!r}")
+    visible = np.asarray(msg.visible, dtype=bool)
+    if visible.shape != (k,):
+        raise InputError(f"{name}.visible: length {visible.size}, expected {k} (one per marker)")
+    p = np.full((k, 2), np.nan)
+    for j, field in enumerate(("p_y", "p_z")):
+        a = np.asarray(getattr(msg, field), dtype=float)
+        if a.shape != (k,):
+            raise InputError(f"{name}.{field}: length {a.size}, expected {k} (one per marker)")
+        bad = visible & ~np.isfinite(a)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(f"{name}.{field}[{i}] = {float(a[i])!r}: must be finite for a visible marker")
+        p[:, j] = np.where(visible, a, np.nan)
+    noise = float(msg.noise)
+    if not (math.isfinite(noise) and noise >= 0):
+        raise InputError(f"{name}.noise = {noise!r}: must be finite and >= 0")
+    pressures = array(msg, "pressures", n_pressures, allow_empty=True)
+    return s, p, visible, noise, pressures

@@ -14,6 +14,7 @@ OUTER_COMMAND = "outer_command"   # soft_arm_msgs/OuterLoopCommand
 ACTUATION = "actuation"           # soft_arm_msgs/Actuation
 MARKERS = "markers"               # visualization_msgs/MarkerArray
 EVENTS = "events"                 # soft_arm_msgs/SimEvent
+MOCAP = "mocap"                   # soft_arm_msgs/MocapMarkers: the sensor model's markers (mocap_node)
 CLOCK = "/clock"                  # rosgraph_msgs/Clock (global)
 
 SIM = "soft_arm_sim"
@@ -22,6 +23,7 @@ OUTER_LOOP = "soft_arm_outer_loop"
 INNER_LOOP = "soft_arm_inner_loop"
 RECORDER = "soft_arm_recorder"
 LIVE_VIEW = "soft_arm_live_view"   # optional: launch_graph --live
+MOCAP_NODE = "soft_arm_mocap"      # the sensor model (mocap_node)
 
 FRAME_ID = "base"                 # the arm's base frame, header.frame_id of every message
 

@@ -27,6 +27,13 @@ import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import check_fields, from_dataclass, spec
 
+NONE = (-1.0,)   # an empty array parameter: rclpy cannot type an empty list (the chambers' boundaries do the same)
+
+
+def given(values: tuple) -> tuple:
+    """An array parameter's entries: () for NONE or []."""
+    return () if tuple(values) in ((), NONE) else tuple(values)
+
 
 @dataclass(frozen=True)
 class MocapSettings:
@@ -35,9 +42,9 @@ class MocapSettings:
     enabled: bool = field(default=False, metadata=spec("-", "run the sensor model (mocap_node) in the graph"))
     count: int = field(default=5, metadata=spec("-", "markers, equally spaced along the rod with the last at the "
                                                 "tip, when arc_lengths is empty", integer=True, low=1))
-    arc_lengths: tuple = field(default=(), metadata=spec("m", "the markers' arc lengths on the undeformed rod, "
-                                                         "increasing, each in (0, rod.length] (empty: count "
-                                                         "markers equally spaced)", low=0.0, low_open=True))
+    arc_lengths: tuple = field(default=NONE, metadata=spec("m", "the markers' arc lengths on the undeformed rod, "
+                                                           "increasing, each in (0, rod.length] ([-1] or []: "
+                                                           "count markers equally spaced)"))
     rate: float = field(default=100.0, metadata=spec("Hz", "the sensor's own sample rate", low=0.0, low_open=True))
     noise: float = field(default=0.5e-3, metadata=spec("m", "sigma of the white noise on each axis of each marker",
                                                        low=0.0))
@@ -47,13 +54,13 @@ class MocapSettings:
                                                            "this rate (0: never)", low=0.0))
     dropout_duration: float = field(default=0.2, metadata=spec("s", "mean length of a random dropout "
                                                                "(exponential)", low=0.0, low_open=True))
-    dropout_marker: tuple = field(default=(), metadata=spec("-", "scripted dropouts: the marker's index, 0 at "
-                                                            "the base end (parallel to dropout_start and "
-                                                            "dropout_length)", low=0.0))
-    dropout_start: tuple = field(default=(), metadata=spec("s", "scripted dropouts: the time each begins",
-                                                           low=0.0))
-    dropout_length: tuple = field(default=(), metadata=spec("s", "scripted dropouts: how long each lasts",
-                                                            low=0.0))
+    dropout_marker: tuple = field(default=NONE, metadata=spec("-", "scripted dropouts: the marker's index, 0 at "
+                                                              "the base end (parallel to dropout_start and "
+                                                              "dropout_length; [-1] or []: none)"))
+    dropout_start: tuple = field(default=NONE, metadata=spec("s", "scripted dropouts: the time each begins, >= 0 "
+                                                             "([-1] or []: none)"))
+    dropout_length: tuple = field(default=NONE, metadata=spec("s", "scripted dropouts: how long each lasts, >= 0 "
+                                                              "([-1] or []: none)"))
     pressures: bool = field(default=False, metadata=spec("-", "measure the chamber pressures too"))
     pressure_noise: float = field(default=500.0, metadata=spec("Pa", "sigma of the white noise on each measured "
                                                                "chamber pressure", low=0.0))
@@ -62,32 +69,49 @@ class MocapSettings:
 
     def __post_init__(self):
         check_fields(self)
-        scripted = (self.dropout_marker, self.dropout_start, self.dropout_length)
+        scripted = (self.dropouts_marker, given(self.dropout_start), given(self.dropout_length))
         if len({len(x) for x in scripted}) != 1:
             raise ParameterError(f"mocap.dropout_marker, dropout_start, dropout_length: must have one entry each per "
                                  f"scripted dropout, got {len(scripted[0])}, {len(scripted[1])} and "
                                  f"{len(scripted[2])}")
-        for i, m in enumerate(self.dropout_marker):
+        for name, values in zip(("dropout_marker", "dropout_start", "dropout_length"), scripted, strict=True):
+            for i, x in enumerate(values):
+                if not (math.isfinite(x) and x >= 0):
+                    raise ParameterError(f"mocap.{name}[{i}] = {x!r}: must be finite and >= 0")
+        for i, m in enumerate(scripted[0]):
             if m != int(m):
                 raise ParameterError(f"mocap.dropout_marker[{i}] = {m!r}: must be a whole marker index")
-        s = self.arc_lengths
-        for i in range(1, len(s)):
-            if s[i] <= s[i - 1]:
-                raise ParameterError(f"mocap.arc_lengths[{i}] = {s[i]!r}: must be greater than arc_lengths[{i - 1}] "
+        s = given(self.arc_lengths)
+        for i, x in enumerate(s):
+            if not (math.isfinite(x) and x > 0):
+                raise ParameterError(f"mocap.arc_lengths[{i}] = {x!r}: must be > 0")
+            if i and x <= s[i - 1]:
+                raise ParameterError(f"mocap.arc_lengths[{i}] = {x!r}: must be greater than arc_lengths[{i - 1}] "
                                      f"= {s[i - 1]!r} (the markers go from the base to the tip)")
+
+    @property
+    def dropouts_marker(self) -> tuple:
+        """The scripted dropouts' marker indices (given)."""
+        return given(self.dropout_marker)
+
+    @property
+    def dropouts(self) -> list[tuple[int, float, float]]:
+        """The scripted dropouts: (marker, start [s], length [s]) each."""
+        return [(int(m), a, b) for m, a, b in zip(self.dropouts_marker, given(self.dropout_start),
+                                                   given(self.dropout_length), strict=True)]
 
     def marker_arc_lengths(self, length: float) -> np.ndarray:
         """s_j (K,) [m] of the markers on a rod of this length [m]."""
-        if not self.arc_lengths:
+        if not given(self.arc_lengths):
             s = length * np.arange(1, self.count + 1) / self.count
         else:
-            s = np.asarray(self.arc_lengths, dtype=float)
+            s = np.asarray(given(self.arc_lengths), dtype=float)
             if s[-1] > length * (1.0 + 1e-12):
                 raise ParameterError(f"mocap.arc_lengths[{s.size - 1}] = {float(s[-1])!r}: must be at most "
                                      f"rod.length = {length!r} m")
-        bad = [i for i, m in enumerate(self.dropout_marker) if m >= s.size]
+        bad = [i for i, m in enumerate(self.dropouts_marker) if m >= s.size]
         if bad:
-            raise ParameterError(f"mocap.dropout_marker[{bad[0]}] = {self.dropout_marker[bad[0]]!r}: there are "
+            raise ParameterError(f"mocap.dropout_marker[{bad[0]}] = {self.dropouts_marker[bad[0]]!r}: there are "
                                  f"{s.size} markers (indices 0 to {s.size - 1})")
         return s
 
@@ -100,6 +124,7 @@ class MocapSample:
     """One sample: taken at t [s], delivered at t + latency. Shapes: K markers, (n_seg, alpha)."""
 
     t: float                     # [s] the instant the markers were seen (a state's time)
+    index: int                   # the sample's index on the sensor's clock (due at index / rate)
     s: np.ndarray                # [m] (K,) the markers' arc lengths
     p: np.ndarray                # [m] (K, 2) measured (y, z); NaN where not visible
     visible: np.ndarray          # bool (K,)
@@ -134,9 +159,9 @@ class MocapSensor:
     def _scripted_hidden(self, t: float) -> np.ndarray:
         g = self.settings
         hidden = np.zeros(self.s.size, dtype=bool)
-        for m, start, length in zip(g.dropout_marker, g.dropout_start, g.dropout_length, strict=True):
-            if start <= t < start + length:
-                hidden[int(m)] = True
+        for m, start, length in g.dropouts:   # to 1 ns: t from k T and from a stamp in ns alike
+            if start - 1e-9 <= t < start + length - 1e-9:
+                hidden[m] = True
         return hidden
 
     def sample(self, t: float, p: np.ndarray, pressures: np.ndarray | None = None) -> MocapSample | None:
@@ -145,7 +170,8 @@ class MocapSensor:
         g = self.settings
         if t < self.next_k / g.rate - 1e-9:
             return None
-        self.next_k = math.floor(t * g.rate + 1e-9) + 1
+        index = math.floor(t * g.rate + 1e-9)
+        self.next_k = index + 1
         k = self.s.size
         noise = self.rng.standard_normal((k, 2)) * g.noise
         dt = 0.0 if self.last_t is None else max(t - self.last_t, 0.0)
@@ -162,7 +188,7 @@ class MocapSensor:
         if g.pressures and pressures is not None:
             pressures = np.asarray(pressures, dtype=float)
             pressure = pressures + self.rng.standard_normal(pressures.shape) * g.pressure_noise
-        out = MocapSample(float(t), self.s.copy(), measured, visible, g.noise, pressure)
+        out = MocapSample(float(t), index, self.s.copy(), measured, visible, g.noise, pressure)
         self.pending.append(out)
         return out
 
