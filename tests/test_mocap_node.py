@@ -158,3 +158,44 @@ def test_a_sample_round_trips_and_a_bad_message_is_refused_by_name():
     assert refused(lambda m: setattr(m, "noise", -1.0)) == "MocapMarkers.noise = -1.0: must be finite and >= 0"
     assert refused(lambda m: None, 4) == "MocapMarkers.pressures: length 6, expected 4"
     mocap_fields(msg, 6)   # a hidden marker's NaN is not read
+
+
+def test_the_graph_runs_the_sensor_model_when_the_scenario_asks_and_the_bag_holds_its_samples(tmp_path):
+    """launch_graph --set mocap.enabled=true: the sensor model runs beside the loop, the recorder
+    records /soft_arm/mocap, and the samples in the bag are the core's on the bag's own states, bit
+    for bit (the recorded true state and the markers measured from it)."""
+    import json
+    import subprocess
+
+    from rosbags.rosbag2 import Reader
+    from soft_arm_bringup.bag import typestore
+    from soft_arm_sim.mocap import MocapSensor, MocapSettings
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    exe = root / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+    out = tmp_path / "run"
+    res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(out), "--set",
+                          "mocap.enabled=true", "--set", "mocap.seed=3"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["published"]["/soft_arm/mocap"] == 50   # 0 .. 490 ms at 100 Hz (500 ms's is due at 510)
+    ts = typestore()
+    states, samples = [], []
+    with Reader(out / "bag") as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic == "/soft_arm/state":
+                m = ts.deserialize_cdr(raw, conn.msgtype)
+                states.append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, np.stack([m.p_y, m.p_z], 1),
+                               np.asarray(m.s)))
+            elif conn.topic == "/soft_arm/mocap":
+                samples.append(ts.deserialize_cdr(raw, conn.msgtype))
+    assert len(samples) == 50 and len(states) == 101
+    core = MocapSensor(MocapSettings(seed=3), states[0][2])
+    expected = []
+    for t_ns, p, _ in sorted(states, key=lambda x: x[0]):
+        core.sample(t_ns * 1e-9, p)
+        expected += core.ready(t_ns * 1e-9)
+    assert len(expected) == 50
+    for msg, x in zip(sorted(samples, key=lambda m: m.sample), expected, strict=True):
+        assert msg.sample == x.index and np.array_equal(np.stack([msg.p_y, msg.p_z], 1), x.p)
+    assert (out / "logs" / "soft_arm_mocap.log").exists()   # started by the launcher, as every node

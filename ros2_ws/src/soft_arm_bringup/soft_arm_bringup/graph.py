@@ -30,6 +30,7 @@ from soft_arm_control.targets import TARGET
 from soft_arm_model.rod_params import ROD
 from soft_arm_sim.config import SIM
 from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
+from soft_arm_sim.mocap import MOCAP, MOCAP_NODE_SECTIONS, mocap_settings
 from soft_arm_sim.safety import SAFETY, Envelope
 
 # What a foreign topic (one the graph does not publish: a stranger's) may cost the bag; a
@@ -96,18 +97,33 @@ NODES = (RECORDER_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, SIM_NODE)
 # Started only when asked for (launch_graph --live); not part of the loop.
 LIVE_NODE = GraphNode(names.LIVE_VIEW, "soft_arm_bringup", "live_view_node", (LIVE,),
                       subscribes=(names.STATE, names.TARGET, names.ACTUATION))
-BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE)}
+# Started when the scenario's mocap: section says enabled (Step 18): the sensor model, beside the
+# loop (it reads the state; nothing in the loop reads it yet).
+MOCAP_NODE = GraphNode(names.MOCAP_NODE, "soft_arm_sim", "mocap_node", MOCAP_NODE_SECTIONS,
+                       (names.MOCAP, names.EVENTS), subscribes=(names.STATE,))
+BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE)}
 
 
-def wait_for(record: bool, extra_state_subscribers: int = 0, extra_subscribers: tuple = ()) -> list[str]:
+def graph_nodes(sc) -> tuple:
+    """The nodes a scenario runs, in start order: NODES, with the sensor model before the
+    simulator when mocap.enabled."""
+    if not mocap_settings(sc.sections.get("mocap")).enabled:
+        return NODES
+    return (*NODES[:-1], MOCAP_NODE, NODES[-1])
+
+
+def wait_for(record: bool, extra_state_subscribers: int = 0, extra_subscribers: tuple = (),
+             extra_topics: tuple = ()) -> list[str]:
     """The sim's start condition, as "topic:min_subscribers:min_publishers": every link of the loop
     (state -> outer, inner; clock -> target; target -> outer; command -> inner; actuation -> sim;
     markers from the sim and the target), when recording the recorder on every topic, and the
     subscriptions of optional nodes (extra_subscribers: a topic once per subscriber; without them a
-    live view could make up a count the recorder has not joined yet, and its messages be lost)."""
+    live view could make up a count the recorder has not joined yet, and its messages be lost), and
+    the topics optional nodes publish (extra_topics: the recorder on them, and their publisher)."""
     r = 1 if record else 0
     base = {names.STATE: 2 + r + extra_state_subscribers, names.TARGET: 1 + r, names.OUTER_COMMAND: 1 + r,
-            names.ACTUATION: 1 + r, names.CLOCK: 1 + r, names.MARKERS: r, names.EVENTS: r}
+            names.ACTUATION: 1 + r, names.CLOCK: 1 + r, names.MARKERS: r, names.EVENTS: r,
+            **{t: r for t in extra_topics}}
     publishers = {names.MARKERS: 2}
     return [f"{t}:{n + extra_subscribers.count(t)}:{publishers.get(t, 1)}" for t, n in base.items()]
 
@@ -131,22 +147,24 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     d = sc.sections
     ctl = d.get("controller") or {}
     alloc = d.get("allocation") or {}
-    given = {ROD.name: d.get("rod"), SIM.name: d.get("sim"), TARGET.name: d.get("target"),
+    given = {ROD.name: d.get("rod"), SIM.name: d.get("sim"), TARGET.name: d.get("target"), MOCAP.name: d.get("mocap"),
              OUTER.name: ctl.get("outer"), FILTER.name: ctl.get("filter"), INNER.name: ctl.get("inner"),
              ALLOCATION.name: {"enabled": bool(alloc), **alloc}, LAWS.name: {"law": ctl.get("law", "paper")},
              PHYSICAL.name: ctl.get("physical"), SAFETY.name: d.get("safety")}
     model = controller_rod(d.get("rod"), ctl)  # the controllers' own rod (model mismatch)
+    nodes = graph_nodes(sc)
+    extra_topics = tuple(t for n in nodes if n not in NODES for t in n.publishes if t != names.EVENTS)
     node_own = {
         SIM_NODE.name: {"initial": sc.initial,
-                        "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers)},
-        TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: {}, INNER_NODE.name: {},
+                        "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers, extra_topics)},
+        TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: {}, INNER_NODE.name: {}, MOCAP_NODE.name: {},
         RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or ""),
                              **RECORDING.merge(d.get("recording"))},
     }
     for n in (TARGET_NODE, OUTER_NODE, INNER_NODE):  # the controllers run at the simulator's period
         node_own[n.name]["control_period"] = SIM.merge(d.get("sim"))["control_period"]
     out = {}
-    for node in NODES if record else NODES[1:]:
+    for node in nodes if record else nodes[1:]:
         own = node_own[node.name]
         mine = {**given, ROD.name: model} if node in (OUTER_NODE, INNER_NODE) else given
         flat = []
@@ -172,6 +190,7 @@ def check_scenario(sc) -> None:
     from soft_arm_sim.stepper import Simulator
 
     parameters(sc, record=True, check=True)
+    mocap_settings(sc.sections.get("mocap")).marker_arc_lengths(sc.sim.rod.length)   # markers on the arm
     Envelope.from_scenario(sc)
     Simulator.from_scenario(sc, initial_state=False)
     Target.from_scenario(sc)

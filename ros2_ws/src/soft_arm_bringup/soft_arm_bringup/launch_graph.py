@@ -26,7 +26,7 @@ from soft_arm_common.report import read_report
 
 from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
-from .graph import LIVE, LIVE_NODE, NODES, check_scenario
+from .graph import LIVE, LIVE_NODE, NODES, check_scenario, graph_nodes
 from .launcher import Launcher, forward_signals
 from .preflight import check_margin, designed
 from .scenario import load_scenario, parse_overrides
@@ -67,12 +67,12 @@ def resolve(name: str) -> Path:
     raise ParameterError(f"scenario {name!r}: no such file, and not one of {known}")
 
 
-def published_counts(reports: Path) -> tuple[dict, list[str]]:
-    """({topic: messages published}, [nodes that wrote no report]) from the nodes' JSON reports
-    (soft_arm_common/report.py) in the folder `reports`. A topic of a node that wrote none (it was
-    killed) is left out: its count is not known."""
+def published_counts(reports: Path, nodes: tuple = NODES) -> tuple[dict, list[str]]:
+    """({topic: messages published}, [nodes that wrote no report]) from the JSON reports of the
+    nodes that ran (soft_arm_common/report.py) in the folder `reports`. A topic of a node that
+    wrote none (it was killed) is left out: its count is not known."""
     published, silent, unknown = {}, [], set()
-    for node in NODES:
+    for node in nodes:
         if not node.publishes:
             continue
         counts = (read_report(reports, node.name) or {}).get("published")
@@ -86,11 +86,11 @@ def published_counts(reports: Path) -> tuple[dict, list[str]]:
     return {t: n for t, n in published.items() if t not in unknown}, silent
 
 
-def refused_input(reports: Path) -> list[tuple[str, str, str, int]]:
-    """[(node, topic, publisher, messages)] the graph's nodes refused because a publisher outside
-    the graph sent them (soft_arm_common/sources.py), from their JSON reports."""
+def refused_input(reports: Path, nodes: tuple = NODES) -> list[tuple[str, str, str, int]]:
+    """[(node, topic, publisher, messages)] the graph's nodes (those that ran) refused because a
+    publisher outside the graph sent them (soft_arm_common/sources.py), from their JSON reports."""
     out = []
-    for node in NODES:
+    for node in nodes:
         for topic, by in ((read_report(reports, node.name) or {}).get("foreign") or {}).items():
             out += [(node.name, topic, who, n) for who, n in by.items()]
     return out
@@ -234,9 +234,9 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     os.environ.setdefault("ROS_LOG_DIR", str(out / "logs" / "ros"))
     with empty_domain() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        extra = {}
+        extra = {"nodes": tuple(n.name for n in graph_nodes(sc))}   # the sensor model with mocap.enabled
         if live is not None:
-            extra = {"nodes": (*Launcher.nodes, LIVE_NODE.name), "extra_params": {LIVE_NODE.name: {"port": live}}}
+            extra = {"nodes": (*extra["nodes"], LIVE_NODE.name), "extra_params": {LIVE_NODE.name: {"port": live}}}
         launcher = Launcher(sc, out, env=env, **extra)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
               f"output {out}", flush=True)
@@ -265,12 +265,12 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
     m = analyze(bag, out)  # also after a blow-up: the bag up to that point is complete
     m["run_status"] = reason
     m["recovered"] = recovered
-    published, silent = published_counts(out / "logs")
+    published, silent = published_counts(out / "logs", graph_nodes(sc))
     sim_run = (read_report(out / "logs", names.SIM) or {}).get("run") or {}
     recorder = read_report(out / "logs", names.RECORDER) or {}
     m.update(published=published, uncounted_nodes=silent, exit_codes=codes, wall_time=wall, out=str(out),
              real_time_factor=sim_run.get("real_time_factor"), scenario=str(scenario_path),
-             refused_input=refused_input(out / "logs"), clipped_steps=sim_run.get("clipped_steps", 0),
+             refused_input=refused_input(out / "logs", graph_nodes(sc)), clipped_steps=sim_run.get("clipped_steps", 0),
              foreign_topics=recorder.get("foreign_topics", {}), set_aside=recorder.get("set_aside", {}))
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     return m

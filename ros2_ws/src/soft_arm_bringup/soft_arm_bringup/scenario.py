@@ -20,6 +20,7 @@ unknown keys refused by name, values cast to their type and checked against thei
   allocation          the chambers and their allocation (soft_arm_control.allocation.ALLOCATION)
   output              {dir: runs/<name>, trajectory: trajectory.npz}
   preflight           the launcher's check of the physical law's closed-loop margin (preflight.PREFLIGHT)
+  mocap               the motion-capture sensor model, run by the graph when enabled (soft_arm_sim.mocap.MOCAP)
 The YAML is read safely: aliases (anchors) and duplicate keys are refused by name.
 """
 from __future__ import annotations
@@ -36,6 +37,7 @@ from soft_arm_control.controller import check_controller_section
 from soft_arm_control.targets import check_target_section
 from soft_arm_model.rod_params import ROD, RodParams
 from soft_arm_sim.config import SIM, SimConfig, sim_config_from_dicts
+from soft_arm_sim.mocap import mocap_settings
 from soft_arm_sim.prescribed import moment_fn
 from soft_arm_sim.safety import SAFETY
 
@@ -65,7 +67,7 @@ SECTIONS = {
     "rod": _schema(ROD), "sim": SIM.merge, "initial": _schema(INITIAL), "actuation": moment_fn,
     "safety": _schema(SAFETY), "target": check_target_section, "controller": check_controller_section,
     "allocation": _schema(ALLOCATION), "output": _schema(OUTPUT), "recording": _schema(RECORDING),
-    "preflight": _schema(PREFLIGHT),
+    "preflight": _schema(PREFLIGHT), "mocap": mocap_settings,
 }
 
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import check_fields, from_dataclass, spec
+from soft_arm_common.sources import SOURCES
 
 NONE = (-1.0,)   # an empty array parameter: rclpy cannot type an empty list (the chambers' boundaries do the same)
 
@@ -117,6 +118,12 @@ class MocapSettings:
 
 
 MOCAP = from_dataclass(MocapSettings, "mocap", doc="The motion-capture sensor model (soft_arm_sim/mocap.py)")
+MOCAP_NODE_SECTIONS = (MOCAP, SOURCES)   # mocap_node's parameters
+
+
+def mocap_settings(section: dict | None) -> MocapSettings:
+    """The settings of a scenario's `mocap:` section (or of the mocap.* parameters), checked."""
+    return MocapSettings(**MOCAP.merge(section))
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ MocapSensor on the simulator's true state), on the sensor's own clock and after 
   pub  mocap    soft_arm_msgs/MocapMarkers    each sample, at the first state `latency` after it
   pub  events   soft_arm_msgs/SimEvent        rejected input
 Parameters: mocap.* (mocap.py's MocapSettings, with their units and rules; read-only: the sensor
-is built once, on the first state, whose grid it keeps). Not in the launcher's graph yet (Step 18
-item 3): run it beside one with `ros2 run soft_arm_sim mocap_node --ros-args -p mocap.noise:=0.001`.
+is built once, on the first state, whose grid it keeps); docs/parameters.md lists them. The
+launcher starts it when the scenario says `mocap: {enabled: true}` (or `--set mocap.enabled=true`).
 """
 from __future__ import annotations
 
@@ -16,13 +16,10 @@ import numpy as np
 from soft_arm_common import names
 from soft_arm_common.convert import InputError, check_grid, mocap_to_msg, pair, stamp_to_ns
 from soft_arm_common.node import SoftArmNode
-from soft_arm_common.sources import SOURCES
 from soft_arm_common.spin import run_node
 from soft_arm_msgs.msg import MocapMarkers, RodState
 
-from .mocap import MOCAP, MocapSensor, MocapSettings
-
-MOCAP_NODE_SECTIONS = (MOCAP, SOURCES)
+from .mocap import MOCAP, MOCAP_NODE_SECTIONS, MocapSensor, mocap_settings
 
 
 class MocapNode(SoftArmNode):
@@ -35,7 +32,7 @@ class MocapNode(SoftArmNode):
         self.clock_ns = 0
 
     def configure(self, overrides):
-        return MocapSettings(**self.values(MOCAP, overrides))
+        return mocap_settings(self.values(MOCAP, overrides))
 
     def apply(self, settings):
         self.settings = settings
