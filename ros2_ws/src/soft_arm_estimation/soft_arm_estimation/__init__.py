@@ -1,0 +1,7 @@
+"""soft_arm_estimation: the arm's state from what a lab measures (Step 18), ROS-free.
+
+    shape_fit   the Kirchhoff shape fit of motion-capture markers, rates from a Kalman filter on its
+                coefficients (the estimator a user tries first)
+The markers come from soft_arm_sim.mocap (the sensor model) or a real motion-capture system.
+"""
+__all__ = ["shape_fit"]
