@@ -1,5 +1,5 @@
 """The estimator a user tries first (Step 18 item 2's baseline): a Kirchhoff shape fit of the
-markers, with rates from a Kalman filter on the fit's coefficients. ROS-free.
+markers, with rates from a Kalman filter on the shape's coefficients. ROS-free.
 
 Shape. The centreline of an inextensible, unsheared rod clamped at the base along +z, whose
 curvature is M Legendre polynomials in s over [0, L]:
@@ -15,17 +15,17 @@ With `stretch`, p_s = lambda b_3(theta) with one uniform stretch lambda, a coeff
 prior N(1, 0.1^2)); the arm's stretch is not uniform (its weight pulls its base most), but most
 of it is caught.
 
-Fit. Gauss-Newton on the visible markers' residuals r_j = p(s_j; c) - y_j [m], each of standard
-deviation sigma (the sensor's noise), with a broad Gaussian prior c ~ N(0, kappa_0^2 I)
-(kappa_0 = curvature_scale, default 2 pi / L: a rod that curls once), so that a fit with few
-markers visible (a dropout) stays defined: the MAP estimate c_fit and its covariance
-R = (J^T J / sigma^2 + I / kappa_0^2)^-1 at c_fit. Warm-started from the filter's prediction,
-a few iterations per sample (`iterations`; 1e-12 of kappa_0 ends it).
+Filter. x = (c, c_t), the coefficients and their rates (2 M), starts at the straight rod with a
+broad Gaussian prior (kappa_0 = curvature_scale, default 2 pi / L, a rod that curls once, on each
+coefficient; 10 kappa_0 per second on the rates), so that an update with few markers visible (a
+dropout) stays defined. Each sample is a measurement of the visible markers, r_j = p(s_j; c) - y_j
+[m], each of standard deviation sigma (the sensor's noise): the update is the iterated EKF's, the
+Gauss-Newton MAP of the prediction and the markers, from the prediction (`iterations` at most;
+1e-12 of kappa_0 ends it), with the covariance the inverse of the information there.
 
-Rates. x = (c, c_t) follows a constant-rate model with white noise of spectral density
-q sigma_i^2 on coefficient i's rate between samples (q = rate_noise^2 [1/s^3], sigma_i its prior's
-standard deviation: kappa_0, or 0.1 for the stretch); each fit is a measurement of c
-with covariance R (a Kalman filter), so the estimate at a time after the last sample (the
+Rates. Between samples x follows a constant-rate model with white noise of spectral density
+q sigma_i^2 on coefficient i's rate (q = rate_noise^2 [1/s^3], sigma_i its prior's standard
+deviation: kappa_0, or 0.1 for the stretch), so the estimate at a time after the last sample (the
 latency) is the prediction to it: p, V = dp/dc c_t, theta, omega = dtheta/dc c_t on the rod's grid.
 """
 from __future__ import annotations
@@ -133,11 +133,10 @@ class ShapeFitEstimator:
         self.model = ShapeModel(s_nodes, s_markers, settings.modes, settings.quad, settings.stretch)
         m = self.model.size
         self.kappa0 = settings.curvature_scale or 2.0 * math.pi / self.model.length
-        scale = np.r_[np.full(settings.modes, self.kappa0), [STRETCH_STD] * settings.stretch]
-        self.prior_mean = np.r_[np.zeros(settings.modes), [1.0] * settings.stretch]
-        self.prior_precision = np.diag(1.0 / scale**2)
-        self.x = np.r_[self.prior_mean, np.zeros(m)]              # (c [1/m] and lambda, their rates [1/s])
-        self.P = np.diag(np.r_[scale**2, (scale / 0.1) ** 2])
+        self.scale = np.r_[np.full(settings.modes, self.kappa0), [STRETCH_STD] * settings.stretch]   # the prior's
+        straight = np.r_[np.zeros(settings.modes), [1.0] * settings.stretch]
+        self.x = np.r_[straight, np.zeros(m)]                     # (c [1/m] and lambda, their rates [1/s])
+        self.P = np.diag(np.r_[self.scale**2, (self.scale / 0.1) ** 2])
         self.t = None                                             # [s] of x
         self.updates = self.skipped = 0
 
@@ -146,48 +145,45 @@ class ShapeFitEstimator:
         if self.t is None or t <= self.t:
             return self.x, self.P
         m, dt = self.model.size, t - self.t
-        q = np.diag(self.settings.rate_noise**2 / np.diag(self.prior_precision))   # q sigma_i^2
+        q = np.diag((self.settings.rate_noise * self.scale) ** 2)   # q sigma_i^2
         f = np.eye(2 * m)
         f[:m, m:] = dt * np.eye(m)
         qq = np.block([[dt**3 / 3 * q, dt**2 / 2 * q], [dt**2 / 2 * q, dt * q]])
         return f @ self.x, f @ self.P @ f.T + qq
 
-    def fit(self, y: np.ndarray, visible: np.ndarray, sigma: float, c0: np.ndarray):
-        """(c_fit (M,), R (M, M)): the MAP curvature coefficients of the visible markers y (K, 2)
-        [m] with noise sigma [m] per axis, from c0, and their covariance."""
+    def correct(self, x: np.ndarray, P: np.ndarray, y: np.ndarray, visible: np.ndarray, sigma: float):
+        """(x, P) given the visible markers y (K, 2) [m] with noise sigma [m] per axis: the MAP
+        state of the predicted Gaussian (x, P) and the markers' likelihood, by Gauss-Newton (the
+        iterated EKF's update), and its covariance, the inverse of the information at it."""
         g, model = self.settings, self.model
+        m = model.size
         rows = model.markers[np.asarray(visible, dtype=bool)]
-        target = np.asarray(y, dtype=float)[np.asarray(visible, dtype=bool)]
-        w = 1.0 / max(sigma, 1e-6) ** 2
-        prior, mean = self.prior_precision, self.prior_mean
-        c = c0.copy()
+        target = np.asarray(y, dtype=float)[np.asarray(visible, dtype=bool)].reshape(-1)
+        w = 1.0 / max(sigma, 1e-9) ** 2
+        info = np.linalg.inv(P)
+        xi = x.copy()
         for _ in range(g.iterations):
-            p, dp = model.evaluate(c)
-            r = (p[rows] - target).reshape(-1)
-            j = dp[rows].reshape(-1, model.size)
-            h = w * j.T @ j + prior
-            step = np.linalg.solve(h, -(w * j.T @ r + prior @ (c - mean)))
-            c = c + step
+            p, dp = model.evaluate(xi[:m])
+            j = np.zeros((target.size, 2 * m))
+            j[:, :m] = dp[rows].reshape(-1, m)
+            h = w * j.T @ j + info
+            step = np.linalg.solve(h, -(w * j.T @ (p[rows].reshape(-1) - target) + info @ (xi - x)))
+            xi = xi + step
             if np.abs(step[:g.modes]).max() <= 1e-12 * self.kappa0:
                 break
-        _, dp = model.evaluate(c)
-        j = dp[rows].reshape(-1, model.size)
-        return c, np.linalg.inv(w * j.T @ j + prior)
+        _, dp = model.evaluate(xi[:m])
+        j = np.zeros((target.size, 2 * m))
+        j[:, :m] = dp[rows].reshape(-1, m)
+        post = np.linalg.inv(w * j.T @ j + info)
+        return xi, 0.5 * (post + post.T)
 
     def update(self, t: float, y: np.ndarray, visible: np.ndarray, sigma: float) -> None:
         """A sample taken at t [s]: markers y (K, 2) [m] (visible (K,) bool), noise sigma [m]. A
-        sample older than the estimate, or with no marker visible, only moves nothing (counted)."""
+        sample older than the estimate, or with no marker visible, moves nothing (counted)."""
         if (self.t is not None and t < self.t) or not np.any(visible):
             self.skipped += 1
             return
-        m = self.model.size
-        x, P = self._predicted(t)
-        c_fit, r = self.fit(y, visible, sigma, x[:m])
-        s = P[:m, :m] + r                                   # the innovation's covariance
-        k = np.linalg.solve(s, P[:m, :]).T                  # gain (2M, M): P H^T S^-1, H = [I 0]
-        self.x = x + k @ (c_fit - x[:m])
-        self.P = P - k @ P[:m, :]
-        self.P = 0.5 * (self.P + self.P.T)
+        self.x, self.P = self.correct(*self._predicted(t), y, visible, sigma)
         self.t = t
         self.updates += 1
 

@@ -130,3 +130,49 @@ def test_the_tip_hidden_still_gives_the_shape():
         est.update(0.01 * k, y, visible, 1e-4)
     e = est.estimate(0.19)
     assert np.abs(e.p - arc(2.0)).max() < 2e-4   # the tip from the shape of the rest
+
+
+class LinearMarkers:
+    """A stand-in for ShapeModel whose markers are linear in the coefficients, p = A c: the filter
+    on it is a linear Kalman filter, whose errors a consistent filter predicts."""
+
+    def __init__(self, a: np.ndarray):
+        self.a = a                                  # (K, 2, M)
+        self.size = a.shape[2]
+        self.markers = np.arange(a.shape[0])
+
+    def evaluate(self, c):
+        return self.a @ c, self.a
+
+
+def test_the_filter_is_consistent_on_a_linear_problem():
+    """NEES (x_hat - x)^T P^-1 (x_hat - x) averaged over 60 runs of 150 samples of a truth that
+    follows the filter's own model (constant rates, white noise on them) seen through linear
+    markers with the stated noise: within the chi-square bounds of 99 % at every tenth sample."""
+    from scipy.stats import chi2
+
+    rng = np.random.default_rng(11)
+    g = ShapeFitSettings(modes=3, stretch=False, rate_noise=2.0)
+    k, dt, sigma, runs, steps = 4, 0.01, 1e-3, 60, 150
+    a = rng.normal(0.0, 0.05, (k, 2, 3))
+    nees = np.zeros((runs, steps))
+    for r in range(runs):
+        est = ShapeFitEstimator(g, S, MARKERS[:k])
+        est.model = LinearMarkers(a)
+        m = 3
+        x = rng.multivariate_normal(est.x, est.P)   # the truth drawn from the filter's prior
+        q = np.diag((g.rate_noise * est.scale) ** 2)
+        qq = np.block([[dt**3 / 3 * q, dt**2 / 2 * q], [dt**2 / 2 * q, dt * q]])
+        f = np.eye(2 * m)
+        f[:m, m:] = dt * np.eye(m)
+        for i in range(steps):
+            if i:
+                x = f @ x + rng.multivariate_normal(np.zeros(2 * m), qq)
+            y = a @ x[:m] + rng.normal(0.0, sigma, (k, 2))
+            est.update(i * dt, y, np.ones(k, bool), sigma)
+            e = est.x - x
+            nees[r, i] = e @ np.linalg.solve(est.P, e)
+    mean = nees.mean(axis=0)
+    low, high = chi2.ppf([0.005, 0.995], runs * 2 * m) / runs
+    print(f"\nNEES averaged over {runs} runs: {mean[::30].round(2)} (dimension {2 * m}, bounds {low:.2f}-{high:.2f})")
+    assert np.all((mean[::10] > low) & (mean[::10] < high))
