@@ -21,7 +21,8 @@ coefficient; 10 kappa_0 per second on the rates), so that an update with few mar
 dropout) stays defined. Each sample is a measurement of the visible markers, r_j = p(s_j; c) - y_j
 [m], each of standard deviation sigma (the sensor's noise): the update is the iterated EKF's, the
 Gauss-Newton MAP of the prediction and the markers, from the prediction (`iterations` at most;
-1e-12 of kappa_0 ends it), with the covariance the inverse of the information there.
+a step that moves no marker by more than 1e-3 sigma ends it), with the covariance the inverse of
+the information at the last linearisation.
 
 Rates. Between samples x follows a constant-rate model with white noise of spectral density
 q sigma_i^2 on coefficient i's rate (q = rate_noise^2 [1/s^3], sigma_i its prior's standard
@@ -63,6 +64,7 @@ class ShapeFitSettings:
 
 
 STRETCH_STD = 0.1   # [-] the prior's standard deviation of the uniform stretch lambda about 1
+CONVERGED = 1e-3    # the update's Gauss-Newton ends when a step moves no marker by more than this x sigma
 
 SHAPE_FIT = from_dataclass(ShapeFitSettings, "estimation.shape_fit",
                            doc="The shape fit of the markers (soft_arm_estimation/shape_fit.py)")
@@ -161,20 +163,16 @@ class ShapeFitEstimator:
         target = np.asarray(y, dtype=float)[np.asarray(visible, dtype=bool)].reshape(-1)
         w = 1.0 / max(sigma, 1e-9) ** 2
         info = np.linalg.inv(P)
-        xi = x.copy()
+        xi, j = x.copy(), np.zeros((target.size, 2 * m))
         for _ in range(g.iterations):
             p, dp = model.evaluate(xi[:m])
-            j = np.zeros((target.size, 2 * m))
             j[:, :m] = dp[rows].reshape(-1, m)
             h = w * j.T @ j + info
             step = np.linalg.solve(h, -(w * j.T @ (p[rows].reshape(-1) - target) + info @ (xi - x)))
             xi = xi + step
-            if np.abs(step[:g.modes]).max() <= 1e-12 * self.kappa0:
+            if np.abs(j @ step).max(initial=0.0) <= CONVERGED * max(sigma, 1e-9):
                 break
-        _, dp = model.evaluate(xi[:m])
-        j = np.zeros((target.size, 2 * m))
-        j[:, :m] = dp[rows].reshape(-1, m)
-        post = np.linalg.inv(w * j.T @ j + info)
+        post = np.linalg.inv(h)   # the information at the last linearisation (a step of < 1e-3 sigma before)
         return xi, 0.5 * (post + post.T)
 
     def update(self, t: float, y: np.ndarray, visible: np.ndarray, sigma: float) -> None:
