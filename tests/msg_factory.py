@@ -8,7 +8,8 @@ N_SEGMENTS, N_CHAMBERS = 16, 4
 def message_types():
     from soft_arm_msgs import msg
 
-    return [msg.RodState, msg.Target, msg.OuterLoopCommand, msg.Actuation, msg.SimEvent, msg.MocapMarkers]
+    return [msg.RodState, msg.Target, msg.OuterLoopCommand, msg.Actuation, msg.SimEvent, msg.MocapMarkers,
+            msg.StateEstimate]
 
 
 def _length(field):
@@ -27,7 +28,11 @@ def make(msg_type, seed=0):
     rng = np.random.default_rng(seed)
     msg = msg_type()
     for field, ftype in msg_type.get_fields_and_field_types().items():
-        if ftype == "std_msgs/Header":
+        if ftype == "soft_arm_msgs/RodState":   # StateEstimate's estimate
+            from soft_arm_msgs.msg import RodState
+
+            setattr(msg, field, make(RodState, seed + 1))
+        elif ftype == "std_msgs/Header":
             msg.header.stamp.sec = int(rng.integers(0, 2**31 - 1))
             msg.header.stamp.nanosec = int(rng.integers(0, 10**9))
             msg.header.frame_id = "base"

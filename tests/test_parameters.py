@@ -17,18 +17,20 @@ def _node_classes():
     from soft_arm_control.inner_loop_node import InnerLoopNode
     from soft_arm_control.outer_loop_node import OuterLoopNode
     from soft_arm_control.target_node import TargetNode
+    from soft_arm_estimation.estimator_node import EstimatorNode
     from soft_arm_sim.mocap_node import MocapNode
     from soft_arm_sim.sim_node import SimNode
     return {"soft_arm_sim": SimNode, "soft_arm_target": TargetNode, "soft_arm_outer_loop": OuterLoopNode,
-            "soft_arm_inner_loop": InnerLoopNode, "soft_arm_recorder": RecorderNode, "soft_arm_mocap": MocapNode}
+            "soft_arm_inner_loop": InnerLoopNode, "soft_arm_recorder": RecorderNode, "soft_arm_mocap": MocapNode,
+            "soft_arm_estimator": EstimatorNode}
 
 
 def test_every_declared_parameter_follows_its_schema_entry(ros_context, tmp_path):
-    from soft_arm_bringup.graph import MOCAP_NODE, NODES
+    from soft_arm_bringup.graph import ESTIMATOR_NODE, MOCAP_NODE, NODES
 
     classes = _node_classes()
     checked = 0
-    for spec in (*NODES, MOCAP_NODE):
+    for spec in (*NODES, MOCAP_NODE, ESTIMATOR_NODE):
         kwargs = {"parameter_overrides": [Parameter("output", value=str(tmp_path / "bag"))]} \
             if spec.name == "soft_arm_recorder" else {}
         node = classes[spec.name](context=ros_context, **kwargs)
@@ -49,7 +51,7 @@ def test_every_declared_parameter_follows_its_schema_entry(ros_context, tmp_path
             if hasattr(node, "bag"):
                 node.close()
             node.destroy_node()
-    print(f"\n{checked} parameters of {len(NODES) + 1} nodes follow the schema")
+    print(f"\n{checked} parameters of {len(NODES) + 2} nodes follow the schema")
     assert checked > 80
 
 

@@ -15,6 +15,7 @@
   <exec_depend>soft_arm_model</exec_depend>
   <exec_depend>soft_arm_sim</exec_depend>
   <exec_depend>soft_arm_control</exec_depend>
+  <exec_depend>soft_arm_estimation</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

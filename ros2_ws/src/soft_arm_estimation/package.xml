@@ -10,6 +10,10 @@
   <license>Apache-2.0</license>
   <exec_depend>soft_arm_common</exec_depend>
   <exec_depend>soft_arm_model</exec_depend>
+  <exec_depend>soft_arm_sim</exec_depend>
+  <exec_depend>soft_arm_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

@@ -1,4 +1,4 @@
-"""soft_arm_estimation: the arm's state from markers (Step 18), ROS-free cores (no executables yet)."""
+"""soft_arm_estimation: the arm's state from markers (Step 18): ROS-free cores and the estimator node."""
 from setuptools import find_packages, setup
 
 PACKAGE = "soft_arm_estimation"
@@ -18,4 +18,9 @@ setup(
     description="State estimation of the soft arm from motion-capture markers.",
     license="Apache-2.0",
     tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "estimator_node = soft_arm_estimation.estimator_node:main",
+        ],
+    },
 )

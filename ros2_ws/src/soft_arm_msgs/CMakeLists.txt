@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Actuation.msg"
   "msg/SimEvent.msg"
   "msg/MocapMarkers.msg"
+  "msg/StateEstimate.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -27,6 +27,9 @@ from soft_arm_control.gains import FILTER, INNER, LAWS, OUTER
 from soft_arm_control.node_sections import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
 from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import TARGET
+from soft_arm_estimation.estimator import ESTIMATION, estimation_settings
+from soft_arm_estimation.node_sections import ESTIMATOR_NODE_SECTIONS
+from soft_arm_estimation.shape_fit import SHAPE_FIT
 from soft_arm_model.rod_params import ROD
 from soft_arm_sim.config import SIM
 from soft_arm_sim.lockstep import SIM_NODE_SECTIONS
@@ -101,15 +104,22 @@ LIVE_NODE = GraphNode(names.LIVE_VIEW, "soft_arm_bringup", "live_view_node", (LI
 # loop (it reads the state; nothing in the loop reads it yet).
 MOCAP_NODE = GraphNode(names.MOCAP_NODE, "soft_arm_sim", "mocap_node", MOCAP_NODE_SECTIONS,
                        (names.MOCAP, names.EVENTS), subscribes=(names.STATE,))
-BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE)}
+# Started when the scenario's estimation: section says enabled (needs mocap): the estimator, beside
+# the loop (nothing in the loop reads its estimate yet).
+ESTIMATOR_NODE = GraphNode(names.ESTIMATOR_NODE, "soft_arm_estimation", "estimator_node", ESTIMATOR_NODE_SECTIONS,
+                           (names.STATE_ESTIMATE, names.EVENTS), subscribes=(names.CLOCK, names.MOCAP))
+BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE, ESTIMATOR_NODE)}
 
 
 def graph_nodes(sc) -> tuple:
-    """The nodes a scenario runs, in start order: NODES, with the sensor model before the
-    simulator when mocap.enabled."""
-    if not mocap_settings(sc.sections.get("mocap")).enabled:
-        return NODES
-    return (*NODES[:-1], MOCAP_NODE, NODES[-1])
+    """The nodes a scenario runs, in start order: NODES, with the sensor model (mocap.enabled) and
+    the estimator (estimation.enabled) before the simulator."""
+    optional = ()
+    if mocap_settings(sc.sections.get("mocap")).enabled:
+        optional += (MOCAP_NODE,)
+    if estimation_settings(sc.sections.get("estimation"))["enabled"]:
+        optional += (ESTIMATOR_NODE,)
+    return (*NODES[:-1], *optional, NODES[-1])
 
 
 def wait_for(record: bool, extra_state_subscribers: int = 0, extra_subscribers: tuple = (),
@@ -147,7 +157,10 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     d = sc.sections
     ctl = d.get("controller") or {}
     alloc = d.get("allocation") or {}
+    estimation = d.get("estimation") or {}
     given = {ROD.name: d.get("rod"), SIM.name: d.get("sim"), TARGET.name: d.get("target"), MOCAP.name: d.get("mocap"),
+             ESTIMATION.name: {k: v for k, v in estimation.items() if k != "shape_fit"},
+             SHAPE_FIT.name: estimation.get("shape_fit"),
              OUTER.name: ctl.get("outer"), FILTER.name: ctl.get("filter"), INNER.name: ctl.get("inner"),
              ALLOCATION.name: {"enabled": bool(alloc), **alloc}, LAWS.name: {"law": ctl.get("law", "paper")},
              PHYSICAL.name: ctl.get("physical"), SAFETY.name: d.get("safety")}
@@ -158,10 +171,11 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
         SIM_NODE.name: {"initial": sc.initial,
                         "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers, extra_topics)},
         TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: {}, INNER_NODE.name: {}, MOCAP_NODE.name: {},
+        ESTIMATOR_NODE.name: {},
         RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or ""),
                              **RECORDING.merge(d.get("recording"))},
     }
-    for n in (TARGET_NODE, OUTER_NODE, INNER_NODE):  # the controllers run at the simulator's period
+    for n in (TARGET_NODE, OUTER_NODE, INNER_NODE, ESTIMATOR_NODE):  # the controllers run at the simulator's period
         node_own[n.name]["control_period"] = SIM.merge(d.get("sim"))["control_period"]
     out = {}
     for node in nodes if record else nodes[1:]:
@@ -190,7 +204,11 @@ def check_scenario(sc) -> None:
     from soft_arm_sim.stepper import Simulator
 
     parameters(sc, record=True, check=True)
-    mocap_settings(sc.sections.get("mocap")).marker_arc_lengths(sc.sim.rod.length)   # markers on the arm
+    mocap = mocap_settings(sc.sections.get("mocap"))
+    mocap.marker_arc_lengths(sc.sim.rod.length)   # markers on the arm
+    if estimation_settings(sc.sections.get("estimation"))["enabled"] and not mocap.enabled:
+        raise ParameterError("estimation.enabled = true: the estimator reads the sensor model's markers; set "
+                             "mocap.enabled = true too")
     Envelope.from_scenario(sc)
     Simulator.from_scenario(sc, initial_state=False)
     Target.from_scenario(sc)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from soft_arm_common import names
 from soft_arm_common.schema import markdown_table
 
-from .graph import INNER_NODE, MOCAP_NODE, NODES, OUTER_NODE, RECORDER_NODE, SIM_NODE, TARGET_NODE
+from .graph import ESTIMATOR_NODE, INNER_NODE, MOCAP_NODE, NODES, OUTER_NODE, RECORDER_NODE, SIM_NODE, TARGET_NODE
 
 PARAMS_IN_IMAGE = "/soft_arm/params/graph_params.yaml"
 
@@ -68,7 +68,7 @@ def parameters_doc() -> str:
            "the nodes. read-only: set in the parameter file (or the scenario); dynamic: `ros2 param set`",
            "applies it from the next step. Units are SI.", ""]
     seen = set()
-    for node in (SIM_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, RECORDER_NODE, MOCAP_NODE):
+    for node in (SIM_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, RECORDER_NODE, MOCAP_NODE, ESTIMATOR_NODE):
         out += [f"## {node.name} (`ros2 run {node.package} {node.executable}`)", ""]
         for s in node.sections:
             if id(s) in seen:

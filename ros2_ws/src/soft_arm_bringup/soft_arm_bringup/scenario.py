@@ -21,6 +21,7 @@ unknown keys refused by name, values cast to their type and checked against thei
   output              {dir: runs/<name>, trajectory: trajectory.npz}
   preflight           the launcher's check of the physical law's closed-loop margin (preflight.PREFLIGHT)
   mocap               the motion-capture sensor model, run by the graph when enabled (soft_arm_sim.mocap.MOCAP)
+  estimation          the state estimator on its markers, run when enabled (soft_arm_estimation.estimator)
 The YAML is read safely: aliases (anchors) and duplicate keys are refused by name.
 """
 from __future__ import annotations
@@ -35,6 +36,7 @@ from soft_arm_common.schema import Param, Section
 from soft_arm_control.allocation import ALLOCATION, allocation_on
 from soft_arm_control.controller import check_controller_section
 from soft_arm_control.targets import check_target_section
+from soft_arm_estimation.estimator import estimation_settings
 from soft_arm_model.rod_params import ROD, RodParams
 from soft_arm_sim.config import SIM, SimConfig, sim_config_from_dicts
 from soft_arm_sim.mocap import mocap_settings
@@ -67,7 +69,7 @@ SECTIONS = {
     "rod": _schema(ROD), "sim": SIM.merge, "initial": _schema(INITIAL), "actuation": moment_fn,
     "safety": _schema(SAFETY), "target": check_target_section, "controller": check_controller_section,
     "allocation": _schema(ALLOCATION), "output": _schema(OUTPUT), "recording": _schema(RECORDING),
-    "preflight": _schema(PREFLIGHT), "mocap": mocap_settings,
+    "preflight": _schema(PREFLIGHT), "mocap": mocap_settings, "estimation": estimation_settings,
 }
 
 

@@ -15,6 +15,7 @@ ACTUATION = "actuation"           # soft_arm_msgs/Actuation
 MARKERS = "markers"               # visualization_msgs/MarkerArray
 EVENTS = "events"                 # soft_arm_msgs/SimEvent
 MOCAP = "mocap"                   # soft_arm_msgs/MocapMarkers: the sensor model's markers (mocap_node)
+STATE_ESTIMATE = "state_estimate" # soft_arm_msgs/StateEstimate: the estimator's, every control step
 CLOCK = "/clock"                  # rosgraph_msgs/Clock (global)
 
 SIM = "soft_arm_sim"
@@ -24,6 +25,7 @@ INNER_LOOP = "soft_arm_inner_loop"
 RECORDER = "soft_arm_recorder"
 LIVE_VIEW = "soft_arm_live_view"   # optional: launch_graph --live
 MOCAP_NODE = "soft_arm_mocap"      # the sensor model (mocap_node)
+ESTIMATOR_NODE = "soft_arm_estimator"   # the state estimator (estimator_node)
 
 FRAME_ID = "base"                 # the arm's base frame, header.frame_id of every message
 

@@ -145,6 +145,28 @@ def marker_positions(s_nodes: np.ndarray, p: np.ndarray, s: np.ndarray) -> np.nd
     return np.stack([np.interp(s, s_nodes, p[:, 0]), np.interp(s, s_nodes, p[:, 1])], axis=1)
 
 
+class SampleClock:
+    """The sensor's timing alone (MocapSensor's, and what a consumer in lockstep expects): which
+    state times it samples, and when a sample taken at t_s is delivered. Times in [s]; states are
+    offered in time order."""
+
+    def __init__(self, rate: float, latency: float):
+        self.rate, self.latency = float(rate), float(latency)
+        self.next_k = 0   # the next sample's index: due at next_k / rate
+
+    def take(self, t: float) -> int | None:
+        """The index of the sample the state at t takes, or None if none is due (then none is taken)."""
+        if t < self.next_k / self.rate - 1e-9:
+            return None
+        index = math.floor(t * self.rate + 1e-9)
+        self.next_k = index + 1
+        return index
+
+    def delivered(self, t_sample: float, now: float) -> bool:
+        """Whether a sample taken at t_sample is delivered by now (its latency after)."""
+        return t_sample <= now - self.latency + 1e-9
+
+
 class MocapSensor:
     """The sensor model on a rod with nodes at s_nodes (N,) [m]: sample() on every state, ready()
     for what is delivered by now."""
@@ -154,7 +176,7 @@ class MocapSensor:
         self.s_nodes = np.asarray(s_nodes, dtype=float)
         self.s = settings.marker_arc_lengths(float(self.s_nodes[-1]))
         self.rng = np.random.default_rng(settings.seed)
-        self.next_k = 0                               # the next sample's index: due at next_k / rate
+        self.clock = SampleClock(settings.rate, settings.latency)
         self.hidden_until = np.full(self.s.size, -np.inf)   # [s] random dropouts
         self.last_t = None
         self.pending: list[MocapSample] = []          # taken, not delivered yet (in time order)
@@ -175,10 +197,9 @@ class MocapSensor:
         """The sample the state at t [s] (centreline p (N, 2) [m], chamber pressures (n_seg, alpha)
         [Pa]) gives, if one is due (queued for ready(), and returned), else None."""
         g = self.settings
-        if t < self.next_k / g.rate - 1e-9:
+        index = self.clock.take(t)
+        if index is None:
             return None
-        index = math.floor(t * g.rate + 1e-9)
-        self.next_k = index + 1
         k = self.s.size
         noise = self.rng.standard_normal((k, 2)) * g.noise
         dt = 0.0 if self.last_t is None else max(t - self.last_t, 0.0)
@@ -201,7 +222,6 @@ class MocapSensor:
 
     def ready(self, now: float) -> list[MocapSample]:
         """The samples delivered by now [s] (taken at t <= now - latency), oldest first; each once."""
-        cut = now - self.settings.latency + 1e-9
-        out = [x for x in self.pending if x.t <= cut]
+        out = [x for x in self.pending if self.clock.delivered(x.t, now)]
         self.pending = self.pending[len(out):]
         return out
