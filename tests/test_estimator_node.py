@@ -130,7 +130,8 @@ def test_a_sample_that_never_comes_is_given_up_after_the_wait_and_a_bad_one_is_r
 
 
 def test_the_graph_runs_the_estimator_on_the_markers_and_the_bag_holds_an_estimate_per_step(tmp_path):
-    """launch_graph with mocap and estimation enabled: the bag holds one estimate per step, each
+    """launch_graph with the estimator beside the loop (estimation.feedback false: the controllers
+    read the true state): the bag holds one estimate per step, each
     the core's on the bag's own samples, bit for bit; the estimation error against the bag's true
     state is reported (RMS of p over the nodes and the run, after 0.2 s)."""
     import json
@@ -145,10 +146,12 @@ def test_the_graph_runs_the_estimator_on_the_markers_and_the_bag_holds_an_estima
     exe = Path(__file__).resolve().parents[1] / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
     out = tmp_path / "run"
     res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(out), "--set",
-                          "mocap.enabled=true", "--set", "estimation.enabled=true"], capture_output=True, text=True,
-                         timeout=300)
+                          "mocap.enabled=true", "--set", "estimation.enabled=true", "--set",
+                          "estimation.feedback=false"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert json.loads((out / "metrics.json").read_text())["published"]["/soft_arm/state_estimate"] == 101
+    # the recorder has the estimator's and the sensor's topics as the graph's, not as capped foreign ones
+    assert json.loads((out / "metrics.json").read_text())["foreign_topics"] == {}
     ts = typestore()
     states, samples, estimates = {}, {}, {}
     with Reader(out / "bag") as reader:
@@ -183,3 +186,49 @@ def test_the_graph_runs_the_estimator_on_the_markers_and_the_bag_holds_an_estima
     rms = float(np.sqrt(np.mean(np.square(errors))))
     print(f"\nestimation on paper_damped, 0.2-0.5 s: RMS of p {1e3 * rms:.3f} mm over the nodes (5 markers, 0.5 mm)")
     assert rms < 2e-3
+    # the launcher's analysis of the bag: the estimator's figures against the true state, and its figure
+    m = json.loads((out / "metrics.json").read_text())
+    whole = np.sqrt(np.mean([np.mean(np.sum((np.stack([estimates[k].state.p_y, estimates[k].state.p_z], 1)
+                                              - states[k][0]) ** 2, axis=1)) for k in range(101)]))
+    assert m["estimation_p_rms_mm"] == pytest.approx(1e3 * whole, rel=1e-12)
+    assert 0 < m["estimation_tip_median_mm"] <= m["estimation_tip_p95_mm"] and m["estimation_theta_rms_mrad"] > 0
+    assert Path(m["figures"]["estimation"]).stat().st_size > 10_000
+
+
+def test_with_estimation_enabled_the_controllers_read_the_estimate_and_the_graph_is_the_in_process_loop(tmp_path):
+    """`--set estimation.enabled=true` alone closes the loop through the estimator (the sensor model
+    started with it, the outer and inner loops reading state_estimate): every true state in the
+    bag is the in-process loop's with the same Observer in it, bit for bit, and differs from the
+    full-state loop's (the controllers did read the estimate); the analysis reports both the
+    estimation error and the tracking error, on the true state."""
+    import json
+    import subprocess
+    from pathlib import Path
+
+    from soft_arm_bringup.bag import read_bag
+    from soft_arm_bringup.closed_loop import run_closed_loop
+    from soft_arm_bringup.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[1]
+    exe = root / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
+    out = tmp_path / "run"
+    res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(out), "--set",
+                          "estimation.enabled=true"], capture_output=True, text=True, timeout=300)
+    # 5: the safety envelope clipped some steps' commands (the estimate's noise reaches the inner
+    # loop's rate terms): reported, and the run is complete
+    assert res.returncode in (0, 5), res.stdout[-2000:] + res.stderr[-2000:]
+    m = json.loads((out / "metrics.json").read_text())
+    assert not m["refused_input"], m["refused_input"]
+    assert m["published"]["/soft_arm/mocap"] == 50 and m["published"]["/soft_arm/state_estimate"] == 101
+    d = read_bag(out / "bag")
+    config = root / "ros2_ws/src/soft_arm_bringup/config/paper_damped.yaml"
+    ref = run_closed_loop(load_scenario(config, {"sim.duration": 0.5, "estimation.enabled": True}))
+    full = run_closed_loop(load_scenario(config, {"sim.duration": 0.5}))
+    assert ref.feedback and d.p.shape == ref.p.shape == (101, *ref.p.shape[1:])
+    np.testing.assert_array_equal(d.p, ref.p)
+    np.testing.assert_array_equal(d.theta, ref.theta)
+    np.testing.assert_array_equal(d.est_p, ref.est_p)
+    assert np.abs(full.p[-1] - ref.p[-1]).max() > 1e-5   # [m] the loop on the estimate is another loop
+    summary = ref.summary()
+    for key in ("estimation_p_rms_mm", "estimation_tip_p95_mm", "p_err_final"):
+        assert m[key] == pytest.approx(summary[key], rel=1e-9), key

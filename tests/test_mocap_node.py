@@ -179,6 +179,7 @@ def test_the_graph_runs_the_sensor_model_when_the_scenario_asks_and_the_bag_hold
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["published"]["/soft_arm/mocap"] == 50   # 0 .. 490 ms at 100 Hz (500 ms's is due at 510)
+    assert metrics["foreign_topics"] == {}   # a graph topic to the recorder, not a capped foreign one
     ts = typestore()
     states, samples = [], []
     with Reader(out / "bag") as reader:

@@ -1,6 +1,8 @@
 """In-process closed loop: simulator core + controller core, no ROS. The node graph runs the
 same computations in separate processes; this is the reference it must reproduce. Both build
-them with the same factories (Simulator, Target and Controller.from_scenario)."""
+them with the same factories (Simulator, Target and Controller.from_scenario; with estimation.enabled
+the sensor model and the estimator, soft_arm_estimation.estimator.Observer, whose estimate the
+controllers read with estimation.feedback, as the graph's mocap_node and estimator_node)."""
 from __future__ import annotations
 
 import sys
@@ -11,6 +13,7 @@ import numpy as np
 from soft_arm_control import metrics
 from soft_arm_control.controller import Controller
 from soft_arm_control.targets import Target
+from soft_arm_estimation.estimator import Observer, estimation_in_loop, estimation_settings
 from soft_arm_sim.safety import Envelope
 from soft_arm_sim.stepper import BlowUpError, Simulator
 
@@ -37,6 +40,12 @@ class ClosedLoopLog:
     pressures: np.ndarray | None = None    # [Pa] (T, n_seg, alpha) when chambers are configured
     alloc_residual: np.ndarray | None = None  # [-] (T,)
     saturated: np.ndarray | None = None    # (T, n_seg, alpha)
+    est_p: np.ndarray | None = None        # [m] (T, N, 2) the estimator's, with estimation.enabled
+    est_theta: np.ndarray | None = None    # [rad] (T, N-1)
+    est_tip_std: np.ndarray | None = None  # [m] (T,) the tip's standard deviation (the filter's)
+    feedback: bool = False                 # the controllers read the estimate (estimation.feedback)
+    mocap_t: np.ndarray | None = None      # [s] (S,) when each marker sample delivered was taken
+    mocap_p: np.ndarray | None = None      # [m] (S, K, 2) the measured markers, NaN where hidden
     error: str | None = None
     wall_time: float = 0.0
 
@@ -51,9 +60,12 @@ class ClosedLoopLog:
         return metrics.l2(self.weights, self.v - self.v_star)
 
     def summary(self) -> dict:
-        """metrics.tracking and metrics.outer_loop (over the applied steps: the last is not)."""
+        """metrics.tracking and metrics.outer_loop (over the applied steps: the last is not), and
+        with an estimator metrics.estimation."""
+        est = {} if self.est_p is None else {**metrics.estimation(self.p, self.est_p, self.theta, self.est_theta),
+                                             "estimation_feedback": self.feedback}
         return {**metrics.tracking(self.weights, self.p, self.p_star, self.v, self.v_star, self.t),
-                **metrics.outer_loop(self.residual_rel[:-1], self.solve_time[:-1], self.status[:-1]),
+                **metrics.outer_loop(self.residual_rel[:-1], self.solve_time[:-1], self.status[:-1]), **est,
                 "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
 
 
@@ -88,13 +100,22 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
                         np.zeros((T, n, 2)), np.zeros((T, n, 2)), np.zeros((T, n - 1)), np.zeros((T, n, 2)),
                         np.zeros((T, n - 1)), np.zeros(T), np.zeros(T), np.zeros(T, dtype=np.uint8),
                         sim.rod.grid.node_weights, np.zeros((T, n - 1)))
+    observer = None
+    if estimation_settings(scenario.sections.get("estimation"))["enabled"]:
+        observer = Observer.from_sections(scenario.sections, sim.rod.grid.s_nodes)
+        log.est_p, log.est_theta, log.est_tip_std = np.zeros((T, n, 2)), np.zeros((T, n - 1)), np.zeros(T)
+        log.feedback = estimation_in_loop(scenario.sections)
+    dt_ns = round(dt * 1e9)   # the graph's stamps: the sensor and the estimator take times from them
     wall0 = time.perf_counter()
     k_last = n_steps
     for k in range(n_steps + 1):
         t = k * dt
         tg = target(t)
-        cmd, act = ctl.step(sim.state, tg)
         st = sim.state
+        if observer is not None:
+            est = observer.observe(k * dt_ns * 1e-9, st.p)
+            log.est_p[k], log.est_theta[k], log.est_tip_std[k] = est.p, est.theta, est.tip_std
+        cmd, act = ctl.step(est if log.feedback else st, tg)
         log.t[k], log.p[k], log.v[k], log.theta[k] = t, st.p, st.v, st.theta
         log.p_star[k], log.v_star[k], log.theta_star[k] = tg.p, tg.p_t, cmd.theta_star
         log.k_v[k], log.m_c[k], log.m_c_design[k] = cmd.result.k_v, act.m_c, act.m_c_design
@@ -121,9 +142,13 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
             wall = time.perf_counter() - wall0
             progress(f"t = {(k + 1) * dt:.2f} s sim, real-time factor {(k + 1) * dt / wall:.1f}")
     log.wall_time = time.perf_counter() - wall0
+    if observer is not None and observer.samples:
+        log.mocap_t = np.array([x.t for x in observer.samples])
+        log.mocap_p = np.array([x.p for x in observer.samples])
     if k_last < n_steps:
         for name in ("t", "p", "v", "theta", "p_star", "v_star", "theta_star", "k_v", "m_c", "residual_rel",
-                     "solve_time", "status", "m_c_design", "pressures", "alloc_residual", "saturated"):
+                     "solve_time", "status", "m_c_design", "pressures", "alloc_residual", "saturated", "est_p",
+                     "est_theta", "est_tip_std"):
             if getattr(log, name) is not None:
                 setattr(log, name, getattr(log, name)[: k_last + 1])
     return log

@@ -27,7 +27,7 @@ from soft_arm_control.gains import FILTER, INNER, LAWS, OUTER
 from soft_arm_control.node_sections import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
 from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import TARGET
-from soft_arm_estimation.estimator import ESTIMATION, estimation_settings
+from soft_arm_estimation.estimator import ESTIMATION, estimation_in_loop, estimation_settings
 from soft_arm_estimation.node_sections import ESTIMATOR_NODE_SECTIONS
 from soft_arm_estimation.shape_fit import SHAPE_FIT
 from soft_arm_model.rod_params import ROD
@@ -100,40 +100,47 @@ NODES = (RECORDER_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, SIM_NODE)
 # Started only when asked for (launch_graph --live); not part of the loop.
 LIVE_NODE = GraphNode(names.LIVE_VIEW, "soft_arm_bringup", "live_view_node", (LIVE,),
                       subscribes=(names.STATE, names.TARGET, names.ACTUATION))
-# Started when the scenario's mocap: section says enabled (Step 18): the sensor model, beside the
-# loop (it reads the state; nothing in the loop reads it yet).
+# Started when the scenario's mocap: section says enabled, or its estimation: section (Step 18): the
+# sensor model (it reads the simulator's true state).
 MOCAP_NODE = GraphNode(names.MOCAP_NODE, "soft_arm_sim", "mocap_node", MOCAP_NODE_SECTIONS,
                        (names.MOCAP, names.EVENTS), subscribes=(names.STATE,))
-# Started when the scenario's estimation: section says enabled (needs mocap): the estimator, beside
-# the loop (nothing in the loop reads its estimate yet).
+# Started when the scenario's estimation: section says enabled: the estimator on the markers. With
+# estimation.feedback (the default) the outer and inner loops read its estimate instead of the true
+# state (their state_source parameter); otherwise it runs beside the loop.
 ESTIMATOR_NODE = GraphNode(names.ESTIMATOR_NODE, "soft_arm_estimation", "estimator_node", ESTIMATOR_NODE_SECTIONS,
                            (names.STATE_ESTIMATE, names.EVENTS), subscribes=(names.CLOCK, names.MOCAP))
 BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE, ESTIMATOR_NODE)}
 
 
 def graph_nodes(sc) -> tuple:
-    """The nodes a scenario runs, in start order: NODES, with the sensor model (mocap.enabled) and
-    the estimator (estimation.enabled) before the simulator."""
+    """The nodes a scenario runs, in start order: NODES, with the sensor model (mocap.enabled, or
+    estimation.enabled: the estimator reads its markers) and the estimator (estimation.enabled)
+    before the simulator."""
     optional = ()
-    if mocap_settings(sc.sections.get("mocap")).enabled:
+    estimator = estimation_settings(sc.sections.get("estimation"))["enabled"]
+    if estimator or mocap_settings(sc.sections.get("mocap")).enabled:
         optional += (MOCAP_NODE,)
-    if estimation_settings(sc.sections.get("estimation"))["enabled"]:
+    if estimator:
         optional += (ESTIMATOR_NODE,)
     return (*NODES[:-1], *optional, NODES[-1])
 
 
 def wait_for(record: bool, extra_state_subscribers: int = 0, extra_subscribers: tuple = (),
-             extra_topics: tuple = ()) -> list[str]:
+             extra_topics: tuple = (), feedback: bool = False) -> list[str]:
     """The sim's start condition, as "topic:min_subscribers:min_publishers": every link of the loop
     (state -> outer, inner; clock -> target; target -> outer; command -> inner; actuation -> sim;
     markers from the sim and the target), when recording the recorder on every topic, and the
     subscriptions of optional nodes (extra_subscribers: a topic once per subscriber; without them a
     live view could make up a count the recorder has not joined yet, and its messages be lost), and
-    the topics optional nodes publish (extra_topics: the recorder on them, and their publisher)."""
+    the topics optional nodes publish (extra_topics: the recorder on them, and their publisher).
+    feedback: the outer and inner loops read the estimate (state_estimate), not the state."""
     r = 1 if record else 0
-    base = {names.STATE: 2 + r + extra_state_subscribers, names.TARGET: 1 + r, names.OUTER_COMMAND: 1 + r,
+    loop = 0 if feedback else 2
+    base = {names.STATE: loop + r + extra_state_subscribers, names.TARGET: 1 + r, names.OUTER_COMMAND: 1 + r,
             names.ACTUATION: 1 + r, names.CLOCK: 1 + r, names.MARKERS: r, names.EVENTS: r,
             **{t: r for t in extra_topics}}
+    if feedback:
+        base[names.STATE_ESTIMATE] = 2 + r
     publishers = {names.MARKERS: 2}
     return [f"{t}:{n + extra_subscribers.count(t)}:{publishers.get(t, 1)}" for t, n in base.items()]
 
@@ -167,10 +174,14 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     model = controller_rod(d.get("rod"), ctl)  # the controllers' own rod (model mismatch)
     nodes = graph_nodes(sc)
     extra_topics = tuple(t for n in nodes if n not in NODES for t in n.publishes if t != names.EVENTS)
+    feedback = estimation_in_loop(d)
+    source = {"state_source": "estimator" if feedback else "sim"}
     node_own = {
         SIM_NODE.name: {"initial": sc.initial,
-                        "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers, extra_topics)},
-        TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: {}, INNER_NODE.name: {}, MOCAP_NODE.name: {},
+                        "wait_for": wait_for(record, extra_state_subscribers, extra_subscribers, extra_topics,
+                                             feedback)},
+        TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: dict(source), INNER_NODE.name: dict(source),
+        MOCAP_NODE.name: {},
         ESTIMATOR_NODE.name: {},
         RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or ""),
                              **RECORDING.merge(d.get("recording"))},
@@ -204,11 +215,7 @@ def check_scenario(sc) -> None:
     from soft_arm_sim.stepper import Simulator
 
     parameters(sc, record=True, check=True)
-    mocap = mocap_settings(sc.sections.get("mocap"))
-    mocap.marker_arc_lengths(sc.sim.rod.length)   # markers on the arm
-    if estimation_settings(sc.sections.get("estimation"))["enabled"] and not mocap.enabled:
-        raise ParameterError("estimation.enabled = true: the estimator reads the sensor model's markers; set "
-                             "mocap.enabled = true too")
+    mocap_settings(sc.sections.get("mocap")).marker_arc_lengths(sc.sim.rod.length)   # markers on the arm
     Envelope.from_scenario(sc)
     Simulator.from_scenario(sc, initial_state=False)
     Target.from_scenario(sc)

@@ -21,7 +21,7 @@ def write_outputs(log, out: Path, name: str) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out / "closed_loop.npz", **{k: getattr(log, k) for k in (
         "t", "p", "v", "theta", "p_star", "v_star", "theta_star", "k_v", "m_c", "residual_rel", "solve_time",
-        "status", "weights")})
+        "status", "weights", "est_p", "est_theta", "est_tip_std", "mocap_t", "mocap_p") if getattr(log, k) is not None})
     summary = log.summary()
     summary["real_time_factor"] = summary["t_final"] / max(log.wall_time, 1e-12)
     (out / "metrics.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -29,6 +29,9 @@ def write_outputs(log, out: Path, name: str) -> dict:
     plots.errors(out / "fig_error.png", {name: (log.t, log.p_err, log.v_err)}, title=f"Fig. error ({name})")
     s_m = np.linspace(0, 1, log.m_c.shape[1])
     plots.controls(out / "fig_controls.png", log.t, s_m, log.m_c, log.residual_rel, log.solve_time)
+    if log.est_p is not None:
+        plots.estimation(out / "fig_estimation.png", log.t, log.p, log.est_p, log.mocap_t, log.mocap_p,
+                         title=f"Estimation ({name}, {'in the loop' if log.feedback else 'beside the loop'})")
     return summary
 
 

@@ -72,3 +72,44 @@ def controls(path: Path, t, s_m, m_c, residual, solve_time, pressures=None) -> P
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def estimation(path: Path, t, p, est_p, mocap_t, mocap_p, times=None, title: str = "") -> Path:
+    """Step 18's figure: the true (blue), estimated (orange, dashed) and measured (black dots,
+    the sample nearest each time) shapes at four times, and the estimation error over time (the
+    RMS of p over the nodes and the tip's, in mm)."""
+    times = times or tuple(np.linspace(t[0], t[-1], 4))
+    fig = plt.figure(figsize=(2.6 * len(times), 6.2))
+    grid = fig.add_gridspec(2, len(times))
+    y0, y1 = float(np.min(p[..., 0])), float(np.max(p[..., 0]))
+    pad = max(0.1 * (y1 - y0), 0.05 * float(np.ptp(p[..., 1])))   # one y range for every panel
+    for i, tk in enumerate(times):
+        ax = fig.add_subplot(grid[0, i])
+        k = int(np.argmin(np.abs(t - tk)))
+        j = int(np.argmin(np.abs(mocap_t - t[k]))) if mocap_t is not None and len(mocap_t) else None
+        ax.plot(p[k, :, 0], p[k, :, 1], "b-", lw=1.5, label="true p")
+        ax.plot(est_p[k, :, 0], est_p[k, :, 1], "--", color="C1", lw=1.5, label="estimated")
+        if j is not None:
+            ax.plot(mocap_p[j, :, 0], mocap_p[j, :, 1], "k.", ms=6, label=f"markers ({mocap_t[j]:.2f} s)")
+        ax.set_title(f"t = {t[k]:.2f} s", fontsize=9)
+        ax.set_xlabel("y [m]")
+        ax.set_xlim(y0 - pad, y1 + pad)
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        if i == 0:
+            ax.set_ylabel("z [m]")
+            ax.legend(fontsize=6, loc="best")
+    ax = fig.add_subplot(grid[1, :])
+    err = 1e3 * np.sqrt(np.mean(np.sum((est_p - p) ** 2, axis=2), axis=1))
+    tip = 1e3 * np.linalg.norm(est_p[:, -1] - p[:, -1], axis=1)
+    ax.plot(t, err, label="RMS of p over the nodes")
+    ax.plot(t, tip, label="tip")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("estimation error [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.suptitle(title or "Estimation: true, estimated and measured shapes, and the error", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

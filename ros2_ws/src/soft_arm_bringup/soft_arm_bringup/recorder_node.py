@@ -38,7 +38,7 @@ from soft_arm_common.spin import run_node
 
 from .bag.errors import BagError, write_error
 from .bag.writer import BagWriter, qos_from_rclpy, stamp_of
-from .graph import NODES, RECORDER
+from .graph import BY_NAME, RECORDER
 
 EVENT_TYPE = "soft_arm_msgs/msg/SimEvent"
 
@@ -69,9 +69,10 @@ class RecorderNode(Node):
         self.wanted = list(p["topics"])
         self.bounds = {k: p[f"foreign_max_{k}"] for k in ("topics", "messages", "bytes")}
         ns = self.get_namespace()
-        # Each graph topic and the graph's nodes that publish it (the recorder's own events aside).
+        # Each graph topic and the graph's nodes that publish it (the recorder's own events aside),
+        # the optional ones' too (the sensor model and the estimator: not capped as foreign topics).
         self.graph_topics: dict[str, tuple] = {}
-        for n in NODES:
+        for n in BY_NAME.values():
             for t in n.publishes:
                 self.graph_topics[names.resolved(t, ns)] = (*self.graph_topics.get(names.resolved(t, ns), ()), n.name)
         self.foreign: dict[str, dict] = {}     # foreign topic -> {type, publishers, messages, bytes, capped}

@@ -2,14 +2,17 @@
 stamp pairing of two inputs, and the checks every state and target goes through."""
 from __future__ import annotations
 
+from soft_arm_common import names
 from soft_arm_common.convert import InputError, check_grid, command_fields, stamp_to_ns, state_fields, target_fields
 from soft_arm_common.node import SoftArmNode
 from soft_arm_common.timing import CONTROL_PERIOD
 from soft_arm_model.grid import Grid
 from soft_arm_model.rod import RodKinematics
 from soft_arm_model.rod_params import ROD, rod_from_dict
+from soft_arm_msgs.msg import RodState, StateEstimate
 
 from .matching import StampMatcher
+from .node_sections import STATE_INPUT
 from .targets import TargetSample, check_envelope
 
 
@@ -31,6 +34,15 @@ class ControllerNode(SoftArmNode):
 
     def sim_time_ns(self) -> int:
         return max(self.last_stamp, 0)
+
+    def state_input(self, callback) -> None:
+        """The lockstep state input (state_source): RodState on state from the simulator, or the
+        RodState inside a StateEstimate on state_estimate from the estimator (Step 18)."""
+        if self.values(STATE_INPUT)["state_source"] == "estimator":
+            self.lockstep_input(StateEstimate, names.STATE_ESTIMATE, lambda msg: callback(msg.state),
+                                (names.ESTIMATOR_NODE,))
+        else:
+            self.lockstep_input(RodState, names.STATE, callback, (names.SIM,))
 
     # --- conversions of the inputs --------------------------------------------------------------
     def state_of(self, msg) -> tuple[int, RodKinematics]:

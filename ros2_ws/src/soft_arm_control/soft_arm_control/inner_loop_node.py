@@ -1,7 +1,7 @@
 """Inner-loop node: RodState + OuterLoopCommand (same stamp) -> Actuation (m_c, eq. (m_c), and
 chamber pressures when allocation is enabled).
 
-  sub state          soft_arm_msgs/RodState
+  sub state          soft_arm_msgs/RodState   (or state_estimate, StateEstimate: state_source)
   sub outer_command  soft_arm_msgs/OuterLoopCommand
   pub actuation      soft_arm_msgs/Actuation  (stamped with the state's stamp)
 Parameters: rod.*, control_period, controller.inner.* (gains.py), allocation.* (allocation.py).
@@ -27,7 +27,7 @@ class InnerLoopNode(ControllerNode):
         super().__init__(names.INNER_LOOP, INNER_NODE_SECTIONS, **kwargs)
         self.apply(self.configure({}))
         self.pub = self.publisher(Actuation, names.ACTUATION)
-        self.lockstep_input(RodState, names.STATE, self._on_state, (names.SIM,))
+        self.state_input(self._on_state)
         self.lockstep_input(OuterLoopCommand, names.OUTER_COMMAND, self._on_command, (names.OUTER_LOOP,))
 
     def configure(self, overrides):

@@ -92,3 +92,16 @@ def allocation(pressures, saturated, residual_rel) -> dict:
             "pressure_rms": float(np.sqrt(np.mean(pressures**2))),
             "saturated_share": float(saturated.astype(bool).mean()),
             "alloc_residual_median": float(np.median(residual_rel))}
+
+
+def estimation(p, est_p, theta, est_theta) -> dict:
+    """The estimator against the true state (Step 18), over the steps (T,) and the nodes: the RMS
+    of p (T, N, 2) [m] in mm, of theta (T, N - 1) [rad] in mrad, and the tip's error's median and
+    p95 in mm."""
+    e = np.asarray(est_p) - np.asarray(p)
+    tip = np.linalg.norm(e[:, -1], axis=1)
+    return {"estimation_p_rms_mm": float(1e3 * np.sqrt(np.mean(np.sum(e**2, axis=2)))),
+            "estimation_theta_rms_mrad": float(1e3 * np.sqrt(np.mean((np.asarray(est_theta)
+                                                                      - np.asarray(theta)) ** 2))),
+            "estimation_tip_median_mm": float(1e3 * np.median(tip)),
+            "estimation_tip_p95_mm": float(1e3 * np.percentile(tip, 95))}

@@ -2,7 +2,7 @@
 parameter file and docs/parameters.md are made without importing a node)."""
 from __future__ import annotations
 
-from soft_arm_common.schema import Section
+from soft_arm_common.schema import Param, Section
 from soft_arm_common.sources import SOURCES
 from soft_arm_common.timing import (
                                    ACTUATOR_DEAD_TIME_PARAM,
@@ -41,6 +41,14 @@ PHYSICAL_OUTER = PHYSICAL.only(("ramp", "ramp_rates", "axial"),
                                "The physical law's theta* ramp and n_c* design (physical.py)")
 PHYSICAL_INNER = PHYSICAL.only(tuple(n for n in PHYSICAL.names() if n not in ("ramp", "ramp_rates")),
                                "The physical law's inner loop (physical.py)")
+# Where the outer and inner loops read the arm's state (Step 18): the simulator's true state, or the
+# estimator's estimate (the graph sets it from estimation.enabled and estimation.feedback).
+STATE_SOURCES = {"sim": "state", "estimator": "state_estimate"}
+STATE_INPUT = Section("", (
+    Param("state_source", "sim", doc="sim: the simulator's true state (state); estimator: the estimator's "
+          "estimate (state_estimate, soft_arm_msgs/StateEstimate)", choices=tuple(STATE_SOURCES)),
+), "Which state the controllers read (the graph sets it from the scenario's estimation: section)")
 TARGET_NODE_SECTIONS = (ROD, CONTROL_PERIOD, TARGET, TARGET_OWN, RESPONSE, CHAMBERS, SOURCES)
-OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER, SOURCES)
-INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL_INNER, ALLOCATION, SOURCES)
+OUTER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, OUTER, FILTER, PHYSICAL_OUTER, SOURCES, STATE_INPUT)
+INNER_NODE_SECTIONS = (ROD, CONTROL_PERIOD, LAWS, INNER, PHYSICAL_INNER, ALLOCATION, SOURCES,
+                       STATE_INPUT)

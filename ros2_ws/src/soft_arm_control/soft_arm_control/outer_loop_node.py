@@ -1,6 +1,6 @@
 """Outer-loop node: RodState + Target (same stamp) -> OuterLoopCommand (theta*, K_v, residual).
 
-  sub state          soft_arm_msgs/RodState
+  sub state          soft_arm_msgs/RodState   (or state_estimate, StateEstimate: state_source)
   sub target         soft_arm_msgs/Target
   pub outer_command  soft_arm_msgs/OuterLoopCommand  (stamped with the state's stamp)
 Parameters: rod.*, control_period, controller.outer.*, controller.filter.* (gains.py).
@@ -25,7 +25,7 @@ class OuterLoopNode(ControllerNode):
         super().__init__(names.OUTER_LOOP, OUTER_NODE_SECTIONS, **kwargs)
         self.stage = OuterStage.from_settings(self.rod, self.control_period, self.configure({}))
         self.pub = self.publisher(OuterLoopCommand, names.OUTER_COMMAND)
-        self.lockstep_input(RodState, names.STATE, self._on_state, (names.SIM,))
+        self.state_input(self._on_state)
         self.lockstep_input(Target, names.TARGET, self._on_target, (names.TARGET_NODE,))
         self.get_logger().info(f"outer loop '{type(self.stage.solver).__name__}' for N={self.rod.n_nodes}")
 

@@ -1,16 +1,21 @@
-"""Which estimator a scenario runs (its `estimation:` section) and how it is built. ROS-free."""
+"""Which estimator a scenario runs (its `estimation:` section), how it is built, and the sensor and
+the estimator in one process (Observer: the in-process loop's, as mocap_node and estimator_node
+run them in the graph). ROS-free."""
 from __future__ import annotations
 
 import numpy as np
 from soft_arm_common.schema import Param, Section
+from soft_arm_sim.mocap import MocapSensor, mocap_settings
 
 from .shape_fit import SHAPE_FIT, ShapeFitEstimator, ShapeFitSettings
 
 METHODS = ("shape_fit",)
 
 ESTIMATION = Section("estimation", (
-    Param("enabled", False, doc="run the estimator (estimator_node) on the sensor model's markers (needs "
-          "mocap.enabled); the controllers still read the true state"),
+    Param("enabled", False, doc="run the estimator (estimator_node) on the sensor model's markers (the sensor "
+          "model, mocap.*, runs with it)"),
+    Param("feedback", True, doc="the controllers read the estimate instead of the simulator's true state (false: "
+          "the estimator runs beside the loop, which reads the true state)"),
     Param("method", "shape_fit", doc="shape_fit: a Kirchhoff fit of the markers with a Kalman filter on its "
           "coefficients (shape_fit.py)", choices=METHODS),
     Param("wait", 1.0, "s", "in lockstep, how long (wall time) the node waits for a sample the sensor's clock "
@@ -35,3 +40,37 @@ def estimation_settings(section: dict | None) -> dict:
     out = ESTIMATION.check(ESTIMATION.merge(d))
     ShapeFitSettings(**SHAPE_FIT.merge(shape_fit, "estimation.shape_fit"))
     return out
+
+
+def estimation_in_loop(sections: dict) -> bool:
+    """Whether a scenario's controllers read the estimate (estimation.enabled and .feedback)."""
+    own = estimation_settings(sections.get("estimation"))
+    return bool(own["enabled"] and own["feedback"])
+
+
+class Observer:
+    """What a lab measures and estimates of the arm, in one process: the sensor model (MocapSensor)
+    on the true centreline and the scenario's estimator on its samples, in the order the graph's
+    mocap_node and estimator_node run them (the estimate of the state at t uses exactly the samples
+    delivered by t, oldest first). `observe(t, p)` with the true centreline p (N, 2) [m] of the
+    state at t [s] gives the estimate at t (a ShapeEstimate: p, v, theta, omega on the grid)."""
+
+    def __init__(self, mocap: dict | None, estimation: dict | None, s_nodes: np.ndarray):
+        sensor = mocap_settings(mocap)
+        own = estimation_settings(estimation)
+        self.sensor = MocapSensor(sensor, s_nodes)
+        self.method = own["method"]
+        self.estimator = estimator_of(self.method, (estimation or {}).get("shape_fit"), np.asarray(s_nodes, float),
+                                      self.sensor.s)
+        self.samples: list = []   # every sample delivered, in order (MocapSample)
+
+    @classmethod
+    def from_sections(cls, sections: dict, s_nodes: np.ndarray) -> Observer:
+        return cls(sections.get("mocap"), sections.get("estimation"), s_nodes)
+
+    def observe(self, t: float, p: np.ndarray):
+        self.sensor.sample(t, p)
+        for sample in self.sensor.ready(t):
+            self.estimator.update(sample.t, sample.p, sample.visible, sample.noise)
+            self.samples.append(sample)
+        return self.estimator.estimate(t)

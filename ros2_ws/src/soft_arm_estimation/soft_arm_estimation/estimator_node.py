@@ -2,7 +2,8 @@
 
   sub  /clock          rosgraph_msgs/Clock            the sim's control steps (only the sim's)
   sub  mocap           soft_arm_msgs/MocapMarkers     the samples (only the sensor model's)
-  pub  state_estimate  soft_arm_msgs/StateEstimate    the estimate for each step, predicted to its time
+  pub  state_estimate  soft_arm_msgs/StateEstimate    the estimate for each step, predicted to its time (the
+                                                      controllers' state with estimation.feedback)
   pub  events          soft_arm_msgs/SimEvent         rejected input, samples that did not come
 Lockstep: the sensor's clock (soft_arm_sim.mocap.SampleClock, from the mocap.* parameters) says
 which samples are delivered by step k, and the estimate of step k waits for exactly those, so the
@@ -49,6 +50,7 @@ class EstimatorNode(SoftArmNode):
         self.samples: dict[int, tuple] = {}           # index -> (t, p, visible, noise), received
         self.ticks: list[tuple[int, float]] = []      # (t_ns, wall time it came) of steps to serve
         self.clock_ns, self.newest_sample = -1, None
+        self.last_ns, self.last_msg = -1, None   # the last estimate published
         self.pub = self.publisher(StateEstimate, names.STATE_ESTIMATE)
         self.lockstep_input(Clock, names.CLOCK, self._on_clock, (names.SIM,))
         self.lockstep_input(MocapMarkers, names.MOCAP, self._on_mocap, (names.MOCAP_NODE,))
@@ -60,7 +62,11 @@ class EstimatorNode(SoftArmNode):
     def _on_clock(self, msg: Clock):
         t_ns = stamp_to_ns(msg.clock)
         if t_ns <= self.clock_ns:
-            return   # a step offered again (the simulator's start-up retry): served already
+            # A step offered again (the simulator's start-up retry, or its pause policy after a
+            # timeout): its estimate, if made, goes out again (a controller may have missed it).
+            if t_ns == self.clock_ns and self.last_ns == t_ns:
+                self.pub.publish(self.last_msg)
+            return
         self.clock_ns = t_ns
         index = self.schedule.take(t_ns * 1e-9)
         if index is not None:
@@ -110,6 +116,7 @@ class EstimatorNode(SoftArmNode):
                             skipped=self.estimator.skipped)
         msg.sample_age = math.nan if self.newest_sample is None else t_ns * 1e-9 - self.newest_sample
         state_to_msg(msg.state, e, self.grid, t_ns // self.dt_ns, t_ns)
+        self.last_ns, self.last_msg = t_ns, msg
         self.pub.publish(msg)
 
 

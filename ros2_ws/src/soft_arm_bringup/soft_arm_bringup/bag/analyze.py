@@ -31,6 +31,8 @@ def metrics(d: BagData) -> dict:
                    **run_metrics.outer_loop(d.residual_rel, d.solve_time, d.outer_status))
     if d.pressures is not None:
         out.update(run_metrics.allocation(d.pressures, d.saturated, d.alloc_residual_rel))
+    if d.est_p is not None:
+        out.update(run_metrics.estimation(d.p, d.est_p, d.theta, d.est_theta))
     out["events"] = [{"t": ts * 1e-9, "level": lvl, "source": src, "code": code, "text": text}
                      for ts, lvl, src, code, text in d.events]
     if d.set_aside:
@@ -63,6 +65,8 @@ def analyze(bag: Path, out: Path) -> dict:
         n = len(d.m_c)
         figs["controls"] = str(plots.controls(out / "fig_controls.png", d.t[:n], d.s_m, d.m_c, d.residual_rel[:n],
                                               d.solve_time[:n], d.pressures))
+    if d.est_p is not None:
+        figs["estimation"] = str(plots.estimation(out / "fig_estimation.png", d.t, d.p, d.est_p, d.mocap_t, d.mocap_p))
     m["figures"] = figs
     (out / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     return m
@@ -90,6 +94,11 @@ def summary_table(m: dict) -> str:
     if "pressure_max" in m:
         rows += [("pressures min / max [kPa]", f"{m['pressure_min'] / 1e3:.1f} / {m['pressure_max'] / 1e3:.1f}"),
                  ("saturated chamber-steps", f"{100 * m['saturated_share']:.1f} %")]
+    if "estimation_p_rms_mm" in m:
+        rows += [("estimation: RMS of p [mm] / of theta [mrad]",
+                  f"{m['estimation_p_rms_mm']:.3f} / {m['estimation_theta_rms_mrad']:.3f}"),
+                 ("estimation: tip error median / p95 [mm]",
+                  f"{m['estimation_tip_median_mm']:.3f} / {m['estimation_tip_p95_mm']:.3f}")]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
 

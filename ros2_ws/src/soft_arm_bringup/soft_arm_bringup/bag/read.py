@@ -16,6 +16,7 @@ from soft_arm_common.convert import (
     array,
     check_grid,
     command_fields,
+    mocap_fields,
     stamp_to_ns,
     state_fields,
     target_fields,
@@ -27,6 +28,7 @@ from .typestore import typestore_of
 
 STATE, TARGET, COMMAND, ACTUATION, EVENTS = (names.resolved(t) for t in (
     names.STATE, names.TARGET, names.OUTER_COMMAND, names.ACTUATION, names.EVENTS))
+MOCAP, STATE_ESTIMATE = names.resolved(names.MOCAP), names.resolved(names.STATE_ESTIMATE)   # Step 18
 
 
 @dataclass
@@ -51,6 +53,12 @@ class BagData:
     pressures: np.ndarray = None       # [Pa] (T'', n_seg * alpha) or None
     saturated: np.ndarray = None
     alloc_residual_rel: np.ndarray = None
+    est_p: np.ndarray = None           # [m] (T, N, 2) the estimator's, aligned with t (all steps have one)
+    est_theta: np.ndarray = None       # [rad] (T, N-1)
+    est_tip_std: np.ndarray = None     # [m] (T,)
+    mocap_t: np.ndarray = None         # [s] (S,) when each marker sample was taken
+    mocap_s: np.ndarray = None         # [m] (K,) the markers' arc lengths
+    mocap_p: np.ndarray = None         # [m] (S, K, 2) measured, NaN where not visible
     events: list = field(default_factory=list)
     set_aside: list = field(default_factory=list)   # (topic, stamp [ns], reason) of messages not used
     raw: dict = field(default_factory=dict)         # topic -> list of (timestamp, CDR bytes) if kept
@@ -127,7 +135,7 @@ def read_messages(reader, ts, data: BagData | None = None, keep_raw: bool = Fals
     for conn, stamp, raw in reader.messages():
         if keep_raw and data is not None:
             data.raw.setdefault(conn.topic, []).append((stamp, raw))
-        if conn.topic not in (STATE, TARGET, COMMAND, ACTUATION, EVENTS):
+        if conn.topic not in (STATE, TARGET, COMMAND, ACTUATION, EVENTS, MOCAP, STATE_ESTIMATE):
             continue
         try:
             msg = ts.deserialize_cdr(raw, conn.msgtype)
@@ -143,6 +151,31 @@ def read_messages(reader, ts, data: BagData | None = None, keep_raw: bool = Fals
     return msgs
 
 
+def _estimation_messages(messages: dict, grid: Grid, data: BagData):
+    """({step: (StateEstimate, its state's fields)}, [(t [s], s (K,), p (K, 2))] of the markers in
+    sample order) of a run with the sensor model and the estimator (Step 18), checked as the
+    nodes check them; the others go to data.set_aside."""
+    n, estimates, markers = grid.n_nodes, {}, {}
+    for m in messages.get(STATE_ESTIMATE, []):
+        try:
+            check_grid(m.state, grid.s_nodes)
+            k = int(m.state.step)
+            if k in estimates:
+                raise InputError(f"a second {STATE_ESTIMATE} message for step {k} (the first one is used)")
+            estimates[k] = (m, state_fields(m.state, n))
+        except InputError as e:
+            data.set_aside.append((STATE_ESTIMATE, stamp_to_ns(m.state.header.stamp), str(e)))
+    for m in messages.get(MOCAP, []):
+        try:
+            s, p, _, _, _ = mocap_fields(m)
+            if markers and (s.shape != next(iter(markers.values()))[1].shape or int(m.sample) in markers):
+                raise InputError(f"{MOCAP}: sample {int(m.sample)} again, or other markers than the first sample's")
+            markers[int(m.sample)] = (stamp_to_ns(m.header.stamp) * 1e-9, s, p)
+        except InputError as e:
+            data.set_aside.append((MOCAP, stamp_to_ns(m.header.stamp), str(e)))
+    return estimates, [markers[i] for i in sorted(markers)]
+
+
 def read_bag(path: Path, keep_raw: bool = False) -> BagData:
     path = Path(path)
     with open_bag(path) as reader:
@@ -152,6 +185,7 @@ def read_bag(path: Path, keep_raw: bool = False) -> BagData:
         data = BagData(path, counts, topics)
         raw_msgs = read_messages(reader, ts, data, keep_raw)
     grid, msgs = graph_messages(path, raw_msgs, data)
+    estimates, markers = _estimation_messages(raw_msgs, grid, data)
     states = msgs[STATE]
     steps = sorted(states)
     if not steps:
@@ -172,6 +206,14 @@ def read_bag(path: Path, keep_raw: bool = False) -> BagData:
         data.residual_rel = np.array([oc[k][0].residual_rel for k in ks])
         data.solve_time = np.array([oc[k][0].solve_time for k in ks])
         data.outer_status = np.array([oc[k][0].status for k in ks])
+    if estimates and all(k in estimates for k in steps):
+        data.est_p = np.array([estimates[k][1][0] for k in steps])
+        data.est_theta = np.array([estimates[k][1][2] for k in steps])
+        data.est_tip_std = np.array([estimates[k][0].tip_std for k in steps])
+    if markers:
+        data.mocap_t = np.array([t for t, _, _ in markers])
+        data.mocap_s = markers[0][1]
+        data.mocap_p = np.array([p for _, _, p in markers])
     ac = msgs[ACTUATION]
     ka = [k for k in steps if k in ac]
     if ka:
