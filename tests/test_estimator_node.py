@@ -195,12 +195,15 @@ def test_the_graph_runs_the_estimator_on_the_markers_and_the_bag_holds_an_estima
     assert Path(m["figures"]["estimation"]).stat().st_size > 10_000
 
 
-def test_with_estimation_enabled_the_controllers_read_the_estimate_and_the_graph_is_the_in_process_loop(tmp_path):
+@pytest.mark.parametrize("method", ["shape_fit", "cosserat_ekf"])
+def test_with_estimation_enabled_the_controllers_read_the_estimate_and_the_graph_is_the_in_process_loop(tmp_path,
+                                                                                                        method):
     """`--set estimation.enabled=true` alone closes the loop through the estimator (the sensor model
     started with it, the outer and inner loops reading state_estimate): every true state in the
     bag is the in-process loop's with the same Observer in it, bit for bit, and differs from the
     full-state loop's (the controllers did read the estimate); the analysis reports both the
-    estimation error and the tracking error, on the true state."""
+    estimation error and the tracking error, on the true state. The Cosserat EKF's estimate waits
+    for the inner loop's commands as well."""
     import json
     import subprocess
     from pathlib import Path
@@ -213,7 +216,8 @@ def test_with_estimation_enabled_the_controllers_read_the_estimate_and_the_graph
     exe = root / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/launch_graph"
     out = tmp_path / "run"
     res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(out), "--set",
-                          "estimation.enabled=true"], capture_output=True, text=True, timeout=300)
+                          "estimation.enabled=true", "--set", f"estimation.method={method}"], capture_output=True,
+                         text=True, timeout=300)
     # 5: the safety envelope clipped some steps' commands (the estimate's noise reaches the inner
     # loop's rate terms): reported, and the run is complete
     assert res.returncode in (0, 5), res.stdout[-2000:] + res.stderr[-2000:]
@@ -222,7 +226,8 @@ def test_with_estimation_enabled_the_controllers_read_the_estimate_and_the_graph
     assert m["published"]["/soft_arm/mocap"] == 50 and m["published"]["/soft_arm/state_estimate"] == 101
     d = read_bag(out / "bag")
     config = root / "ros2_ws/src/soft_arm_bringup/config/paper_damped.yaml"
-    ref = run_closed_loop(load_scenario(config, {"sim.duration": 0.5, "estimation.enabled": True}))
+    ref = run_closed_loop(load_scenario(config, {"sim.duration": 0.5, "estimation.enabled": True,
+                                                 "estimation.method": method}))
     full = run_closed_loop(load_scenario(config, {"sim.duration": 0.5}))
     assert ref.feedback and d.p.shape == ref.p.shape == (101, *ref.p.shape[1:])
     np.testing.assert_array_equal(d.p, ref.p)

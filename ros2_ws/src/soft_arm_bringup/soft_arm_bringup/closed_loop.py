@@ -102,7 +102,7 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
                         sim.rod.grid.node_weights, np.zeros((T, n - 1)))
     observer = None
     if estimation_settings(scenario.sections.get("estimation"))["enabled"]:
-        observer = Observer.from_sections(scenario.sections, sim.rod.grid.s_nodes)
+        observer = Observer.from_scenario(scenario, sim.rod.grid.s_nodes)
         log.est_p, log.est_theta, log.est_tip_std = np.zeros((T, n, 2)), np.zeros((T, n - 1)), np.zeros(T)
         log.feedback = estimation_in_loop(scenario.sections)
     dt_ns = round(dt * 1e9)   # the graph's stamps: the sensor and the estimator take times from them
@@ -116,6 +116,8 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
             est = observer.observe(k * dt_ns * 1e-9, st.p)
             log.est_p[k], log.est_theta[k], log.est_tip_std[k] = est.p, est.theta, est.tip_std
         cmd, act = ctl.step(est if log.feedback else st, tg)
+        if observer is not None:
+            observer.apply(k, act.m_c, act.n_c)   # the command sent, as the estimator node takes it
         log.t[k], log.p[k], log.v[k], log.theta[k] = t, st.p, st.v, st.theta
         log.p_star[k], log.v_star[k], log.theta_star[k] = tg.p, tg.p_t, cmd.theta_star
         log.k_v[k], log.m_c[k], log.m_c_design[k] = cmd.result.k_v, act.m_c, act.m_c_design

@@ -27,7 +27,8 @@ from soft_arm_control.gains import FILTER, INNER, LAWS, OUTER
 from soft_arm_control.node_sections import INNER_NODE_SECTIONS, OUTER_NODE_SECTIONS, TARGET_NODE_SECTIONS
 from soft_arm_control.physical import PHYSICAL
 from soft_arm_control.targets import TARGET
-from soft_arm_estimation.estimator import ESTIMATION, estimation_in_loop, estimation_settings
+from soft_arm_estimation.cosserat_ekf import COSSERAT_EKF
+from soft_arm_estimation.estimator import ESTIMATION, SUBSECTIONS, estimation_in_loop, estimation_settings
 from soft_arm_estimation.node_sections import ESTIMATOR_NODE_SECTIONS
 from soft_arm_estimation.shape_fit import SHAPE_FIT
 from soft_arm_model.rod_params import ROD
@@ -108,7 +109,7 @@ MOCAP_NODE = GraphNode(names.MOCAP_NODE, "soft_arm_sim", "mocap_node", MOCAP_NOD
 # estimation.feedback (the default) the outer and inner loops read its estimate instead of the true
 # state (their state_source parameter); otherwise it runs beside the loop.
 ESTIMATOR_NODE = GraphNode(names.ESTIMATOR_NODE, "soft_arm_estimation", "estimator_node", ESTIMATOR_NODE_SECTIONS,
-                           (names.STATE_ESTIMATE, names.EVENTS), subscribes=(names.CLOCK, names.MOCAP))
+                           (names.STATE_ESTIMATE, names.EVENTS), subscribes=(names.CLOCK, names.MOCAP, names.ACTUATION))
 BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE, ESTIMATOR_NODE)}
 
 
@@ -166,8 +167,8 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     alloc = d.get("allocation") or {}
     estimation = d.get("estimation") or {}
     given = {ROD.name: d.get("rod"), SIM.name: d.get("sim"), TARGET.name: d.get("target"), MOCAP.name: d.get("mocap"),
-             ESTIMATION.name: {k: v for k, v in estimation.items() if k != "shape_fit"},
-             SHAPE_FIT.name: estimation.get("shape_fit"),
+             ESTIMATION.name: {k: v for k, v in estimation.items() if k not in SUBSECTIONS},
+             SHAPE_FIT.name: estimation.get("shape_fit"), COSSERAT_EKF.name: estimation.get("cosserat_ekf"),
              OUTER.name: ctl.get("outer"), FILTER.name: ctl.get("filter"), INNER.name: ctl.get("inner"),
              ALLOCATION.name: {"enabled": bool(alloc), **alloc}, LAWS.name: {"law": ctl.get("law", "paper")},
              PHYSICAL.name: ctl.get("physical"), SAFETY.name: d.get("safety")}
@@ -182,7 +183,7 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
                                              feedback)},
         TARGET_NODE.name: {"initial": sc.initial}, OUTER_NODE.name: dict(source), INNER_NODE.name: dict(source),
         MOCAP_NODE.name: {},
-        ESTIMATOR_NODE.name: {},
+        ESTIMATOR_NODE.name: {"initial": sc.initial},
         RECORDER_NODE.name: {"output": str(bag or "soft_arm_bag"), "params_file": str(params_file or ""),
                              **RECORDING.merge(d.get("recording"))},
     }
@@ -191,7 +192,8 @@ def parameters(sc, extra_state_subscribers: int = 0, record: bool = False, bag=N
     out = {}
     for node in nodes if record else nodes[1:]:
         own = node_own[node.name]
-        mine = {**given, ROD.name: model} if node in (OUTER_NODE, INNER_NODE) else given
+        # the controllers' and the estimator's own rod model (model mismatch)
+        mine = {**given, ROD.name: model} if node in (OUTER_NODE, INNER_NODE, ESTIMATOR_NODE) else given
         flat = []
         for sec in node.sections:
             # a node may declare part of a section (node_sections.py): it gets that part

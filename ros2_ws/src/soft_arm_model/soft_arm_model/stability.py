@@ -13,15 +13,10 @@ from functools import lru_cache
 import numpy as np
 from soft_arm_common.errors import ParameterError
 
+from .linearise import acceleration_jacobian
 from .rod import Rod, RodKinematics
 from .rod_params import Damping, RodParams
 
-# Free DOFs are grouped in blocks: block b holds node b's (y, z) (b = 1..N-1) and element b-1's
-# theta. Every acceleration of block b depends on blocks b-1..b+1 only (element forces on the two
-# elements at a node, bending on the two hinges of an element), so DOFs of one kind in blocks STRIDE
-# apart can be perturbed in one evaluation: 3 * STRIDE evaluations give the whole Jacobian, each
-# column exactly as a one-at-a-time difference would (STRIDE 5 leaves a margin of two blocks).
-STRIDE = 5
 DENSE_BELOW = 400   # free DOFs up to which the eigenvalue comes from a dense solve (as it always did)
 
 
@@ -30,50 +25,8 @@ def jacobian(params: RodParams):
     matrix (3(N-1) square; order: p[1:] flattened, then theta), and the DOFs' masses."""
     from dataclasses import replace
 
-    from scipy.sparse import coo_matrix
-
     rod = Rod(replace(params, gravity=(0.0, 0.0), damping=Damping()))
-    base = RodKinematics.straight(rod.grid)
-    n = params.n_nodes
-    nn = 2 * (n - 1)
-    h = 1e-7 * params.length
-
-    def flat_acc(st):
-        ap, at = rod.accelerations(st)
-        return np.concatenate([ap[1:].ravel(), at])
-
-    def block_of_row(r):
-        return np.where(r < nn, 1 + r // 2, 1 + (r - nn))
-
-    rows_all = np.arange(3 * (n - 1))
-    row_block = block_of_row(rows_all)
-    a0 = flat_acc(base)
-    rows, cols, vals = [], [], []
-    for kind in range(3):            # y, z of the node, theta of the element
-        for phase in range(STRIDE):
-            blocks = np.arange(1 + phase, n, STRIDE)
-            if blocks.size == 0:
-                continue
-            st = base.copy()
-            if kind < 2:
-                st.p[blocks, kind] += h
-                step = h
-                col_of_block = 2 * (blocks - 1) + kind
-            else:
-                st.theta[blocks - 1] += h / params.length
-                step = h / params.length
-                col_of_block = nn + blocks - 1
-            d = (flat_acc(st) - a0) / step
-            # the perturbed block within reach of each row (at most one, by the stride)
-            near = np.rint((row_block - 1 - phase) / STRIDE).astype(int)
-            ok = (near >= 0) & (near < blocks.size)
-            ok[ok] &= np.abs(blocks[near[ok]] - row_block[ok]) <= 1
-            r = rows_all[ok]
-            rows.append(r)
-            cols.append(col_of_block[near[ok]])
-            vals.append(-d[ok])
-    size = 3 * (n - 1)
-    k = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(size, size)).tocsr()
+    k = -acceleration_jacobian(rod, RodKinematics.straight(rod.grid))
     mass = np.concatenate([np.repeat(rod.node_mass[1:], 2), rod.element_inertia])
     return k, mass
 

@@ -47,7 +47,9 @@ METRICS = ("p_err_0", "p_err_final", "p_err_ratio", "v_err_peak", "v_err_final",
            # in process only (soft_arm_control.metrics: growth, late, motion, pressure_use)
            "growth", "p_err_rms_after_10s", "p_err_max_after_10s", "p_err_rms_rel", "motion_amplitude",
            "pressure_min", "pressure_max", "pressure_low", "pressure_high", "at_p_max_share", "pressure_effort",
-           "pressure_rms", "saturated_share", "alloc_residual_median")
+           "pressure_rms", "saturated_share", "alloc_residual_median",
+           # with estimation.enabled (soft_arm_control.metrics.estimation)
+           "estimation_p_rms_mm", "estimation_theta_rms_mrad", "estimation_tip_median_mm", "estimation_tip_p95_mm")
 KEYS = ("name", "description", "base", "set", "design", "samples", "seed", "axes", "metrics", "criteria", "mode",
         "time_limit", "population", "variants", "tune")
 POPULATION_KEYS = ("size", "seed", "tasks")

@@ -1,0 +1,224 @@
+"""The extended Kalman filter on the discretised Cosserat rod (Step 18 item 2; the paper's route:
+"estimate R using the extended Kalman filter for Cosserat-rod models", its reference Zheng and
+Lin, PDE-based dynamic control and estimation of soft robotic arms). ROS-free.
+
+State. x = (q, q_t): the free DOFs of the rod's model, q = (p[1:] flattened [m], theta [rad]) and
+their rates (v[1:] [m/s], omega [rad/s]), 6 (N - 1) in all (soft_arm_model.linearise's order). The
+mean is the model itself: a soft_arm_sim Simulator on the controller's rod model (its sub-steps,
+actuator lag and dead time), driven by the commands the controllers sent (apply()), so the
+estimate is as good as the model and the commands are.
+
+Prediction over a control period T: the mean by the model's step; the covariance by the
+linearisation about the mean, A = [[0, I], [da/dq, da/dq_t]] (coloured finite differences of the
+accelerations, linearise.acceleration_jacobian), Phi = expm(A T), P <- Phi P Phi^T + Q_d with
+Q_d = (Phi G Q_c G^T Phi^T + G Q_c G^T) T / 2 (the trapezoid of the exact integral): white-noise
+accelerations of spectral density Q_c on every DOF (acceleration_noise^2 [m^2/s^3] on the nodes'
+coordinates, (acceleration_noise / h)^2 on theta, h the element's length): the model's error,
+taken as an unknown force. The linearisation is taken again at the filter's mean every
+`relinearise` seconds (expm of a 6 (N - 1) matrix is the filter's dearest part), and Phi^m and
+Q_d over the m periods between two samples are kept with it.
+
+Measurement. A marker is a point of the centreline between two nodes (soft_arm_sim.mocap's
+marker_positions), so y = H q + y_0 is linear: H holds the interpolation weights of the free
+nodes, y_0 the clamped base's; the update is the Kalman filter's (Joseph form) on the visible
+markers, noise sigma per axis.
+
+Delay. A sample taken at t_s (a state's time) is delivered later (the sensor's latency): the
+filter stays at the newest sample's time, and the estimate at a later t is the model's prediction
+from there with the commands since (and the covariance, for the tip's standard deviation).
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from soft_arm_common.schema import check_fields, from_dataclass, spec
+from soft_arm_model.linearise import acceleration_jacobian
+from soft_arm_model.rod import RodKinematics
+
+from .shape_fit import ShapeEstimate
+
+
+@dataclass(frozen=True)
+class CosseratEKFSettings:
+    """The Cosserat EKF's settings (the estimation.cosserat_ekf.* parameters)."""
+
+    acceleration_noise: float = field(default=0.01, metadata=spec(
+        "m/s^1.5", "the square root of the white-noise acceleration's spectral density on each node coordinate "
+        "(theta's: this over the element's length): the model's error, as an unknown force", low=0.0, low_open=True))
+    initial_std: float = field(default=0.002, metadata=spec(
+        "m", "the initial state's standard deviation of each node coordinate about the scenario's initial state "
+        "(theta's: this over the element's length; the rates': this per second)", low=0.0, low_open=True))
+    relinearise: float = field(default=1.0, metadata=spec(
+        "s", "how often the covariance's linearisation is taken again at the filter's mean (the mean is always "
+        "the nonlinear model's)", low=0.0))
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+COSSERAT_EKF = from_dataclass(CosseratEKFSettings, "estimation.cosserat_ekf",
+                              doc="The EKF on the Cosserat rod (soft_arm_estimation/cosserat_ekf.py)")
+
+
+def marker_matrix(s_nodes: np.ndarray, s_markers: np.ndarray) -> np.ndarray:
+    """W (K, N): the markers' positions W p of the centreline's nodes p (N, 2), the piecewise linear
+    interpolation of soft_arm_sim.mocap.marker_positions."""
+    s_nodes = np.asarray(s_nodes, dtype=float)
+    eye = np.eye(s_nodes.size)
+    return np.stack([np.interp(s_markers, s_nodes, eye[i]) for i in range(s_nodes.size)], axis=1)
+
+
+class CosseratEKF:
+    """The EKF on a model Simulator `model` (its state: the initial mean; the filter owns it),
+    markers at s_markers (K,) [m]. apply() each control step's command, update() with each
+    sample, estimate() at any time after the last sample."""
+
+    needs_commands = True
+
+    def __init__(self, settings: CosseratEKFSettings, model, s_markers: np.ndarray):
+        self.settings, self.sim = settings, model
+        grid = model.rod.grid
+        self.n = grid.n_nodes
+        self.T = model.control_dt
+        self.nq = nq = 3 * (self.n - 1)
+        w = marker_matrix(grid.s_nodes, np.asarray(s_markers, dtype=float))          # (K, N)
+        self.H = np.zeros((2 * w.shape[0], 2 * nq))   # rows y_1, z_1, y_2, ...; columns p[1:] flat, theta, rates
+        for axis in range(2):
+            self.H[axis::2, axis:2 * (self.n - 1):2] = w[:, 1:]
+        self.w_base = w[:, 0]
+        per_dof = np.r_[np.ones(2 * (self.n - 1)), np.full(self.n - 1, 1.0 / float(model.rod.ds))]
+        self.qc = (settings.acceleration_noise * per_dof) ** 2                       # (nq,)
+        sd = settings.initial_std * per_dof
+        self.P = np.diag(np.r_[sd, sd] ** 2)
+        self.k = 0                     # the filter's step: its mean is the state at k T
+        self.commands: dict[int, tuple] = {}
+        self.phi = self.qd = None
+        self.powers: dict = {}
+        self.linearised_at = -math.inf
+        self.updates = self.skipped = 0
+
+    # --- the model ------------------------------------------------------------------------------
+    def apply(self, step: int, m_c=None, n_c=None) -> None:
+        """The command (m_c (N-1,) [N m], n_c (N-1, 2) [N] or None) sent for control step `step`:
+        it acts over [step T, (step + 1) T]."""
+        self.commands[int(step)] = (None if m_c is None else np.array(m_c, dtype=float),
+                                    None if n_c is None else np.array(n_c, dtype=float))
+
+    def _command(self, i: int):
+        return self.commands.get(i, (None, None))
+
+    def transition(self, state: RodKinematics, m_c=None, n_c=None) -> np.ndarray:
+        """Phi = expm(A T) (6(N-1) square) of the model linearised about `state` with the command."""
+        from scipy.linalg import expm
+
+        rod, nq = self.sim.rod, self.nq
+        a = np.zeros((2 * nq, 2 * nq))
+        a[:nq, nq:] = np.eye(nq)
+        a[nq:, :nq] = acceleration_jacobian(rod, state, m_c, n_c, of="position").toarray()
+        a[nq:, nq:] = acceleration_jacobian(rod, state, m_c, n_c, of="velocity").toarray()
+        return expm(a * self.T)
+
+    def _linearise(self) -> None:
+        """Phi and Q_d of one period at the filter's mean, once `relinearise` seconds have passed."""
+        t = self.k * self.T
+        if self.phi is not None and t - self.linearised_at < self.settings.relinearise - 1e-9:
+            return
+        phi = self.transition(self.sim.state, *self._command(self.k))
+        gq = np.zeros(2 * self.nq)
+        gq[self.nq:] = self.qc
+        g = np.diag(gq)
+        self.phi, self.qd = phi, 0.5 * (phi @ g @ phi.T + g) * self.T
+        self.powers = {1: (self.phi, self.qd)}
+        self.linearised_at = t
+
+    def _over(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi^m, Q_d over m periods) of the current linearisation."""
+        if m not in self.powers:
+            phi, qd = self._over(m - 1)
+            self.powers[m] = (self.phi @ phi, self.phi @ qd @ self.phi.T + self.qd)
+        return self.powers[m]
+
+    def _step_mean(self, sim, k_from: int, k_to: int) -> None:
+        for i in range(k_from, k_to):
+            sim.step(*self._command(i))
+
+    # --- the state vector ---------------------------------------------------------------------
+    def _vector(self, st: RodKinematics) -> np.ndarray:
+        return np.r_[st.p[1:].ravel(), st.theta, st.v[1:].ravel(), st.omega]
+
+    def _set(self, st: RodKinematics, x: np.ndarray) -> None:
+        n1, nq = self.n - 1, self.nq
+        st.p[1:] = x[:2 * n1].reshape(n1, 2)
+        st.theta[:] = x[2 * n1:nq]
+        st.v[1:] = x[nq:nq + 2 * n1].reshape(n1, 2)
+        st.omega[:] = x[nq + 2 * n1:]
+
+    # --- the filter -----------------------------------------------------------------------------
+    def update(self, t: float, y: np.ndarray, visible: np.ndarray, sigma: float) -> None:
+        """A sample taken at t [s] (a state's time: a whole number of periods): markers y (K, 2)
+        [m] (visible (K,) bool), noise sigma [m] per axis. One older than the filter, or with no
+        marker visible, moves nothing (counted)."""
+        j = round(t / self.T)
+        visible = np.asarray(visible, dtype=bool)
+        if j < self.k or not np.any(visible):
+            self.skipped += 1
+            return
+        if j > self.k:
+            self._linearise()
+            phi, qd = self._over(j - self.k)
+            self.P = phi @ self.P @ phi.T + qd
+            self._step_mean(self.sim, self.k, j)
+            self.k = j
+        rows = np.repeat(visible, 2)
+        h = self.H[rows]
+        st = self.sim.state
+        x = self._vector(st)
+        base = np.outer(self.w_base, st.p[0]).ravel()[rows]
+        r = np.asarray(y, dtype=float).ravel()[rows] - (h @ x + base)
+        hp = h @ self.P
+        gain = np.linalg.solve(hp @ h.T + sigma**2 * np.eye(h.shape[0]), hp).T
+        self._set(st, x + gain @ r)
+        self.sim.state_modified()
+        p = self.P - gain @ hp
+        self.P = 0.5 * (p + p.T)
+        self.updates += 1
+        for i in [i for i in self.commands if i < self.k]:   # commands before the filter's time: used
+            del self.commands[i]
+
+    def estimate(self, t: float) -> ShapeEstimate:
+        """The state at t [s] (a state's time, not before the last sample): the model's prediction
+        from the filter's mean with the commands since, and the tip's standard deviation."""
+        k = round(t / self.T)
+        n1 = self.n - 1
+        tip = slice(2 * (n1 - 1), 2 * n1)
+        sim, cov = self.sim, self.P[tip, tip]
+        if k > self.k:
+            sim = copy.deepcopy(self.sim)
+            self._step_mean(sim, self.k, k)
+            if self.phi is not None:
+                phi, qd = self._over(k - self.k)
+                cov = phi[tip] @ self.P @ phi[tip].T + qd[tip, tip]
+        st = sim.state
+        return ShapeEstimate(float(t), st.p.copy(), st.v.copy(), st.theta.copy(), st.omega.copy(),
+                             float(math.sqrt(max(np.trace(cov), 0.0))))
+
+
+def model_simulator(rod: dict, control_period: float, stepping: dict, initial: str = "straight"):
+    """The EKF's model: a Simulator on the rod model `rod` (the rod.* values: the controller's model,
+    not the arm) at the control period [s], with the stepping's substeps, cfl, actuator_tau and
+    actuator_dead_time (the sim.* values), from the scenario's initial state on that model
+    (straight, or its static equilibrium)."""
+    from soft_arm_model.rod_params import rod_from_dict
+    from soft_arm_model.statics import solve_static
+    from soft_arm_sim.stepper import Simulator
+
+    params = rod_from_dict(rod)
+    sim = Simulator(params, control_period, stepping.get("substeps", "auto"), stepping.get("cfl", 0.8),
+                    actuator_tau=stepping.get("actuator_tau", 0.0),
+                    actuator_dead_time=stepping.get("actuator_dead_time", 0.0))
+    if initial == "static":
+        sim.state = solve_static(params)
+    return sim
