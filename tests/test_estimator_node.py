@@ -33,7 +33,8 @@ def _spin(ctx, steps, clock_first, drop=(), bad=(), wait=1.0):
     from soft_arm_sim.mocap import MocapSensor, MocapSettings
 
     params = [Parameter("accept_foreign", value=True), Parameter("rod.length", value=LENGTH),
-              Parameter("rod.n_nodes", value=N), Parameter("estimation.wait", value=wait)]
+              Parameter("rod.n_nodes", value=N), Parameter("estimation.wait", value=wait),
+              Parameter("estimation.method", value="shape_fit")]
     node = EstimatorNode(context=ctx, parameter_overrides=params)
     fake = rclpy.create_node("fake_graph", context=ctx)
     pub_clock = fake.create_publisher(Clock, "/clock", 100)
@@ -147,7 +148,8 @@ def test_the_graph_runs_the_estimator_on_the_markers_and_the_bag_holds_an_estima
     out = tmp_path / "run"
     res = subprocess.run([str(exe), "paper_damped", "--duration", "0.5", "--out", str(out), "--set",
                           "mocap.enabled=true", "--set", "estimation.enabled=true", "--set",
-                          "estimation.feedback=false"], capture_output=True, text=True, timeout=300)
+                          "estimation.feedback=false", "--set", "estimation.method=shape_fit"], capture_output=True,
+                         text=True, timeout=300)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert json.loads((out / "metrics.json").read_text())["published"]["/soft_arm/state_estimate"] == 101
     # the recorder has the estimator's and the sensor's topics as the graph's, not as capped foreign ones

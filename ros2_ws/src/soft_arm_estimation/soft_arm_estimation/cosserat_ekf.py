@@ -48,9 +48,19 @@ class CosseratEKFSettings:
     acceleration_noise: float = field(default=0.01, metadata=spec(
         "m/s^1.5", "the square root of the white-noise acceleration's spectral density on each node coordinate "
         "(theta's: this over the element's length): the model's error, as an unknown force", low=0.0, low_open=True))
-    initial_std: float = field(default=0.002, metadata=spec(
-        "m", "the initial state's standard deviation of each node coordinate about the scenario's initial state "
-        "(theta's: this over the element's length; the rates': this per second)", low=0.0, low_open=True))
+    initial_std: float = field(default=0.005, metadata=spec(
+        "m", "the initial state's standard deviation of each of the tip's coordinates about the scenario's initial "
+        "state (the rest of the prior: the rod's linearised equipartition, CosseratEKF.prior)", low=0.0,
+        low_open=True))
+    disturbance_modes: int = field(default=6, metadata=spec(
+        "-", "the model's error also as a constant unknown force in the rod's slowest modes: this many, each "
+        "one more state (a random walk; 0: none)", integer=True, low=0))
+    disturbance_std: float = field(default=0.2, metadata=spec(
+        "-", "the prior's standard deviation of each mode's disturbance (the peak acceleration it gives), as a "
+        "fraction of |g| (of 1 m/s^2 without gravity): a model 20 % off", low=0.0, low_open=True))
+    disturbance_noise: float = field(default=0.05, metadata=spec(
+        "1/s^0.5", "the square root of the spectral density of each mode's disturbance's random walk, as a "
+        "fraction of |g| (of 1 m/s^2 without gravity)", low=0.0))
     relinearise: float = field(default=1.0, metadata=spec(
         "s", "how often the covariance's linearisation is taken again at the filter's mean (the mean is always "
         "the nonlinear model's)", low=0.0))
@@ -84,21 +94,73 @@ class CosseratEKF:
         self.n = grid.n_nodes
         self.T = model.control_dt
         self.nq = nq = 3 * (self.n - 1)
+        rod = model.rod
+        self.mass = np.r_[np.repeat(rod.node_mass[1:], 2), rod.element_inertia]   # [kg], [kg m^2] per DOF
+        self.B = self.slow_modes(model.state, settings.disturbance_modes)          # (nq, m)
+        self.m = m = self.B.shape[1]
+        self.d = np.zeros(m)           # [m/s^2] the modes' disturbances
+        self.size = 2 * nq + m
         w = marker_matrix(grid.s_nodes, np.asarray(s_markers, dtype=float))          # (K, N)
-        self.H = np.zeros((2 * w.shape[0], 2 * nq))   # rows y_1, z_1, y_2, ...; columns p[1:] flat, theta, rates
+        self.H = np.zeros((2 * w.shape[0], self.size))   # rows y_1, z_1, y_2, ...; columns p[1:] flat, theta, rates, d
         for axis in range(2):
             self.H[axis::2, axis:2 * (self.n - 1):2] = w[:, 1:]
         self.w_base = w[:, 0]
         per_dof = np.r_[np.ones(2 * (self.n - 1)), np.full(self.n - 1, 1.0 / float(model.rod.ds))]
         self.qc = (settings.acceleration_noise * per_dof) ** 2                       # (nq,)
-        sd = settings.initial_std * per_dof
-        self.P = np.diag(np.r_[sd, sd] ** 2)
+        self.P = np.zeros((self.size, self.size))
+        self.P[:2 * nq, :2 * nq] = self.prior(model.state, settings.initial_std)
+        self.g = float(np.linalg.norm(rod.gravity)) or 1.0   # [m/s^2] the disturbances' scale
+        self.P[2 * nq:, 2 * nq:] = np.eye(m) * (settings.disturbance_std * self.g) ** 2
+        self.loads = None
         self.k = 0                     # the filter's step: its mean is the state at k T
         self.commands: dict[int, tuple] = {}
         self.phi = self.qd = None
         self.powers: dict = {}
         self.linearised_at = -math.inf
         self.updates = self.skipped = 0
+
+    def prior(self, state: RodKinematics, tip_std: float) -> np.ndarray:
+        """The initial covariance: the rod's linearised equipartition about `state` (positions
+        kT K^-1, rates kT M^-1, K = -M da/dq symmetrised, its eigenvalues kept >= 1e-9 of the
+        largest), kT set so that the tip's coordinates have tip_std [m] each. A prior of
+        independent DOFs would put the nodes and the sections' angles apart (a shear the rod's
+        stiff modes do not allow), and the first update would kick the model into them."""
+        rod, nq, mass = self.sim.rod, self.nq, self.mass
+        k = -mass[:, None] * acceleration_jacobian(rod, state, of="position").toarray()
+        lam, vec = np.linalg.eigh(0.5 * (k + k.T))
+        lam = np.maximum(lam, 1e-9 * lam.max())
+        compliance = (vec / lam) @ vec.T
+        tip = slice(2 * (self.n - 2), 2 * (self.n - 1))
+        kt = 2.0 * tip_std**2 / np.trace(compliance[tip, tip])
+        p = np.zeros((2 * nq, 2 * nq))
+        p[:nq, :nq] = kt * compliance
+        p[nq:, nq:] = np.diag(kt / mass)
+        return p
+
+    def slow_modes(self, state: RodKinematics, count: int) -> np.ndarray:
+        """B (3(N-1), count): the rod's `count` slowest modes about `state` (K phi = omega^2 M phi),
+        each scaled to a peak of 1 over the nodes' coordinates: a disturbance d_i [m/s^2] gives the
+        accelerations B d."""
+        if count == 0:
+            return np.zeros((self.nq, 0))
+        r = np.sqrt(self.mass)
+        k = -self.mass[:, None] * acceleration_jacobian(self.sim.rod, state, of="position").toarray()
+        sym = k / r[:, None] / r[None, :]
+        _, vec = np.linalg.eigh(0.5 * (sym + sym.T))
+        phi = vec[:, :count] / r[:, None]
+        return phi / np.abs(phi[:2 * (self.n - 1)]).max(axis=0)
+
+    def _loads(self):
+        """The disturbance's loads on the model (forcing.ExternalLoads): M B d."""
+        from soft_arm_model.forcing import ExternalLoads
+
+        if self.m == 0:
+            return None
+        f = self.mass * (self.B @ self.d)
+        n1 = self.n - 1
+        nodes = np.zeros((self.n, 2))
+        nodes[1:] = f[:2 * n1].reshape(n1, 2)
+        return ExternalLoads(nodes, f[2 * n1:].copy())
 
     # --- the model ------------------------------------------------------------------------------
     def apply(self, step: int, m_c=None, n_c=None) -> None:
@@ -111,14 +173,16 @@ class CosseratEKF:
         return self.commands.get(i, (None, None))
 
     def transition(self, state: RodKinematics, m_c=None, n_c=None) -> np.ndarray:
-        """Phi = expm(A T) (6(N-1) square) of the model linearised about `state` with the command."""
+        """Phi = expm(A T) (6(N-1) + m square) of the model linearised about `state` with the command
+        and the disturbance (constant over the period)."""
         from scipy.linalg import expm
 
         rod, nq = self.sim.rod, self.nq
-        a = np.zeros((2 * nq, 2 * nq))
-        a[:nq, nq:] = np.eye(nq)
-        a[nq:, :nq] = acceleration_jacobian(rod, state, m_c, n_c, of="position").toarray()
-        a[nq:, nq:] = acceleration_jacobian(rod, state, m_c, n_c, of="velocity").toarray()
+        a = np.zeros((self.size, self.size))
+        a[:nq, nq:2 * nq] = np.eye(nq)
+        a[nq:2 * nq, :nq] = acceleration_jacobian(rod, state, m_c, n_c, self.loads, of="position").toarray()
+        a[nq:2 * nq, nq:2 * nq] = acceleration_jacobian(rod, state, m_c, n_c, self.loads, of="velocity").toarray()
+        a[nq:2 * nq, 2 * nq:] = self.B
         return expm(a * self.T)
 
     def _linearise(self) -> None:
@@ -127,8 +191,9 @@ class CosseratEKF:
         if self.phi is not None and t - self.linearised_at < self.settings.relinearise - 1e-9:
             return
         phi = self.transition(self.sim.state, *self._command(self.k))
-        gq = np.zeros(2 * self.nq)
-        gq[self.nq:] = self.qc
+        gq = np.zeros(self.size)
+        gq[self.nq:2 * self.nq] = self.qc
+        gq[2 * self.nq:] = (self.settings.disturbance_noise * self.g) ** 2
         g = np.diag(gq)
         self.phi, self.qd = phi, 0.5 * (phi @ g @ phi.T + g) * self.T
         self.powers = {1: (self.phi, self.qd)}
@@ -143,18 +208,20 @@ class CosseratEKF:
 
     def _step_mean(self, sim, k_from: int, k_to: int) -> None:
         for i in range(k_from, k_to):
-            sim.step(*self._command(i))
+            sim.step(*self._command(i), self.loads)
 
     # --- the state vector ---------------------------------------------------------------------
     def _vector(self, st: RodKinematics) -> np.ndarray:
-        return np.r_[st.p[1:].ravel(), st.theta, st.v[1:].ravel(), st.omega]
+        return np.r_[st.p[1:].ravel(), st.theta, st.v[1:].ravel(), st.omega, self.d]
 
     def _set(self, st: RodKinematics, x: np.ndarray) -> None:
         n1, nq = self.n - 1, self.nq
         st.p[1:] = x[:2 * n1].reshape(n1, 2)
         st.theta[:] = x[2 * n1:nq]
         st.v[1:] = x[nq:nq + 2 * n1].reshape(n1, 2)
-        st.omega[:] = x[nq + 2 * n1:]
+        st.omega[:] = x[nq + 2 * n1:2 * nq]
+        self.d = x[2 * nq:].copy()
+        self.loads = self._loads()
 
     # --- the filter -----------------------------------------------------------------------------
     def update(self, t: float, y: np.ndarray, visible: np.ndarray, sigma: float) -> None:

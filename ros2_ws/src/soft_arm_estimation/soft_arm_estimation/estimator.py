@@ -19,7 +19,7 @@ ESTIMATION = Section("estimation", (
           "model, mocap.*, runs with it)"),
     Param("feedback", True, doc="the controllers read the estimate instead of the simulator's true state (false: "
           "the estimator runs beside the loop, which reads the true state)"),
-    Param("method", "shape_fit", doc="shape_fit: a Kirchhoff fit of the markers with a Kalman filter on its "
+    Param("method", "cosserat_ekf", doc="shape_fit: a Kirchhoff fit of the markers with a Kalman filter on its "
           "coefficients (shape_fit.py); cosserat_ekf: the EKF on the controller's Cosserat rod model, driven by the "
           "commands sent (cosserat_ekf.py)", choices=METHODS),
     Param("wait", 1.0, "s", "in lockstep, how long (wall time) the node waits for a sample the sensor's clock "

@@ -64,17 +64,18 @@ def test_noiseless_markers_at_every_node_converge_to_the_true_state():
     """The filter starts straight, the arm bent 2 1/m and released: with exact markers at every
     node (sigma 1e-6 m told to the filter, no latency) the first update puts the nodes on the
     markers, and the sections' angles, which no marker sees, converge through the model from the
-    prior's error (the bend's, 0.95 rad at the tip) to 1e-3 rad and below."""
+    prior's error (the bend's, 0.88 rad at the tip) to below 5e-4 rad by 8 s (slower than without
+    the disturbance states, which the filter is told can drift: 1e-4 rad by 1 s with none)."""
     truth = model_simulator(ROD, T, STEPPING)
     truth.state = bent(truth.rod)
     s = truth.rod.grid.s_nodes
     sensor = MocapSensor(MocapSettings(arc_lengths=tuple(s[1:]), noise=1e-6, latency=0.0, rate=200.0), s)
     ekf = CosseratEKF(CosseratEKFSettings(initial_std=0.05), model_simulator(ROD, T, STEPPING), sensor.s)
-    err_p, err_th, _ = _run(ekf, truth, 400, sensor)
+    err_p, err_th, _ = _run(ekf, truth, 1600, sensor)
     print(f"\nEKF, markers at every node: max error of p {err_p[0]:.3e} -> {err_p[-1]:.3e} m, "
           f"theta {err_th[0]:.3e} -> {err_th[-1]:.3e} rad")
     assert err_th[0] > 0.5
-    assert err_p[-50:].max() < 1e-5 and err_th[-50:].max() < 1e-3
+    assert err_p[-50:].max() < 1e-5 and err_th[-50:].max() < 5e-4
 
 
 def test_it_follows_a_driven_arm_through_the_latency_with_five_noisy_markers():
