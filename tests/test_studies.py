@@ -143,3 +143,23 @@ def test_a_step17_envelope_row_is_reproduced_and_its_table_is_the_rows(tmp_path)
     assert want["p_err_ratio_10s"] < 0.01 < 0.1 < next(
         r for r in committed if r["variant"] == "Step 10 law" and r["variant_2"] == case.labels["variant_2"]
     )["p_err_ratio_10s"]
+
+
+def test_the_estimation_study_on_the_runner_reproduces_its_table(tmp_path):
+    """studies/estimation.py runs studies/estimation.yaml on the runner: its first three cases
+    (paper_damped on the true state, on the shape fit's and on the Cosserat EKF's estimate) equal
+    docs/estimation_study.json's rows (the error at 10 s, its ratio to the true state's, the
+    estimate's errors); 1e-6 relative, for the EKF's BLAS-heavy covariance in a closed loop."""
+    import json
+
+    from studies.estimation import table
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    ref = json.loads((root / "docs/estimation_study.json").read_text())["estimation"][:3]
+    rows, text = table(_runner_rows(tmp_path, "estimation.yaml", 3))
+    assert [(r["arm"], r["state"]) for r in rows] == [("paper_damped", s) for s in
+                                                      ("true state", "shape fit", "Cosserat EKF")]
+    for r, want in zip(rows, ref, strict=True):
+        for k, v in want.items():
+            assert r[k] == (pytest.approx(v, rel=1e-6, nan_ok=True) if isinstance(v, float) else v), (r["state"], k)
+    assert "| paper_damped | Cosserat EKF |" in text and rows[2]["times_true"] < rows[1]["times_true"]

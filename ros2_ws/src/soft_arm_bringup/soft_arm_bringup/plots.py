@@ -11,6 +11,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def _save(fig, path: Path) -> Path:
+    """Lay the figure out, write it as PNG (110 dpi) and close it."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def tracking(path: Path, t, p, p_star, times=(0.0, 0.5, 2.0, None), title: str = "") -> Path:
     """Snapshots of p(s, t) (blue) and p*(s, t) (black) at the given times (None: the last)."""
     fig, axes = plt.subplots(1, len(times), figsize=(2.6 * len(times), 3.6), sharex=True, sharey=True)
@@ -25,10 +33,7 @@ def tracking(path: Path, t, p, p_star, times=(0.0, 0.5, 2.0, None), title: str =
     np.atleast_1d(axes)[0].set_ylabel("z [m]")
     np.atleast_1d(axes)[0].legend(fontsize=7, loc="best")
     fig.suptitle(title or "Fig. tracking: position tracking (black desired, blue actual)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def errors(path: Path, series: dict, title: str = "") -> Path:
@@ -45,10 +50,7 @@ def errors(path: Path, series: dict, title: str = "") -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
     ax.set_title(title or "Fig. error: tracking errors (solid ||p~||, dashed ||p~_t||)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def controls(path: Path, t, s_m, m_c, residual, solve_time, pressures=None) -> Path:
@@ -68,10 +70,7 @@ def controls(path: Path, t, s_m, m_c, residual, solve_time, pressures=None) -> P
     ax[-1].set_xlabel("t [s]")
     for a in ax:
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def estimation(path: Path, t, p, est_p, mocap_t, mocap_p, times=None, title: str = "") -> Path:
@@ -109,7 +108,4 @@ def estimation(path: Path, t, p, est_p, mocap_t, mocap_p, times=None, title: str
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.suptitle(title or "Estimation: true, estimated and measured shapes, and the error", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
