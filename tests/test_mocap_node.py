@@ -190,10 +190,14 @@ def test_the_graph_runs_the_sensor_model_when_the_scenario_asks_and_the_bag_hold
                                np.asarray(m.s)))
             elif conn.topic == "/soft_arm/mocap":
                 samples.append(ts.deserialize_cdr(raw, conn.msgtype))
-    assert len(samples) == 50 and len(states) == 101
+    # On a loaded machine the simulator offers state 0 again (start_retry, by design): the bag then
+    # holds it twice, the same state; the sensor samples it once.
+    by_stamp = {t_ns: (t_ns, p, s) for t_ns, p, s in states}
+    repeated = {t_ns for t_ns, _, _ in states if sum(t == t_ns for t, _, _ in states) > 1}
+    assert len(samples) == 50 and len(by_stamp) == 101 and repeated <= {0}, repeated
     core = MocapSensor(MocapSettings(seed=3), states[0][2])
     expected = []
-    for t_ns, p, _ in sorted(states, key=lambda x: x[0]):
+    for t_ns, p, _ in sorted(by_stamp.values(), key=lambda x: x[0]):
         core.sample(t_ns * 1e-9, p)
         expected += core.ready(t_ns * 1e-9)
     assert len(expected) == 50
