@@ -151,7 +151,9 @@ def test_the_graph_runs_the_estimator_on_the_markers_and_the_bag_holds_an_estima
                           "estimation.feedback=false", "--set", "estimation.method=shape_fit"], capture_output=True,
                          text=True, timeout=300)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
-    assert json.loads((out / "metrics.json").read_text())["published"]["/soft_arm/state_estimate"] == 101
+    published = json.loads((out / "metrics.json").read_text())["published"]
+    # one estimate per state offered: 101, and one more for each offer of state 0 again (start_retry)
+    assert published["/soft_arm/state_estimate"] == published["/soft_arm/state"] >= 101
     # the recorder has the estimator's and the sensor's topics as the graph's, not as capped foreign ones
     assert json.loads((out / "metrics.json").read_text())["foreign_topics"] == {}
     ts = typestore()
@@ -225,7 +227,8 @@ def test_with_estimation_enabled_the_controllers_read_the_estimate_and_the_graph
     assert res.returncode in (0, 5), res.stdout[-2000:] + res.stderr[-2000:]
     m = json.loads((out / "metrics.json").read_text())
     assert not m["refused_input"], m["refused_input"]
-    assert m["published"]["/soft_arm/mocap"] == 50 and m["published"]["/soft_arm/state_estimate"] == 101
+    assert m["published"]["/soft_arm/mocap"] == 50
+    assert m["published"]["/soft_arm/state_estimate"] == m["published"]["/soft_arm/state"] >= 101   # start_retry
     d = read_bag(out / "bag")
     config = root / "ros2_ws/src/soft_arm_bringup/config/paper_damped.yaml"
     ref = run_closed_loop(load_scenario(config, {"sim.duration": 0.5, "estimation.enabled": True,
