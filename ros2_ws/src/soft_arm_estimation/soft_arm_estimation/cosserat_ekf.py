@@ -96,7 +96,8 @@ class CosseratEKF:
         self.nq = nq = 3 * (self.n - 1)
         rod = model.rod
         self.mass = np.r_[np.repeat(rod.node_mass[1:], 2), rod.element_inertia]   # [kg], [kg m^2] per DOF
-        self.B = self.slow_modes(model.state, settings.disturbance_modes)          # (nq, m)
+        self.stiffness = self._stiffness(model.state)   # K = -M da/dq at the initial mean
+        self.B = self.slow_modes(settings.disturbance_modes)                        # (nq, m)
         self.m = m = self.B.shape[1]
         self.d = np.zeros(m)           # [m/s^2] the modes' disturbances
         self.size = 2 * nq + m
@@ -108,7 +109,7 @@ class CosseratEKF:
         per_dof = np.r_[np.ones(2 * (self.n - 1)), np.full(self.n - 1, 1.0 / float(model.rod.ds))]
         self.qc = (settings.acceleration_noise * per_dof) ** 2                       # (nq,)
         self.P = np.zeros((self.size, self.size))
-        self.P[:2 * nq, :2 * nq] = self.prior(model.state, settings.initial_std)
+        self.P[:2 * nq, :2 * nq] = self.prior(settings.initial_std)
         self.g = float(np.linalg.norm(rod.gravity)) or 1.0   # [m/s^2] the disturbances' scale
         self.P[2 * nq:, 2 * nq:] = np.eye(m) * (settings.disturbance_std * self.g) ** 2
         self.loads = None
@@ -119,14 +120,18 @@ class CosseratEKF:
         self.linearised_at = -math.inf
         self.updates = self.skipped = 0
 
-    def prior(self, state: RodKinematics, tip_std: float) -> np.ndarray:
-        """The initial covariance: the rod's linearised equipartition about `state` (positions
+    def _stiffness(self, state: RodKinematics) -> np.ndarray:
+        """K = -M da/dq (3(N-1) square) about `state`: the prior's and the slow modes' (taken once)."""
+        return -self.mass[:, None] * acceleration_jacobian(self.sim.rod, state, of="position").toarray()
+
+    def prior(self, tip_std: float) -> np.ndarray:
+        """The initial covariance: the rod's linearised equipartition about the initial mean (positions
         kT K^-1, rates kT M^-1, K = -M da/dq symmetrised, its eigenvalues kept >= 1e-9 of the
         largest), kT set so that the tip's coordinates have tip_std [m] each. A prior of
         independent DOFs would put the nodes and the sections' angles apart (a shear the rod's
         stiff modes do not allow), and the first update would kick the model into them."""
-        rod, nq, mass = self.sim.rod, self.nq, self.mass
-        k = -mass[:, None] * acceleration_jacobian(rod, state, of="position").toarray()
+        nq, mass = self.nq, self.mass
+        k = self.stiffness
         lam, vec = np.linalg.eigh(0.5 * (k + k.T))
         lam = np.maximum(lam, 1e-9 * lam.max())
         compliance = (vec / lam) @ vec.T
@@ -137,14 +142,14 @@ class CosseratEKF:
         p[nq:, nq:] = np.diag(kt / mass)
         return p
 
-    def slow_modes(self, state: RodKinematics, count: int) -> np.ndarray:
-        """B (3(N-1), count): the rod's `count` slowest modes about `state` (K phi = omega^2 M phi),
+    def slow_modes(self, count: int) -> np.ndarray:
+        """B (3(N-1), count): the rod's `count` slowest modes about the initial mean (K phi = omega^2 M phi),
         each scaled to a peak of 1 over the nodes' coordinates: a disturbance d_i [m/s^2] gives the
         accelerations B d."""
         if count == 0:
             return np.zeros((self.nq, 0))
         r = np.sqrt(self.mass)
-        k = -self.mass[:, None] * acceleration_jacobian(self.sim.rod, state, of="position").toarray()
+        k = self.stiffness
         sym = k / r[:, None] / r[None, :]
         _, vec = np.linalg.eigh(0.5 * (sym + sym.T))
         phi = vec[:, :count] / r[:, None]
