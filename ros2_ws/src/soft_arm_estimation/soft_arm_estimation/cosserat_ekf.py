@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from soft_arm_common.schema import check_fields, from_dataclass, spec
-from soft_arm_model.linearise import acceleration_jacobian
+from soft_arm_model.linearise import acceleration_jacobian, dof_mass, normal_modes, stiffness
 from soft_arm_model.rod import RodKinematics
 
 from .shape_fit import ShapeEstimate
@@ -95,7 +95,7 @@ class CosseratEKF:
         self.T = model.control_dt
         self.nq = nq = 3 * (self.n - 1)
         rod = model.rod
-        self.mass = np.r_[np.repeat(rod.node_mass[1:], 2), rod.element_inertia]   # [kg], [kg m^2] per DOF
+        self.mass = dof_mass(rod)   # [kg], [kg m^2] per DOF
         self.stiffness = self._stiffness(model.state)   # K = -M da/dq at the initial mean
         self.B = self.slow_modes(settings.disturbance_modes)                        # (nq, m)
         self.m = m = self.B.shape[1]
@@ -122,7 +122,7 @@ class CosseratEKF:
 
     def _stiffness(self, state: RodKinematics) -> np.ndarray:
         """K = -M da/dq (3(N-1) square) about `state`: the prior's and the slow modes' (taken once)."""
-        return -self.mass[:, None] * acceleration_jacobian(self.sim.rod, state, of="position").toarray()
+        return stiffness(self.sim.rod, state)
 
     def prior(self, tip_std: float) -> np.ndarray:
         """The initial covariance: the rod's linearised equipartition about the initial mean (positions
@@ -148,11 +148,7 @@ class CosseratEKF:
         accelerations B d."""
         if count == 0:
             return np.zeros((self.nq, 0))
-        r = np.sqrt(self.mass)
-        k = self.stiffness
-        sym = k / r[:, None] / r[None, :]
-        _, vec = np.linalg.eigh(0.5 * (sym + sym.T))
-        phi = vec[:, :count] / r[:, None]
+        phi = normal_modes(self.mass, self.stiffness)[1][:, :count]
         return phi / np.abs(phi[:2 * (self.n - 1)]).max(axis=0)
 
     def _loads(self):

@@ -67,3 +67,35 @@ def acceleration_jacobian(rod: Rod, state: RodKinematics, m_c=None, n_c=None, lo
     size = 3 * (n - 1)
     return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(size, size)).tocsr()
+
+
+def dof_mass(rod: Rod) -> np.ndarray:
+    """The free DOFs' inertias (3(N-1),), in the Jacobian's order: each node's mass [kg] twice
+    (y, z), then each element's rotational inertia [kg m^2]."""
+    return np.r_[np.repeat(rod.node_mass[1:], 2), rod.element_inertia]
+
+
+def stiffness(rod: Rod, state: RodKinematics, m_c=None, n_c=None, loads=None) -> np.ndarray:
+    """K = -M da/dq (3(N-1) square, dense; N/m, N, N m mixed as the DOFs are) about `state` with
+    the inputs held: the restoring force per unit displacement of each free DOF."""
+    return -dof_mass(rod)[:, None] * acceleration_jacobian(rod, state, m_c, n_c, loads, of="position").toarray()
+
+
+def normal_modes(mass: np.ndarray, k: np.ndarray, vectors: bool = True):
+    """(omega^2 (3(N-1),) [1/s^2] ascending, phi (3(N-1), 3(N-1)) M-orthonormal by column) of
+    K phi = omega^2 M phi, K (stiffness) symmetrised, M = diag(mass) (dof_mass); omega^2 alone
+    with vectors=False. A negative omega^2: the state is an unstable equilibrium (a buckled or
+    coiled branch)."""
+    r = np.sqrt(mass)
+    sym = k / r[:, None] / r[None, :]
+    if not vectors:
+        return np.linalg.eigvalsh(0.5 * (sym + sym.T))
+    omega2, vec = np.linalg.eigh(0.5 * (sym + sym.T))
+    return omega2, vec / r[:, None]
+
+
+def is_stable(rod: Rod, state: RodKinematics, m_c=None, n_c=None, loads=None, tol: float = 1e-6) -> bool:
+    """Whether `state`, an equilibrium under the inputs, is stable: the slowest omega^2 of the
+    linearisation is not below -tol x the fastest (the differences' noise is about 1e-7 of it)."""
+    omega2 = normal_modes(dof_mass(rod), stiffness(rod, state, m_c, n_c, loads), vectors=False)
+    return bool(omega2[0] >= -tol * abs(omega2[-1]))

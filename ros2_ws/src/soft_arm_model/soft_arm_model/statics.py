@@ -17,6 +17,7 @@ import numpy as np
 
 from .forcing import ExternalLoads
 from .grid import Grid, curvature
+from .linearise import is_stable
 from .rod import Q_BAR, Rod, RodKinematics, local_strain, shear_torque
 from .rod_params import Damping, RodParams
 
@@ -25,9 +26,32 @@ class StaticSolveError(RuntimeError):
     pass
 
 
+STABLE_RETRIES = 2   # an unstable equilibrium is solved again with 4x, then 16x the load steps
+
+
 def solve_static(params: RodParams, m_c=None, n_c=None, loads: ExternalLoads | None = None,
                  initial: RodKinematics | None = None, load_steps: int = 5, max_iter: int = 30) -> RodKinematics:
-    """Equilibrium state of the discrete rod under gravity, m_c, n_c and loads (velocities zero)."""
+    """Equilibrium state of the discrete rod under gravity, m_c, n_c and loads (velocities zero).
+    Full Newton steps on a soft arm can jump to another branch, e.g. a coil (a sideways silicone
+    arm whose model is 10 % light): when the equilibrium found is unstable (linearise.is_stable),
+    the load is applied again in 4x (then 16x) finer steps, and the first stable one is kept; when
+    none is, the first found (an arm whose only equilibrium near straight is unstable, e.g.
+    upright beyond buckling)."""
+    first = found = _solve_static(params, m_c, n_c, loads, initial, load_steps, max_iter)
+    retry = 0
+    while not is_stable(found[1], found[0], m_c, n_c, loads):
+        retry += 1
+        if retry > STABLE_RETRIES:
+            return first[0]
+        try:
+            found = _solve_static(params, m_c, n_c, loads, initial, load_steps * 4**retry, max_iter)
+        except StaticSolveError:
+            return first[0]
+    return found[0]
+
+
+def _solve_static(params, m_c, n_c, loads, initial, load_steps, max_iter):
+    """(the equilibrium, the undamped rod at full load) by load stepping from `initial`."""
     rod = Rod(replace(params, damping=Damping()))
     state = initial.copy() if initial is not None else RodKinematics.straight(rod.grid)
     state.v[:] = 0.0
@@ -70,7 +94,8 @@ def solve_static(params: RodParams, m_c=None, n_c=None, loads: ExternalLoads | N
         z, lam_done = z_new, lam
         dlam = min(2.0 * dlam, 1.0 / load_steps)
     set_z(z)
-    return state.copy()
+    rod.gravity = g0
+    return state.copy(), rod
 
 
 def _newton(residual, z, max_iter):

@@ -1,11 +1,16 @@
 """hold_inputs (statics.py), the inverse of solve_static: it recovers the chamber-like inputs that
 made an equilibrium, the equilibrium of its inputs is the centreline it was given, and the
-section at the base of a sideways arm turns from the tangent by the shear angle of the weight."""
+section at the base of a sideways arm turns from the tangent by the shear angle of the weight.
+solve_static keeps a stable equilibrium where full Newton steps find an unstable coil."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from soft_arm_model.grid import Grid
+from soft_arm_model.linearise import is_stable
+from soft_arm_model.rod import Rod
 from soft_arm_model.rod_params import RodParams
-from soft_arm_model.statics import distal_weight, hold_inputs, solve_static
+from soft_arm_model.statics import _solve_static, distal_weight, hold_inputs, solve_static
 
 G = 9.81
 GRAVITY = {"hanging": (0.0, G), "sideways": (G, 0.0), "upright": (0.0, -G)}
@@ -73,3 +78,36 @@ def test_a_sideways_bases_section_turns_from_the_tangent_by_the_weights_shear_an
     p[:, 1] = np.linspace(0.0, 0.3, 11)
     zero = hold_inputs(straight, p)
     assert np.abs(zero.m_c).max() <= 1e-12 and np.abs(zero.n_c).max() <= 1e-12 * straight.k1[1] and not zero.theta.any()
+
+
+def coil_prone_arm():
+    """A sideways silicone arm (0.41 m, r = 8.3 mm, E = 61 kPa; the controller's model of the
+    population's arm 1 of seed 16): five full-Newton load steps take it to a coil."""
+    return RodParams.physical(n_nodes=34, length=0.4079070651929019, density=987.4983064400496,
+                              youngs_modulus=61406.54118975553, radius=0.008296718054171147,
+                              poisson_ratio=0.4800813648133983, gravity=GRAVITY["sideways"])
+
+
+def test_solve_static_leaves_an_unstable_coil_for_the_stable_droop():
+    params = coil_prone_arm()
+    coil, rod = _solve_static(params, None, None, None, None, 5, 30)   # the five steps alone
+    assert not is_stable(rod, coil)
+    assert coil.theta[-1] > 4.0            # the tangent turned 3/2 pi the wrong way round
+    eq = solve_static(params)
+    rod = Rod(params)
+    assert is_stable(rod, eq)
+    assert abs(eq.theta[-1] + np.pi / 2) < 1e-3, eq.theta[-1]   # the tip hangs along gravity
+    assert np.abs(np.diff(eq.theta)).max() < 0.6
+    ap, at = rod.accelerations(eq)
+    assert np.abs(ap[1:]).max() < 1e-6 * G and np.abs(at).max() < 1e-3, (np.abs(ap[1:]).max(), np.abs(at).max())
+
+
+@pytest.mark.parametrize("length, stands", [(0.10, True), (0.20, False)])
+def test_is_stable_tells_a_column_that_stands_from_one_that_buckles(length, stands):
+    """Upright and straight, the soft arm (self-buckling length 0.140 m, Greenhill) stands at
+    0.10 m and not at 0.20 m; solve_static gives the straight equilibrium either way (none near
+    it is stable at 0.20 m: the first found)."""
+    params = replace(soft_arm("upright"), length=length)
+    eq = solve_static(params)
+    assert np.abs(eq.p[:, 0]).max() < 1e-12
+    assert is_stable(Rod(params), eq) is stands
