@@ -29,6 +29,26 @@ from .targets import TargetSample
 STATUS_OK, STATUS_NOT_CONVERGED, STATUS_HELD = 0, 1, 2
 
 
+class LazyText:
+    """A str field that may be given as a function of no arguments: the text is built the first
+    time it is read, and kept (a diagnostic that costs more than the step it explains, e.g. the
+    outer loop's NOT_CONVERGED reasons, is built only for whoever reads it)."""
+
+    def __set_name__(self, owner, name):
+        self.slot = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return ""   # the dataclass's default
+        value = obj.__dict__.get(self.slot, "")
+        if callable(value):
+            value = obj.__dict__[self.slot] = value()
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.slot] = value
+
+
 @dataclass
 class OuterLoopResult:
     theta_star: np.ndarray   # [rad] (N-1,) on the elements
@@ -40,7 +60,7 @@ class OuterLoopResult:
     solve_time: float        # [s] wall
     status: int
     solver: str = "sweep"
-    message: str = ""
+    message: str = LazyText()   # "" when OK, else why not (built when first read)
     n_c_star: np.ndarray | None = None   # [N] (N-1,) designed axial force on the elements (solver "axial")
 
 
@@ -119,28 +139,28 @@ class OuterLoop:
         self.theta_prev = theta_star.copy()
         self.k_v_prev = k_v.copy()
         status = STATUS_OK if ok and r_rel <= g.tolerance else STATUS_NOT_CONVERGED
-        msg = "" if status == STATUS_OK else self.why_not(res, k_v, pt, ok, r_rel)
+        msg = "" if status == STATUS_OK else lambda g=g: not_converged_text(g, res, k_v, pt, ok, r_rel)
         return OuterLoopResult(theta_star, k_v, res, r_abs, r_rel, iters, time.perf_counter() - t0, status,
                                solver=solver, message=msg)
 
-    def why_not(self, res, k_v, pt, converged: bool, r_rel: float) -> str:
-        """Why the equation does not hold: the nodes where a gain sits at its bound (p~_t has the
-        wrong sign for a K_v within bounds) or where p~_t = 0 (no gain has any grip), else that the
-        iteration did not converge."""
-        g = self.gains
-        scale, grip = np.abs(res).max(), 1e-12 * max(np.abs(pt).max(), 1e-300)
-        parts = []
-        for j in range(1, res.shape[0]):
-            left = [c for c in range(2) if abs(res[j, c]) > 1e-6 * scale]
-            still = [c for c in left if abs(pt[j, c]) <= grip]
-            bound = [c for c in left if c not in still and (
-                k_v[j, c] <= g.k_v_min * (1 + 1e-6) or k_v[j, c] >= g.k_v_max * (1 - 1e-6))]
-            if bound:
-                parts.append(f"node {j}: p~_t has the wrong sign for K_v > 0 in {' and '.join('yz'[c] for c in bound)}")
-            if still:
-                parts.append(f"node {j}: p~_t = 0 in {' and '.join('yz'[c] for c in still)} (K_v has no grip)")
-        if not parts:
-            what = "the iteration did not converge" if not converged else "no gain at a bound"
-            return f"relative residual {r_rel:.2e} above the tolerance ({what})"
-        more = f" (+{len(parts) - 3} more)" if len(parts) > 3 else ""
-        return "; ".join(parts[:3]) + more + f"; least-squares point returned (relative residual {r_rel:.2e})"
+
+def not_converged_text(g: OuterLoopGains, res, k_v, pt, converged: bool, r_rel: float) -> str:
+    """Why the equation does not hold (the result's message): the nodes where a gain sits at its
+    bound (p~_t has the wrong sign for a K_v within bounds) or where p~_t = 0 (no gain has any
+    grip), else that the iteration did not converge. res, k_v, pt (N, 2) as solve has them."""
+    scale, grip = np.abs(res).max(), 1e-12 * max(np.abs(pt).max(), 1e-300)
+    parts = []
+    for j in range(1, res.shape[0]):
+        left = [c for c in range(2) if abs(res[j, c]) > 1e-6 * scale]
+        still = [c for c in left if abs(pt[j, c]) <= grip]
+        bound = [c for c in left if c not in still and (
+            k_v[j, c] <= g.k_v_min * (1 + 1e-6) or k_v[j, c] >= g.k_v_max * (1 - 1e-6))]
+        if bound:
+            parts.append(f"node {j}: p~_t has the wrong sign for K_v > 0 in {' and '.join('yz'[c] for c in bound)}")
+        if still:
+            parts.append(f"node {j}: p~_t = 0 in {' and '.join('yz'[c] for c in still)} (K_v has no grip)")
+    if not parts:
+        what = "the iteration did not converge" if not converged else "no gain at a bound"
+        return f"relative residual {r_rel:.2e} above the tolerance ({what})"
+    more = f" (+{len(parts) - 3} more)" if len(parts) > 3 else ""
+    return "; ".join(parts[:3]) + more + f"; least-squares point returned (relative residual {r_rel:.2e})"

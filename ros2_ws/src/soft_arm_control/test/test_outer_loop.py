@@ -93,3 +93,24 @@ def test_the_closed_loop_start_can_be_moved_for_sensitivity_studies_and_a_bad_of
     offset[0, 1] = 1e-9
     with pytest.raises(ValueError, match=r"initial_offset: .*row 0 \(the clamped base\) zero"):
         run_closed_loop(sc, initial_offset=offset)
+
+
+def test_the_not_converged_text_is_built_only_when_read(recorded, monkeypatch):
+    """The NOT_CONVERGED reasons (not_converged_text) cost more than the sweep: solve builds them
+    only when the result's message is read, once, and the text is what it was before (the nodes
+    with a gain at a bound, from the solve's own arrays)."""
+    import soft_arm_control.outer_loop as ol_mod
+    from soft_arm_control.outer_loop import STATUS_NOT_CONVERGED, OuterLoop
+    ol, cases = recorded
+    ol = OuterLoop(ol.params)
+    built = []
+    real = ol_mod.not_converged_text
+    monkeypatch.setattr(ol_mod, "not_converged_text", lambda *a: built.append(a) or real(*a))
+    results = [ol.solve(p, v, tg) for p, v, tg, _ in cases]
+    failed = [r for r in results if r.status == STATUS_NOT_CONVERGED]
+    assert failed and built == []
+    text = failed[0].message
+    assert len(built) == 1 and failed[0].message == text and len(built) == 1
+    assert text == real(ol.gains, failed[0].residual, failed[0].k_v, built[0][3], built[0][4], failed[0].residual_rel)
+    assert "least-squares point returned" in text or "above the tolerance" in text
+    assert all(r.message == "" for r in results if r.status != STATUS_NOT_CONVERGED)
