@@ -20,8 +20,9 @@ Q_d over the m periods between two samples are kept with it.
 
 Measurement. A marker is a point of the centreline between two nodes (soft_arm_sim.mocap's
 marker_positions), so y = H q + y_0 is linear: H holds the interpolation weights of the free
-nodes, y_0 the clamped base's; the update is the Kalman filter's (Joseph form) on the visible
-markers, noise sigma per axis.
+nodes, y_0 the clamped base's; the update is the Kalman filter's on the visible markers, noise
+sigma per axis (at least SIGMA_FLOOR: exact markers would make the innovation's covariance
+singular once the filter has converged, and the gain garbage).
 
 Delay. A sample taken at t_s (a state's time) is delivered later (the sensor's latency): the
 filter stays at the newest sample's time, and the estimate at a later t is the model's prediction
@@ -39,6 +40,8 @@ from soft_arm_model.linearise import acceleration_jacobian, dof_mass, normal_mod
 from soft_arm_model.rod import RodKinematics
 
 from .shape_fit import ShapeEstimate
+
+SIGMA_FLOOR = 1e-6   # [m] the least marker noise the update assumes (a sensor's sigma 0: exact markers)
 
 
 @dataclass(frozen=True)
@@ -227,7 +230,7 @@ class CosseratEKF:
     # --- the filter -----------------------------------------------------------------------------
     def update(self, t: float, y: np.ndarray, visible: np.ndarray, sigma: float) -> None:
         """A sample taken at t [s] (a state's time: a whole number of periods): markers y (K, 2)
-        [m] (visible (K,) bool), noise sigma [m] per axis. One older than the filter, or with no
+        [m] (visible (K,) bool), noise sigma [m] per axis (SIGMA_FLOOR at least). One older than the filter, or with no
         marker visible, moves nothing (counted)."""
         j = round(t / self.T)
         visible = np.asarray(visible, dtype=bool)
@@ -247,6 +250,7 @@ class CosseratEKF:
         base = np.outer(self.w_base, st.p[0]).ravel()[rows]
         r = np.asarray(y, dtype=float).ravel()[rows] - (h @ x + base)
         hp = h @ self.P
+        sigma = max(float(sigma), SIGMA_FLOOR)
         gain = np.linalg.solve(hp @ h.T + sigma**2 * np.eye(h.shape[0]), hp).T
         self._set(st, x + gain @ r)
         self.sim.state_modified()

@@ -91,6 +91,22 @@ def test_it_follows_a_driven_arm_through_the_latency_with_five_noisy_markers():
     assert 0 < std[-1] < 1e-3
 
 
+def test_exact_markers_do_not_break_the_update():
+    """A sensor without noise (mocap.noise 0): the update assumes SIGMA_FLOOR. With sigma 0 itself
+    the innovation's covariance went singular on the population's arm 3 (seed 16, sideways,
+    its model 10 % light): the loop on the estimate blew up at 1.08 s. Now 1.5 s run, on the arm."""
+    from soft_arm_bringup.closed_loop import run_closed_loop
+    from soft_arm_bringup.scenario import load_scenario
+    from soft_arm_study.population import draw_arm
+
+    sc = load_scenario(draw_arm(16, 3).scenario("static"), {
+        "estimation.enabled": True, "estimation.method": "cosserat_ekf", "mocap.noise": 0.0})
+    log = run_closed_loop(sc, duration=1.5)
+    err = np.abs(log.est_p - log.p).max()
+    print(f"\nEKF, 5 exact markers on arm 3: {log.error or 'no blow-up'}; max error of p {1e3 * err:.4f} mm")
+    assert log.error is None and err < 0.1e-3
+
+
 def test_a_dropout_of_every_marker_grows_the_covariance_which_recovers():
     truth = model_simulator(ROD, T, STEPPING)
     s = truth.rod.grid.s_nodes
