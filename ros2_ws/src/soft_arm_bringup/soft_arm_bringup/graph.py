@@ -111,6 +111,11 @@ MOCAP_NODE = GraphNode(names.MOCAP_NODE, "soft_arm_sim", "mocap_node", MOCAP_NOD
 ESTIMATOR_NODE = GraphNode(names.ESTIMATOR_NODE, "soft_arm_estimation", "estimator_node", ESTIMATOR_NODE_SECTIONS,
                            (names.STATE_ESTIMATE, names.EVENTS), subscribes=(names.CLOCK, names.MOCAP, names.ACTUATION))
 BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE, ESTIMATOR_NODE)}
+# The loop's answers to a state, in the order they are made (node, the topic of its answer, stamped
+# with the state's time): the launcher's watchdog names the first that is behind the simulator.
+# The sensor model is not in it: its samples come at its own rate.
+LOOP_CHAIN = ((TARGET_NODE.name, names.TARGET), (ESTIMATOR_NODE.name, names.STATE_ESTIMATE),
+              (OUTER_NODE.name, names.OUTER_COMMAND), (INNER_NODE.name, names.ACTUATION))
 
 
 def graph_nodes(sc) -> tuple:

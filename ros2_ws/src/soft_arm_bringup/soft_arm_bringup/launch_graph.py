@@ -1,12 +1,15 @@
 """launch_graph, the main job (README Quick start, command 1): a scenario through the node graph.
 
     launch_graph [SCENARIO.yaml] [--duration S] [--out DIR] [--set section.key=value ...]
+                 [--stall-timeout S] [--timeout S] [--live [PORT]]
 
 Starts the simulator, target, outer-loop, inner-loop and recorder nodes as separate processes
 over DDS (lockstep, sim time on /clock), on a ROS_DOMAIN_ID of its own with localhost discovery,
 records every topic to a rosbag2 MCAP bag, then analyses the bag: metrics JSON, the paper's
 figures as PNG, and a summary. Default scenario: paper_damped.yaml (the paper's setup with the
-one documented change, Kelvin-Voigt damping; paper.yaml is the undamped model).
+one documented change, Kelvin-Voigt damping; paper.yaml is the undamped model). A run that
+makes no progress for --stall-timeout seconds of wall time is stopped, and the node that stopped
+named; a slow run that progresses is never stopped, unless --timeout gives a limit in all.
 """
 from __future__ import annotations
 
@@ -27,7 +30,7 @@ from soft_arm_common.report import read_report
 from .bag.analyze import analyze, summary_table
 from .domain import empty_domain
 from .graph import LIVE, LIVE_NODE, NODES, check_scenario, graph_nodes
-from .launcher import Launcher, forward_signals
+from .launcher import STALL_TIMEOUT, Launcher, forward_signals
 from .preflight import check_margin, designed
 from .scenario import load_scenario, parse_overrides
 
@@ -36,12 +39,24 @@ from .scenario import load_scenario, parse_overrides
 EXIT_CODES = {
     0: "finished: every message published was recorded",
     2: "refused before any node started (bad scenario, flag or --out; the line above names it)",
-    3: "the run ended early: the rod blew up, a node failed or the run timed out (the line above says which)",
+    3: "the run ended early: the rod blew up, a node failed, the run stalled (the node that stopped is named) or "
+       "it reached --timeout (the line above says which)",
     4: "finished, but messages were published and not recorded (MISSING in the summary)",
     5: "finished, but not the graph's run alone: input from a publisher outside the graph was refused, or the "
        "safety envelope clipped commands (REFUSED / CLIPPED in the summary)",
     130: "stopped by SIGINT (Ctrl-C); 143: by SIGTERM (128 + the signal)",
 }
+
+
+def positive_seconds(text: str) -> float:
+    """argparse's type of --stall-timeout and --timeout: a finite number of seconds > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of seconds > 0")
+    return value
 
 
 def scenario_dir() -> Path:
@@ -212,7 +227,10 @@ def recover_bag(bag: Path, recorder_code) -> tuple[Path | None, str]:
 
 
 def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None,
-        live: int | None = None) -> dict:
+        live: int | None = None, stall: float | None = STALL_TIMEOUT) -> dict:
+    """Run the scenario's graph and analyse its bag. timeout: wall time [s] in all (None: no
+    limit); stall: wall time [s] without progress before the run is stopped as stalled, naming the
+    node that stopped (Launcher.wait; None: never)."""
     sc = load_scenario(scenario_path, overrides)
     check_duration(sc.sim.duration)
     if sc.sim.rod.n_nodes >= SLOW_CHECK_NODES:
@@ -244,7 +262,7 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         with forward_signals(launcher):
             try:
                 launcher.start()
-                reason = launcher.wait(timeout or 120.0 + 10.0 * sc.sim.duration)
+                reason = launcher.wait(timeout, stall=stall)
             finally:
                 codes = launcher.stop()  # also when start() fails half-way: no orphaned node
         wall = time.monotonic() - t0
@@ -285,6 +303,11 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
     ap.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
                     help="serve the run live over the Foxglove WebSocket protocol on PORT (default 8765)")
+    ap.add_argument("--stall-timeout", type=positive_seconds, default=STALL_TIMEOUT, metavar="SECONDS",
+                    help=f"stop the run when the simulation makes no progress for this wall time, naming the node "
+                         f"that stopped (default {STALL_TIMEOUT:g}; a slow run that progresses is never stopped)")
+    ap.add_argument("--timeout", type=positive_seconds, metavar="SECONDS",
+                    help="stop the run after this wall time in all (default: none)")
     ap.add_argument("--explain-exit", type=int, metavar="CODE", help="say what an exit code of launch_graph means")
     args = ap.parse_args(argv)
     if args.explain_exit is not None:
@@ -298,7 +321,7 @@ def main(argv=None) -> int:
         overrides = parse_overrides(args.set)
         if args.duration is not None:
             overrides["sim.duration"] = args.duration
-        m = run(path, args.out, overrides, live=args.live)
+        m = run(path, args.out, overrides, timeout=args.timeout, live=args.live, stall=args.stall_timeout)
         out = Path(m["out"])
     except ParameterError as e:
         print(f"launch_graph: {e}", file=sys.stderr)

@@ -8,6 +8,7 @@ simulator's progress lines are echoed.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import signal
 import subprocess
@@ -17,9 +18,14 @@ from pathlib import Path
 
 from ament_index_python.packages import get_package_prefix
 from soft_arm_common import names
+from soft_arm_common.heartbeat import PERIOD as BEAT_PERIOD
+from soft_arm_common.heartbeat import finished, newest_stamp, read_beat
 from soft_arm_common.report import REPORT_DIR
 
-from .graph import BY_NAME, NODES, dump, parameters
+from .graph import BY_NAME, LOOP_CHAIN, NODES, dump, parameters
+
+STALL_TIMEOUT = 120.0   # [s] launch_graph's default: wall time without progress before a run is called stalled
+SHUTDOWN = 30.0         # [s] at least, for the simulator to exit once its run is over (its last messages let out)
 
 
 def executable(package: str, name: str) -> Path:
@@ -109,13 +115,18 @@ class Launcher:
     def alive(self) -> dict:
         return {p.name: p.popen.poll() is None for p in self.procs}
 
-    def wait(self, timeout: float, main: str = names.SIM) -> str:
-        """Wait until `main` exits (the run is over), a node dies, a forwarded signal arrives or the
-        timeout. Returns the reason: "finished", "<node> exited with code N", "signal N" or "timeout"."""
-        end = time.monotonic() + timeout
+    def wait(self, timeout: float | None = None, main: str = names.SIM, stall: float | None = None) -> str:
+        """Wait until `main` exits (the run is over), a node dies, a forwarded signal arrives, the
+        run stalls or the timeout. Returns the reason: "finished", "<node> exited with code N",
+        "signal N", "stalled: <what stopped>" (no progress for `stall` s of wall time: the
+        simulator's newest state stamp did not grow, heartbeat.py) or "timeout" (`timeout` s of
+        wall time in all). None: no such limit; a run that progresses is never stopped by `stall`."""
+        start = time.monotonic()
+        end = math.inf if timeout is None else start + timeout
         sim_log = self.out_dir / "logs" / f"{main}.log"
         echoed = 0
-        while time.monotonic() < end:
+        newest, progressed, check = None, start, start + 1.0
+        while (now := time.monotonic()) < end:
             if self.stop_signal is not None:
                 return f"signal {self.stop_signal}"
             echoed = self._echo(sim_log, echoed)
@@ -126,8 +137,51 @@ class Launcher:
                     if p.name == main and rc == 0:
                         return "finished"
                     return f"{p.name} exited with code {rc}{self.why(p.name, rc)}"
+            if stall is not None and now >= check:
+                check = now + 1.0
+                beat = read_beat(self.out_dir / "logs", main)
+                s = (newest_stamp(beat, names.STATE), finished(beat))   # its run's end counts too
+                if s != newest:
+                    newest, progressed = s, now
+                elif now - progressed >= (max(stall, SHUTDOWN) if s[1] else stall):
+                    return f"stalled: {self.stalled(now - progressed, *s)}"
             time.sleep(0.05)
         return "timeout"
+
+    def stalled(self, idle: float, sim_ns: int | None, done: bool = False) -> str:
+        """What stopped a run that made no progress for `idle` s: the first node of the loop
+        (graph.LOOP_CHAIN, in the order a step's answer takes) whose newest answer is behind the
+        simulator's newest state (sim_ns), with whether it still spins (its heartbeat's age), or
+        the simulator itself when every node answered."""
+        logs, wall = self.out_dir / "logs", time.time()
+
+        def age(beat):
+            return math.inf if not beat else wall - beat["wall"]
+
+        def spins(beat):
+            a = age(beat)
+            if a == math.inf:
+                return "it has written no heartbeat (not started, or stuck from the start)"
+            if a > 3 * BEAT_PERIOD + 1.0:
+                return f"its heartbeat is {a:.0f} s old: it is stuck in a callback, or frozen"
+            return f"it still spins (heartbeat {a:.1f} s old) but has not answered: its input did not reach it"
+        head = f"no progress for {idle:.0f} s of wall time"
+        sim_beat = read_beat(logs, names.SIM)
+        if done:
+            return f"{head}: {names.SIM} finished its run but did not exit (its heartbeat is {age(sim_beat):.0f} s old)"
+        if sim_ns is None:
+            return (f"{head}, and no state published: the simulator is still waiting for its start condition "
+                    f"(graph.wait_for; {spins(sim_beat)}); see {logs / (names.SIM + '.log')}")
+        head += f" at t = {sim_ns * 1e-9:.4f} s sim"
+        for name, topic in LOOP_CHAIN:
+            if name not in self.nodes:
+                continue
+            beat = read_beat(logs, name)
+            s = newest_stamp(beat, topic)
+            if s is None or s < sim_ns:
+                got = f"no {topic}" if s is None else f"{topic} for t = {s * 1e-9:.4f} s at the newest"
+                return f"{head}: {name} stopped (its last heartbeat shows {got}); {spins(beat)}"
+        return f"{head}: {names.SIM} stopped, every node answered its state; {spins(sim_beat)}"
 
     def why(self, name: str, rc: int) -> str:
         """What a node that exited with rc said last: ': no space left on <out>' for ENOSPC (its log

@@ -20,6 +20,7 @@ from . import names
 from .convert import set_time
 from .counting import CountingPublisher
 from .errors import ParameterError
+from .heartbeat import PERIOD, Heartbeat
 from .qos import EVENTS_QOS, RELIABLE
 from .report import write_report
 from .schema import PARAMETER_SET, Section, parameter_set_text, plain, ros_value
@@ -64,6 +65,10 @@ class SoftArmNode(Node):
         kwargs.setdefault("namespace", names.NAMESPACE)
         super().__init__(name, **kwargs)
         self.published: Counter = Counter()
+        self.heartbeat = Heartbeat(self.get_name())   # for the launcher's watchdog (heartbeat.py)
+        if self.heartbeat.enabled:
+            from rclpy.clock import Clock, ClockType
+            self.create_timer(PERIOD, self.heartbeat.write, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.rejected = 0
         self.foreign: dict[str, dict[str, int]] = {}   # topic -> {publisher: messages refused}
         self._source_reader = None
@@ -111,7 +116,7 @@ class SoftArmNode(Node):
     # --- publishing -----------------------------------------------------------------------------
     def publisher(self, msg_type, topic: str, qos=RELIABLE) -> CountingPublisher:
         """A publisher whose messages are counted per topic (reported when the node stops)."""
-        return CountingPublisher(self.create_publisher(msg_type, topic, qos), self.published)
+        return CountingPublisher(self.create_publisher(msg_type, topic, qos), self.published, self.heartbeat)
 
     def lockstep_input(self, msg_type, topic: str, callback, sources: tuple, qos=RELIABLE):
         """A subscription whose callback gets only the messages that the graph's node(s) `sources`

@@ -121,6 +121,7 @@ class SimNode(SoftArmNode):
             logger.info(text)
 
     def finish(self):
+        self.heartbeat.finish()   # the run is over: not a stall while the node shuts down
         if self._rt_timer is not None:
             self._rt_timer.cancel()
         if not self.done.done():
