@@ -27,6 +27,7 @@ setup(
             "recorder_node = soft_arm_bringup.recorder_node:main",
             "live_view_node = soft_arm_bringup.live_view_node:main",
             "launch_graph = soft_arm_bringup.launch_graph:main",
+            "graph_container = soft_arm_bringup.container:main",
             "soft_arm_bag = soft_arm_bringup.bag.cli:main",
             "inprocess = soft_arm_bringup.inprocess:main",
             "replay = soft_arm_bringup.replay:main",

@@ -79,6 +79,7 @@ class GraphNode:
     sections: tuple
     publishes: tuple = ()   # the topics it publishes (relative names), for the launcher's counts
     subscribes: tuple = ()  # an optional node's subscriptions: they count in the sim's start condition
+    node_class: str = ""    # "module:Class" of its rclpy node, for the composed graph (container.py)
 
     @property
     def fqn(self) -> str:
@@ -87,29 +88,38 @@ class GraphNode:
 
 
 SIM_NODE = GraphNode(names.SIM, "soft_arm_sim", "sim_node", SIM_NODE_SECTIONS,
-                     (names.STATE, names.CLOCK, names.MARKERS, names.EVENTS))
+                     (names.STATE, names.CLOCK, names.MARKERS, names.EVENTS),
+                     node_class="soft_arm_sim.sim_node:SimNode")
 TARGET_NODE = GraphNode(names.TARGET_NODE, "soft_arm_control", "target_node", TARGET_NODE_SECTIONS,
-                        (names.TARGET, names.MARKERS, names.EVENTS))
+                        (names.TARGET, names.MARKERS, names.EVENTS),
+                        node_class="soft_arm_control.target_node:TargetNode")
 OUTER_NODE = GraphNode(names.OUTER_LOOP, "soft_arm_control", "outer_loop_node", OUTER_NODE_SECTIONS,
-                       (names.OUTER_COMMAND, names.EVENTS))
+                       (names.OUTER_COMMAND, names.EVENTS),
+                       node_class="soft_arm_control.outer_loop_node:OuterLoopNode")
 INNER_NODE = GraphNode(names.INNER_LOOP, "soft_arm_control", "inner_loop_node", INNER_NODE_SECTIONS,
-                       (names.ACTUATION, names.EVENTS))
-RECORDER_NODE = GraphNode(names.RECORDER, "soft_arm_bringup", "recorder_node", (RECORDER,))
+                       (names.ACTUATION, names.EVENTS),
+                       node_class="soft_arm_control.inner_loop_node:InnerLoopNode")
+RECORDER_NODE = GraphNode(names.RECORDER, "soft_arm_bringup", "recorder_node", (RECORDER,),
+                          node_class="soft_arm_bringup.recorder_node:RecorderNode")
 # Start order: the recorder first, the simulator last (it waits for the rest anyway); the
 # launcher stops them in reverse, the recorder last.
 NODES = (RECORDER_NODE, TARGET_NODE, OUTER_NODE, INNER_NODE, SIM_NODE)
 # Started only when asked for (launch_graph --live); not part of the loop.
 LIVE_NODE = GraphNode(names.LIVE_VIEW, "soft_arm_bringup", "live_view_node", (LIVE,),
-                      subscribes=(names.STATE, names.TARGET, names.ACTUATION))
+                      subscribes=(names.STATE, names.TARGET, names.ACTUATION),
+                      node_class="soft_arm_bringup.live_view_node:LiveViewNode")
 # Started when the scenario's mocap: section says enabled, or its estimation: section (Step 18): the
 # sensor model (it reads the simulator's true state).
 MOCAP_NODE = GraphNode(names.MOCAP_NODE, "soft_arm_sim", "mocap_node", MOCAP_NODE_SECTIONS,
-                       (names.MOCAP, names.EVENTS), subscribes=(names.STATE,))
+                       (names.MOCAP, names.EVENTS), subscribes=(names.STATE,),
+                       node_class="soft_arm_sim.mocap_node:MocapNode")
 # Started when the scenario's estimation: section says enabled: the estimator on the markers. With
 # estimation.feedback (the default) the outer and inner loops read its estimate instead of the true
 # state (their state_source parameter); otherwise it runs beside the loop.
 ESTIMATOR_NODE = GraphNode(names.ESTIMATOR_NODE, "soft_arm_estimation", "estimator_node", ESTIMATOR_NODE_SECTIONS,
-                           (names.STATE_ESTIMATE, names.EVENTS), subscribes=(names.CLOCK, names.MOCAP, names.ACTUATION))
+                           (names.STATE_ESTIMATE, names.EVENTS),
+                           subscribes=(names.CLOCK, names.MOCAP, names.ACTUATION),
+                           node_class="soft_arm_estimation.estimator_node:EstimatorNode")
 BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE, ESTIMATOR_NODE)}
 # The loop's answers to a state, in the order they are made (node, the topic of its answer, stamped
 # with the state's time): the launcher's watchdog names the first that is behind the simulator.

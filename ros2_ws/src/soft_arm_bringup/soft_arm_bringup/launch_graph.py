@@ -1,7 +1,7 @@
 """launch_graph, the main job (README Quick start, command 1): a scenario through the node graph.
 
     launch_graph [SCENARIO.yaml] [--duration S] [--out DIR] [--set section.key=value ...]
-                 [--stall-timeout S] [--timeout S] [--live [PORT]]
+                 [--composed] [--stall-timeout S] [--timeout S] [--live [PORT]]
 
 Starts the simulator, target, outer-loop, inner-loop and recorder nodes as separate processes
 over DDS (lockstep, sim time on /clock), on a ROS_DOMAIN_ID of its own with localhost discovery,
@@ -227,10 +227,11 @@ def recover_bag(bag: Path, recorder_code) -> tuple[Path | None, str]:
 
 
 def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float | None = None,
-        live: int | None = None, stall: float | None = STALL_TIMEOUT) -> dict:
+        live: int | None = None, stall: float | None = STALL_TIMEOUT, composed: bool = False) -> dict:
     """Run the scenario's graph and analyse its bag. timeout: wall time [s] in all (None: no
     limit); stall: wall time [s] without progress before the run is stopped as stalled, naming the
-    node that stopped (Launcher.wait; None: never)."""
+    node that stopped (Launcher.wait; None: never); composed: every node in one process
+    (container.py), the same topics, parameters and bag."""
     sc = load_scenario(scenario_path, overrides)
     check_duration(sc.sim.duration)
     if sc.sim.rod.n_nodes >= SLOW_CHECK_NODES:
@@ -255,9 +256,9 @@ def run(scenario_path: Path, out: Path | None, overrides: dict, timeout: float |
         extra = {"nodes": tuple(n.name for n in graph_nodes(sc))}   # the sensor model with mocap.enabled
         if live is not None:
             extra = {"nodes": (*extra["nodes"], LIVE_NODE.name), "extra_params": {LIVE_NODE.name: {"port": live}}}
-        launcher = Launcher(sc, out, env=env, **extra)
+        launcher = Launcher(sc, out, env=env, composed=composed, **extra)
         print(f"[main] scenario {sc.name} ({scenario_path}), {sc.sim.duration:g} s sim, ROS_DOMAIN_ID={domain}, "
-              f"output {out}", flush=True)
+              f"output {out}" + (", composed in one process" if composed else ""), flush=True)
         t0 = time.monotonic()
         with forward_signals(launcher):
             try:
@@ -303,6 +304,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
     ap.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
                     help="serve the run live over the Foxglove WebSocket protocol on PORT (default 8765)")
+    ap.add_argument("--composed", action="store_true",
+                    help="run every node in one process on one executor (a container), not a process a node")
     ap.add_argument("--stall-timeout", type=positive_seconds, default=STALL_TIMEOUT, metavar="SECONDS",
                     help=f"stop the run when the simulation makes no progress for this wall time, naming the node "
                          f"that stopped (default {STALL_TIMEOUT:g}; a slow run that progresses is never stopped)")
@@ -321,7 +324,8 @@ def main(argv=None) -> int:
         overrides = parse_overrides(args.set)
         if args.duration is not None:
             overrides["sim.duration"] = args.duration
-        m = run(path, args.out, overrides, timeout=args.timeout, live=args.live, stall=args.stall_timeout)
+        m = run(path, args.out, overrides, timeout=args.timeout, live=args.live, stall=args.stall_timeout,
+                composed=args.composed)
         out = Path(m["out"])
     except ParameterError as e:
         print(f"launch_graph: {e}", file=sys.stderr)

@@ -20,8 +20,9 @@ from ament_index_python.packages import get_package_prefix
 from soft_arm_common import names
 from soft_arm_common.heartbeat import PERIOD as BEAT_PERIOD
 from soft_arm_common.heartbeat import finished, newest_stamp, read_beat
-from soft_arm_common.report import REPORT_DIR
+from soft_arm_common.report import REPORT_DIR, read_report
 
+from .container import CONTAINER
 from .graph import BY_NAME, LOOP_CHAIN, NODES, dump, parameters
 
 STALL_TIMEOUT = 120.0   # [s] launch_graph's default: wall time without progress before a run is called stalled
@@ -64,6 +65,7 @@ class Launcher:
     extra_params: dict = field(default_factory=dict)
     env: dict | None = None
     echo: bool = True
+    composed: bool = False   # every node in one process (container.py), not one process a node
     procs: list = field(default_factory=list)
     stop_signal: int | None = None  # set by forward_signals(); wait() then returns
 
@@ -74,6 +76,10 @@ class Launcher:
     @property
     def recording(self) -> bool:
         return names.RECORDER in self.nodes
+
+    def log_of(self, name: str) -> Path:
+        """The log a node writes: logs/<node>.log, or the container's when composed."""
+        return self.out_dir / "logs" / f"{CONTAINER if self.composed else name}.log"
 
     def params_file(self) -> Path:
         """The graph's parameter file (graph.parameters) in the run directory."""
@@ -101,11 +107,15 @@ class Launcher:
         env["PYTHONUNBUFFERED"] = "1"
         env[REPORT_DIR] = str(logs)   # every node writes logs/<node>.json when it stops (report.py)
         env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
-        for name in self.nodes:
-            node = BY_NAME[name]
-            exe = executable(node.package, node.executable)
+        ns = ["-r", f"__ns:={names.NAMESPACE}", "--params-file", str(pfile)]
+        if self.composed:
+            runs = [(CONTAINER, [str(executable("soft_arm_bringup", "graph_container")), "--nodes",
+                                 ",".join(self.nodes), "--ros-args", *ns])]
+        else:
+            runs = [(name, [str(executable(BY_NAME[name].package, BY_NAME[name].executable)), "--ros-args", *ns])
+                    for name in self.nodes]
+        for name, cmd in runs:
             log = open(logs / f"{name}.log", "w")  # noqa: SIM115 (closed in stop())
-            cmd = [str(exe), "--ros-args", "-r", f"__ns:={names.NAMESPACE}", "--params-file", str(pfile)]
             # Each node leads its own process group, so a terminal's Ctrl-C reaches only us and
             # we stop the nodes in order.
             p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
@@ -123,7 +133,8 @@ class Launcher:
         wall time in all). None: no such limit; a run that progresses is never stopped by `stall`."""
         start = time.monotonic()
         end = math.inf if timeout is None else start + timeout
-        sim_log = self.out_dir / "logs" / f"{main}.log"
+        sim_log = self.log_of(main)
+        main_proc = CONTAINER if self.composed else main
         echoed = 0
         newest, progressed, check = None, start, start + 1.0
         while (now := time.monotonic()) < end:
@@ -134,9 +145,12 @@ class Launcher:
                 rc = p.popen.poll()
                 if rc is not None:
                     self._echo(sim_log, echoed)
-                    if p.name == main and rc == 0:
+                    if p.name == main_proc and rc == 0:
                         return "finished"
-                    return f"{p.name} exited with code {rc}{self.why(p.name, rc)}"
+                    name = p.name
+                    if self.composed:   # the node that ended the run, as the container reported it
+                        name = (read_report(self.out_dir / "logs", CONTAINER) or {}).get("ended_by") or CONTAINER
+                    return f"{name} exited with code {rc}{self.why(name, rc)}"
             if stall is not None and now >= check:
                 check = now + 1.0
                 beat = read_beat(self.out_dir / "logs", main)
@@ -171,7 +185,7 @@ class Launcher:
             return f"{head}: {names.SIM} finished its run but did not exit (its heartbeat is {age(sim_beat):.0f} s old)"
         if sim_ns is None:
             return (f"{head}, and no state published: the simulator is still waiting for its start condition "
-                    f"(graph.wait_for; {spins(sim_beat)}); see {logs / (names.SIM + '.log')}")
+                    f"(graph.wait_for; {spins(sim_beat)}); see {self.log_of(names.SIM)}")
         head += f" at t = {sim_ns * 1e-9:.4f} s sim"
         for name, topic in LOOP_CHAIN:
             if name not in self.nodes:
@@ -191,9 +205,12 @@ class Launcher:
         if rc == errno.ENOSPC:
             return f": no space left on {self.out_dir}"
         try:
-            lines = (self.out_dir / "logs" / f"{name}.log").read_text(errors="replace").splitlines()
+            lines = self.log_of(name).read_text(errors="replace").splitlines()
         except OSError:
             return ""
+        if self.composed:   # the container's log: that node's lines (rclpy names the logger)
+            own = ("invalid parameters", "graph_container")
+            lines = [ln for ln in lines if f".{name}]" in ln or ln.startswith(own)]
         errors = [ln for ln in lines if "ERROR" in ln or ln.startswith(("invalid parameters", name))]
         return f": {errors[-1].split(']: ', 1)[-1].strip()}" if errors else ""
 
@@ -212,15 +229,20 @@ class Launcher:
         """Stop the graph: the simulator and controllers first, the recorder last (so it closes a
         bag that holds everything they sent). SIGINT, then SIGTERM, then SIGKILL; returns exit
         codes. No orphan is left."""
-        order = [p for p in self.procs if p.name != names.RECORDER]
-        self._stop_group(order, grace)
-        time.sleep(0.3 if self.recording else 0.0)  # the last messages in flight reach the recorder
-        self._stop_group([p for p in self.procs if p.name == names.RECORDER], grace, patience=RECORDER_PATIENCE)
+        if self.composed:   # the container stops its recorder last itself, after it drained
+            self._stop_group(self.procs, grace, patience=RECORDER_PATIENCE if self.recording else 0.0)
+        else:
+            order = [p for p in self.procs if p.name != names.RECORDER]
+            self._stop_group(order, grace)
+            time.sleep(0.3 if self.recording else 0.0)  # the last messages in flight reach the recorder
+            self._stop_group([p for p in self.procs if p.name == names.RECORDER], grace, patience=RECORDER_PATIENCE)
         codes = {}
         for p in self.procs:
             codes[p.name] = p.popen.wait()
             if p.log:
                 p.log.close()
+        if self.composed:   # each node's code is the container's
+            codes.update(dict.fromkeys(self.nodes, codes.get(CONTAINER)))
         return codes
 
     def _stop_group(self, procs, grace: float, patience: float = 0.0) -> None:

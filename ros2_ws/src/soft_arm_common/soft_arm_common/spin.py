@@ -115,3 +115,61 @@ def run_node(factory, argv=None, refused=(ParameterError,)) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return getattr(node, "exit_code", 0)
+
+
+class _AnyDone:
+    """Done when any of the futures is (spin_until_stopped's `done`); which: the first that was."""
+
+    def __init__(self, named: dict):
+        self.named, self.which = named, None
+
+    def done(self) -> bool:
+        for name, fut in self.named.items():
+            if fut.done():
+                self.which = self.which or name
+                return True
+        return False
+
+
+def run_nodes(factories: dict, last: tuple = (), argv=None, refused=(ParameterError,)) -> tuple[int, str | None]:
+    """Several nodes in one process on one executor, as a ROS user composes nodes in a container
+    (the composed graph, soft_arm_bringup/container.py): what run_node does for one node, in the
+    order a graph stops. `factories` {name: factory} are built in order; the run ends when any
+    node's `done` future completes, or on SIGINT/SIGTERM; then every node's on_stopped(), those in
+    `last` (the recorder, which drains what is still in flight) after the others, the
+    acknowledgements (let_out), and close() in the same order. Returns (exit code, the node whose
+    `done` ended the run, or None): 2 when a factory refuses its parameters (the others built so
+    far are destroyed), else the exit_code of the node that ended the run (0 by default)."""
+    init(argv if argv is not None else sys.argv)
+    nodes: dict = {}
+    try:
+        for name, factory in factories.items():
+            nodes[name] = factory()
+    except refused as e:
+        print(f"invalid parameters: {e}", file=sys.stderr)
+        for node in nodes.values():
+            node.destroy_node()
+        rclpy.try_shutdown()
+        return 2, None
+    executor = make_executor()
+    for node in nodes.values():
+        executor.add_node(node)
+    order = [n for n in nodes if n not in last] + [n for n in nodes if n in last]
+    ended = _AnyDone({n: node.done for n, node in nodes.items() if getattr(node, "done", None) is not None})
+    try:
+        why = spin_until_stopped(executor, ended)
+        for name in order:
+            if hasattr(nodes[name], "on_stopped"):
+                nodes[name].on_stopped(executor, why)
+        end = time.monotonic() + LET_OUT
+        for name in order:
+            let_out(nodes[name], max(end - time.monotonic(), 0.0))
+    finally:
+        executor.shutdown()
+        for name in order:
+            if hasattr(nodes[name], "close"):
+                nodes[name].close()
+        for node in nodes.values():
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return getattr(nodes.get(ended.which), "exit_code", 0), ended.which
