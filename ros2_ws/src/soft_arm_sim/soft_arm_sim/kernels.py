@@ -27,3 +27,42 @@ def verlet(p, v, theta, omega, acc_p, acc_th, substeps, dt, m_c, has_m_c, n_c, h
     v[0, 0] = 0.0   # rod.clamp_base
     v[0, 1] = 0.0
     return acc_p, acc_th
+
+
+@njit(cache=True)
+def verlet_lagged(p, v, theta, omega, acc_p, acc_th, substeps, dt, lag_a, use_lag, m_app, n_app,
+                  m_late, n_late, m_early, n_early, early_until, f_ext, tau_ext, has_loads,
+                  ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
+    """One control period of `substeps` velocity-Verlet steps through the actuator (stepper's
+    _step_lagged, in one call): sub-step j takes the dead time's command (m_early, n_early) for
+    j < early_until, else (m_late, n_late); with use_lag the first-order lag's applied fields
+    (m_app, n_app, updated in place) move towards it by a = exp(-dt / tau) = lag_a first
+    (actuator.FirstOrderLag.advance: applied = cmd + (applied - cmd) a), and act in the
+    accelerations that close the sub-step; v at the base is clamped after every sub-step. The same
+    IEEE operations, in the same order, as the per-sub-step calls it replaces."""
+    half = 0.5 * dt
+    for j in range(substeps):
+        if j < early_until:
+            cm, cn = m_early, n_early
+        else:
+            cm, cn = m_late, n_late
+        if use_lag:
+            for e in range(m_app.shape[0]):
+                m_app[e] = cm[e] + (m_app[e] - cm[e]) * lag_a
+                n_app[e, 0] = cn[e, 0] + (n_app[e, 0] - cn[e, 0]) * lag_a
+                n_app[e, 1] = cn[e, 1] + (n_app[e, 1] - cn[e, 1]) * lag_a
+            mc, nc = m_app, n_app
+        else:
+            mc, nc = cm, cn
+        v += half * acc_p
+        omega += half * acc_th
+        p += dt * v
+        theta += dt * omega
+        acc_p, acc_th = accelerations(p, v, theta, omega, mc, True, nc, True, f_ext, tau_ext, has_loads, ds,
+                                      k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths,
+                                      gravity)
+        v += half * acc_p
+        omega += half * acc_th
+        v[0, 0] = 0.0   # rod.clamp_base
+        v[0, 1] = 0.0
+    return acc_p, acc_th

@@ -6,6 +6,8 @@ controller applies them). The sub-step count is the smallest that keeps dt_sub b
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from soft_arm_model import kernels as model_kernels
 from soft_arm_model.rod import Rod, RodKinematics, clamp_base
@@ -18,6 +20,11 @@ from .actuator import DeadTime, FirstOrderLag, SlewLimit
 from .config import SIM, SimConfig, check_valves
 
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
+
+
+def _zeros_or(cmd, shape) -> np.ndarray:
+    """A command as a float array of `shape` (None: zeros, the chambers vented)."""
+    return np.zeros(shape) if cmd is None else np.ascontiguousarray(cmd, dtype=float).reshape(shape)
 
 
 class BlowUpError(RuntimeError):
@@ -152,22 +159,22 @@ class Simulator:
             now = (lag.m_c, lag.n_c) if lag is not None else self.delayed_applied
             self._acc = self._loads_at(st, *now, loads)
         acc_p, acc_th = self._acc
-        for j in range(self.substeps):
+        if self.compiled:
+            applied = self._lagged_compiled(m_c, n_c, loads)
+        for j in range(0 if self.compiled else self.substeps):
             cmd = (m_c, n_c) if delay is None else delay.at((j + 0.5) * self.dt)
             applied = lag.advance(*cmd, self.dt) if lag is not None else cmd
-            if self.compiled:
-                acc_p, acc_th = kernels.verlet(st.p, st.v, st.theta, st.omega, acc_p, acc_th, 1, self.dt,
-                                               *self._input_arrays(*applied, loads), *self._consts)
-            else:
-                half = 0.5 * self.dt
-                st.v += half * acc_p
-                st.omega += half * acc_th
-                st.p += self.dt * st.v
-                st.theta += self.dt * st.omega
-                acc_p, acc_th = self.rod.accelerations(st, *applied, loads)
-                st.v += half * acc_p
-                st.omega += half * acc_th
-                clamp_base(st.v)
+            half = 0.5 * self.dt
+            st.v += half * acc_p
+            st.omega += half * acc_th
+            st.p += self.dt * st.v
+            st.theta += self.dt * st.omega
+            acc_p, acc_th = self.rod.accelerations(st, *applied, loads)
+            st.v += half * acc_p
+            st.omega += half * acc_th
+            clamp_base(st.v)
+        if self.compiled:
+            acc_p, acc_th = self._acc
         if lag is None:
             self.delayed_applied = tuple(a.copy() for a in applied)
         self._acc = (acc_p, acc_th)
@@ -176,6 +183,26 @@ class Simulator:
         st.t = self.step_count * self.control_dt
         self._check(st)
         return st
+
+    def _lagged_compiled(self, m_c, n_c, loads):
+        """_step_lagged's sub-steps in one compiled call (kernels.verlet_lagged, the same operations
+        as one call a sub-step); sets self._acc, returns the command of the last sub-step."""
+        st, lag, delay, n_el = self.state, self.actuator, self.dead_time, self.params.n_nodes - 1
+        if delay is None:
+            late = early = (_zeros_or(m_c, (n_el,)), _zeros_or(n_c, (n_el, 2)))
+            early_until = 0
+        else:
+            late, early = (delay.m_c[delay.q], delay.n_c[delay.q]), (delay.m_c[delay.q + 1], delay.n_c[delay.q + 1])
+            early_until = sum((j + 0.5) * self.dt < delay.r for j in range(self.substeps))   # DeadTime.at's rule
+        if lag is not None:
+            lag_a, m_app, n_app = math.exp(-self.dt / lag.tau), lag.m_c, lag.n_c   # FirstOrderLag.advance's
+        else:
+            lag_a, m_app, n_app = 0.0, _ZERO1, _ZERO2
+        f, tau, has_loads = self._input_arrays(None, None, loads)[4:]
+        self._acc = kernels.verlet_lagged(st.p, st.v, st.theta, st.omega, *self._acc, self.substeps, self.dt, lag_a,
+                                          lag is not None, m_app, n_app, *late, *early, early_until, f, tau, has_loads,
+                                          *self._consts)
+        return late if self.substeps - 1 >= early_until else early
 
     def _loads_at(self, st, m_c, n_c, loads):
         if self.compiled:

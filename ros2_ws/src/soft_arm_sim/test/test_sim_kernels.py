@@ -48,3 +48,31 @@ def test_compiled_stepper_equals_the_numpy_stepper_bit_for_bit(name):
     moved = np.abs(sims[0].state.p - sims[0].rod.grid.s_nodes[:, None] * np.array([0.0, 1.0])).max()
     print(f"\n{name}: {sims[0].substeps} sub-steps, 60 steps identical; tip moved {moved:.3e} m")
     assert moved > 1e-6  # the comparison covered a moving rod
+
+
+@pytest.mark.parametrize("tau, dead_time", [(0.03, 0.0), (0.0, 0.012), (0.02, 0.0075), (0.01, 0.005)],
+                         ids=["lag", "dead time", "both", "dead time a whole period"])
+def test_a_control_period_through_the_actuator_is_one_compiled_call_equal_to_numpy(tau, dead_time):
+    """The lagged stepper's sub-steps in one call (kernels.verlet_lagged) against the numpy path
+    (one sub-step at a time through FirstOrderLag and DeadTime), bit for bit: silicone's 12
+    sub-steps a period, commands that change, stop (None) and come back, external loads."""
+    params = RodParams.silicone(n_nodes=11)
+    sims = [Simulator(params, 0.005, actuator_tau=tau, actuator_dead_time=dead_time, compiled=c) for c in (True, False)]
+    assert sims[0].substeps > 4
+    rng = np.random.default_rng(3)
+    n_el = params.n_nodes - 1
+    for k in range(40):
+        m_c = None if k % 7 == 3 else params.k2 * 2.0 * rng.standard_normal(n_el)
+        n_c = None if k % 5 == 1 else 0.02 * rng.standard_normal((n_el, 2))
+        loads = ExternalLoads(0.01 * rng.standard_normal((n_el + 1, 2)), 1e-3 * rng.standard_normal(n_el)) \
+            if k % 4 == 0 else None
+        states = [s.step(m_c, n_c, loads) for s in sims]
+        for field in ("p", "v", "theta", "omega"):
+            a, b = getattr(states[0], field), getattr(states[1], field)
+            assert np.array_equal(a, b), (k, field, np.abs(a - b).max())
+    for a, b in zip(sims[0].delayed_applied, sims[1].delayed_applied, strict=True):
+        assert np.array_equal(a, b)
+    if tau:
+        assert np.array_equal(sims[0].actuator.m_c, sims[1].actuator.m_c)
+        assert np.array_equal(sims[0].actuator.n_c, sims[1].actuator.n_c)
+    assert np.abs(sims[0].state.omega).max() > 1e-3   # it moved
