@@ -100,3 +100,11 @@ def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext
             a = a - c_ang * omega[e]
         acc_th[e] = a
     return acc_p, acc_th
+
+
+def constants(rod) -> tuple:
+    """The rod's arguments of `accelerations` after the inputs, from a Rod (rod.py): ds, k1,
+    k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity."""
+    return (rod.ds, np.asarray(rod.k1, dtype=float), np.asarray(rod.k1_t, dtype=float), rod.k1_t is rod.k1,
+            float(rod.k2), float(rod.eta), float(rod.c_lin), float(rod.c_ang), rod.node_mass, rod.element_inertia,
+            np.asarray(rod.hinge_lengths, dtype=float), np.asarray(rod.gravity, dtype=float))

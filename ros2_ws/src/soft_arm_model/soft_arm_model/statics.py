@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from . import kernels
 from .forcing import ExternalLoads
 from .grid import Grid, curvature
 from .linearise import is_stable
@@ -75,10 +76,17 @@ def _solve_static(params, m_c, n_c, loads, initial, load_steps, max_iter):
         mc = None if m_c is None else lam * np.asarray(m_c)
         nc = None if n_c is None else lam * np.asarray(n_c)
         ld = None if loads is None else ExternalLoads(lam * loads.node_forces, lam * loads.element_moments)
+        # the compiled accelerations (kernels.py: Rod.accelerations bit for bit), a few us a call
+        inputs = (np.zeros(n_el) if mc is None else np.ascontiguousarray(mc, dtype=float).reshape(n_el), mc is not None,
+                  np.zeros((n_el, 2)) if nc is None else np.ascontiguousarray(nc, dtype=float).reshape(n_el, 2),
+                  nc is not None,
+                  np.zeros((n_el + 1, 2)) if ld is None else np.ascontiguousarray(ld.node_forces, dtype=float),
+                  np.zeros(n_el) if ld is None else np.ascontiguousarray(ld.element_moments, dtype=float),
+                  ld is not None, *kernels.constants(rod))
 
         def residual(z):
             set_z(z)
-            ap, at = rod.accelerations(state, mc, nc, ld)
+            ap, at = kernels.accelerations(state.p, state.v, state.theta, state.omega, *inputs)
             return np.concatenate([ap[1:, 0], ap[1:, 1], at]) * weight
         return residual
 

@@ -72,10 +72,7 @@ class Simulator:
         self._inputs = (None, None, None)
         # compiled: kernels.py (bitwise equal to the numpy path).
         self.compiled = compiled
-        r = self.rod
-        self._consts = (r.ds, np.asarray(r.k1, dtype=float), np.asarray(r.k1_t, dtype=float), r.k1_t is r.k1,
-                        float(r.k2), float(r.eta), float(r.c_lin), float(r.c_ang), r.node_mass, r.element_inertia,
-                        np.asarray(r.hinge_lengths, dtype=float), np.asarray(r.gravity, dtype=float))
+        self._consts = model_kernels.constants(self.rod)
         if compiled:  # compile (or load the cache) now, not in the first control step
             w, inputs = self.state.copy(), self._input_arrays(None, None, None)
             acc = self._accelerations(w, inputs)
