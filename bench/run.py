@@ -3,13 +3,26 @@ from __future__ import annotations
 
 import argparse
 
-from . import allocation, controller, estimation, graph, physical, sim_core, speed, stability, studies, vs_pyelastica
+from . import (
+    allocation,
+    controller,
+    estimation,
+    graph,
+    physical,
+    profile,
+    sim_core,
+    speed,
+    stability,
+    studies,
+    vs_pyelastica,
+)
 
 SECTIONS = {"sim": sim_core.run, "controller": controller.run, "inprocess": controller.run_inprocess,
             "closed_loop": controller.run_closed_loop_comparison,
             "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run,
             "physical": physical.run, "stability": stability.run, "sources": graph.run_sources,
-            "studies": studies.run, "estimation": estimation.run, "speed": speed.run}
+            "studies": studies.run, "estimation": estimation.run, "speed": speed.run,
+            "profile": profile.run}
 
 
 def main(argv=None) -> int:

@@ -69,14 +69,34 @@ class ClosedLoopLog:
                 "t_final": float(self.t[-1]), "wall_time": self.wall_time, "error": self.error}
 
 
+class _Stages:
+    """run_closed_loop's stage clock: adds each lap's wall time [s] to stages[name]; with stages
+    None it does nothing (one attribute test a lap)."""
+
+    def __init__(self, stages: dict | None):
+        self.stages, self.t = stages, 0.0
+
+    def start(self) -> None:
+        if self.stages is not None:
+            self.t = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        if self.stages is not None:
+            now = time.perf_counter()
+            self.stages[name] = self.stages.get(name, 0.0) + now - self.t
+            self.t = now
+
+
 def _warn(text: str) -> None:
     print(f"closed_loop: warning: {text}", file=sys.stderr, flush=True)
 
 
 def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = None,
-                    initial_offset: np.ndarray | None = None) -> ClosedLoopLog:
+                    initial_offset: np.ndarray | None = None, stages: dict | None = None) -> ClosedLoopLog:
     """The scenario's closed loop; initial_offset [m] (N, 2), if given, is added to the initial
-    node positions (row 0, the clamped base, must be zero): the seam of sensitivity studies."""
+    node positions (row 0, the clamped base, must be zero): the seam of sensitivity studies.
+    stages, if given, gets the loop's wall time [s] by stage (target, estimator, controller, log,
+    simulator; bench/profile.py)."""
     scenario = designed(scenario, say=lambda _: None, warn=_warn)   # preflight.design_k_i, as the launcher runs it
     cfg = scenario.sim
     params = cfg.rod
@@ -108,14 +128,19 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     dt_ns = round(dt * 1e9)   # the graph's stamps: the sensor and the estimator take times from them
     wall0 = time.perf_counter()
     k_last = n_steps
+    clock = _Stages(stages)
     for k in range(n_steps + 1):
         t = k * dt
+        clock.start()
         tg = target(t)
+        clock.lap("target")
         st = sim.state
         if observer is not None:
             est = observer.observe(k * dt_ns * 1e-9, st.p)
             log.est_p[k], log.est_theta[k], log.est_tip_std[k] = est.p, est.theta, est.tip_std
+        clock.lap("estimator")
         cmd, act = ctl.step(est if log.feedback else st, tg)
+        clock.lap("controller")
         if observer is not None:
             observer.apply(k, act.m_c, act.n_c)   # the command sent, as the estimator node takes it
         log.t[k], log.p[k], log.v[k], log.theta[k] = t, st.p, st.v, st.theta
@@ -130,6 +155,7 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
             log.pressures[k], log.alloc_residual[k], log.saturated[k] = a.pressures, a.residual_rel, a.saturated
         log.residual_rel[k], log.solve_time[k], log.status[k] = (cmd.result.residual_rel, cmd.result.solve_time,
                                                                 cmd.result.status)
+        clock.lap("log")
         if k == n_steps:
             break
         try:
@@ -140,6 +166,7 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
         except BlowUpError as e:
             log.error, k_last = str(e), k
             break
+        clock.lap("simulator")
         if progress and (k + 1) % max(1, round(1.0 / dt)) == 0:
             wall = time.perf_counter() - wall0
             progress(f"t = {(k + 1) * dt:.2f} s sim, real-time factor {(k + 1) * dt / wall:.1f}")
