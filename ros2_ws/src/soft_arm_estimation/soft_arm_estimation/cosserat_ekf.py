@@ -38,6 +38,7 @@ import numpy as np
 from soft_arm_common.schema import check_fields, from_dataclass, spec
 from soft_arm_model.linearise import acceleration_jacobian, dof_mass, normal_modes, stiffness
 from soft_arm_model.rod import RodKinematics
+from soft_arm_sim.stepper import BlowUpError
 
 from .shape_fit import ShapeEstimate
 
@@ -121,7 +122,8 @@ class CosseratEKF:
         self.phi = self.qd = None
         self.powers: dict = {}
         self.linearised_at = -math.inf
-        self.updates = self.skipped = 0
+        self.updates = self.skipped = self.resets = 0
+        self.start = (model.state.copy(), self.P.copy())   # what a reset goes back to (reset)
 
     def _stiffness(self, state: RodKinematics) -> np.ndarray:
         """K = -M da/dq (3(N-1) square) about `state`: the prior's and the slow modes' (taken once)."""
@@ -241,7 +243,10 @@ class CosseratEKF:
             self._linearise()
             phi, qd = self._over(j - self.k)
             self.P = phi @ self.P @ phi.T + qd
-            self._step_mean(self.sim, self.k, j)
+            try:
+                self._step_mean(self.sim, self.k, j)
+            except BlowUpError:
+                self.reset(j)
             self.k = j
         rows = np.repeat(visible, 2)
         h = self.H[rows]
@@ -260,6 +265,18 @@ class CosseratEKF:
         for i in [i for i in self.commands if i < self.k]:   # commands before the filter's time: used
             del self.commands[i]
 
+    def reset(self, step: int) -> None:
+        """Start the filter again (its model blew up: a model far from the arm, kicked by an update):
+        the mean back to the initial state, at rest, the covariance back to the prior, the
+        disturbances to zero, at control step `step`; counted in `resets`."""
+        state, p = self.start
+        self.sim.state = state.copy()
+        self.sim.state.t = step * self.T
+        self.sim.state_modified()
+        self.P, self.d, self.loads = p.copy(), np.zeros(self.m), None
+        self.phi, self.powers, self.linearised_at = None, {}, -math.inf
+        self.resets += 1
+
     def estimate(self, t: float) -> ShapeEstimate:
         """The state at t [s] (a state's time, not before the last sample): the model's prediction
         from the filter's mean with the commands since, and the tip's standard deviation."""
@@ -269,7 +286,11 @@ class CosseratEKF:
         sim, cov = self.sim, self.P[tip, tip]
         if k > self.k:
             sim = copy.deepcopy(self.sim)
-            self._step_mean(sim, self.k, k)
+            try:
+                self._step_mean(sim, self.k, k)
+            except BlowUpError:   # the prediction from the mean blew up: the filter starts again
+                self.reset(self.k)
+                sim, cov = self.sim, self.P[tip, tip]
             if self.phi is not None:
                 phi, qd = self._over(k - self.k)
                 cov = phi[tip] @ self.P @ phi[tip].T + qd[tip, tip]

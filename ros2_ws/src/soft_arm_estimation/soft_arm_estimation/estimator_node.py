@@ -64,7 +64,7 @@ class EstimatorNode(SoftArmNode):
         self.expected: list[tuple[int, float]] = []   # (index, t taken) of samples not used yet
         self.samples: dict[int, tuple] = {}           # index -> (t, p, visible, noise), received
         self.ticks: list[tuple[int, float]] = []      # (t_ns, wall time it came) of steps to serve
-        self.clock_ns, self.newest_sample = -1, None
+        self.clock_ns, self.newest_sample, self.resets = -1, None, 0
         self.last_ns, self.last_msg = -1, None   # the last estimate published
         self.pub = self.publisher(StateEstimate, names.STATE_ESTIMATE)
         self.lockstep_input(Clock, names.CLOCK, self._on_clock, (names.SIM,))
@@ -153,6 +153,11 @@ class EstimatorNode(SoftArmNode):
 
     def publish(self, t_ns: int):
         e = self.estimator.estimate(t_ns * 1e-9)
+        resets = getattr(self.estimator, "resets", 0)
+        if resets > self.resets:   # the EKF's model blew up: it started again (CosseratEKF.reset)
+            self.resets = resets
+            self.event(SimEvent.WARN, "estimator_reset", f"the estimator's model blew up; the filter started "
+                       f"again from its initial state at step {t_ns // self.dt_ns} ({resets} so far)", t_ns)
         msg = StateEstimate(method=self.method, tip_std=e.tip_std, samples=self.estimator.updates,
                             skipped=self.estimator.skipped)
         msg.sample_age = math.nan if self.newest_sample is None else t_ns * 1e-9 - self.newest_sample

@@ -38,13 +38,13 @@ def test_the_marker_matrix_is_the_sensors_interpolation():
                                marker_positions(rod.grid.s_nodes, p, s_markers), rtol=0, atol=1e-15)
 
 
-def _run(ekf, truth, steps, sensor, hide=()):
+def _run(ekf, truth, steps, sensor, hide=(), start=0):
     """Drive the true arm and the filter `steps` control steps with command(); the sensor's samples
     (all markers hidden at steps in `hide`) go to the filter when delivered. Returns the estimates'
     errors in p [m] (max over nodes), in theta [rad], and their tip_std [m], per step."""
     n = truth.rod.grid.n_nodes
     err_p, err_th, std = [], [], []
-    for k in range(steps):
+    for k in range(start, start + steps):
         t = k * T
         sensor.sample(t, truth.state.p)
         for x in sensor.ready(t):
@@ -105,6 +105,26 @@ def test_exact_markers_do_not_break_the_update():
     err = np.abs(log.est_p - log.p).max()
     print(f"\nEKF, 5 exact markers on arm 3: {log.error or 'no blow-up'}; max error of p {1e3 * err:.4f} mm")
     assert log.error is None and err < 0.1e-3
+
+
+def test_a_model_that_blows_up_starts_the_filter_again():
+    """A sample whose markers sit 5 m either side of the arm, told as exact (sigma 1 um), kicks the
+    model's mean into a state it blows up from: the filter starts again from its initial state and
+    prior (counted in resets) instead of raising, and the markers that follow bring it back."""
+    truth = model_simulator(ROD, T, STEPPING)
+    s = truth.rod.grid.s_nodes
+    sensor = MocapSensor(MocapSettings(), s)
+    ekf = CosseratEKF(CosseratEKFSettings(), model_simulator(ROD, T, STEPPING), sensor.s)
+    _run(ekf, truth, 100, sensor)
+    wild = marker_positions(s, truth.state.p, sensor.s)
+    wild[::2, 0] += 5.0
+    wild[1::2, 0] -= 5.0
+    ekf.update(100 * T, wild, np.ones(len(sensor.s), bool), 1e-6)
+    err_p, _, _ = _run(ekf, truth, 400, sensor, start=100)
+    print(f"\nEKF kicked 5 m off: {ekf.resets} reset(s); max-node error {1e3 * err_p[-50:].max():.3f} mm "
+          f"over the last 0.25 s of 2 s")
+    assert ekf.resets >= 1
+    assert np.all(np.isfinite(err_p)) and err_p[-50:].max() < 1e-3
 
 
 def test_a_dropout_of_every_marker_grows_the_covariance_which_recovers():
