@@ -9,21 +9,32 @@ from soft_arm_model.kernels import accelerations
 
 
 @njit(cache=True)
+def _substep(p, v, theta, omega, acc_p, acc_th, dt, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads,
+             ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
+    """One velocity-Verlet step of dt in place (kick, drift, the new accelerations, kick); returns
+    the new accelerations."""
+    half = 0.5 * dt
+    v += half * acc_p
+    omega += half * acc_th
+    p += dt * v
+    theta += dt * omega
+    acc_p, acc_th = accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads, ds,
+                                  k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths,
+                                  gravity)
+    v += half * acc_p
+    omega += half * acc_th
+    return acc_p, acc_th
+
+
+@njit(cache=True)
 def verlet(p, v, theta, omega, acc_p, acc_th, substeps, dt, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads,
            ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
     """`substeps` velocity-Verlet steps of dt in place on p, v, theta, omega, starting from the
     accelerations (acc_p, acc_th) of the current state; returns the final accelerations."""
-    half = 0.5 * dt
     for _ in range(substeps):
-        v += half * acc_p
-        omega += half * acc_th
-        p += dt * v
-        theta += dt * omega
-        acc_p, acc_th = accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads, ds,
-                                      k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths,
-                                      gravity)
-        v += half * acc_p
-        omega += half * acc_th
+        acc_p, acc_th = _substep(p, v, theta, omega, acc_p, acc_th, dt, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext,
+                                 has_loads, ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia,
+                                 hinge_lengths, gravity)
     v[0, 0] = 0.0   # rod.clamp_base
     v[0, 1] = 0.0
     return acc_p, acc_th
@@ -40,7 +51,6 @@ def verlet_lagged(p, v, theta, omega, acc_p, acc_th, substeps, dt, lag_a, use_la
     (actuator.FirstOrderLag.advance: applied = cmd + (applied - cmd) a), and act in the
     accelerations that close the sub-step; v at the base is clamped after every sub-step. The same
     IEEE operations, in the same order, as the per-sub-step calls it replaces."""
-    half = 0.5 * dt
     for j in range(substeps):
         if j < early_until:
             cm, cn = m_early, n_early
@@ -54,15 +64,9 @@ def verlet_lagged(p, v, theta, omega, acc_p, acc_th, substeps, dt, lag_a, use_la
             mc, nc = m_app, n_app
         else:
             mc, nc = cm, cn
-        v += half * acc_p
-        omega += half * acc_th
-        p += dt * v
-        theta += dt * omega
-        acc_p, acc_th = accelerations(p, v, theta, omega, mc, True, nc, True, f_ext, tau_ext, has_loads, ds,
-                                      k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths,
-                                      gravity)
-        v += half * acc_p
-        omega += half * acc_th
+        acc_p, acc_th = _substep(p, v, theta, omega, acc_p, acc_th, dt, mc, True, nc, True, f_ext, tau_ext, has_loads,
+                                 ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths,
+                                 gravity)
         v[0, 0] = 0.0   # rod.clamp_base
         v[0, 1] = 0.0
     return acc_p, acc_th
