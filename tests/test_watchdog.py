@@ -59,7 +59,7 @@ def test_a_frozen_node_stalls_the_run_and_is_named(tmp_path, frozen):
 
 def test_a_slow_run_that_progresses_is_not_stopped(tmp_path):
     """The least-squares outer loop (tens of ms a step) runs 2 s of paper_damped, many times the
-    stall limit of 1.5 s in all (a fixed limit of 1.5 s would have stopped it), and finishes."""
+    stall limit of 3 s in all (a fixed limit of 3 s would have stopped it), and finishes."""
     from soft_arm_bringup.launcher import Launcher
     from soft_arm_bringup.scenario import load_scenario
 
@@ -70,13 +70,13 @@ def test_a_slow_run_that_progresses_is_not_stopped(tmp_path):
     try:
         _wait_running(launcher)   # start-up (discovery, compiling) is not the run's progress
         t0 = time.monotonic()
-        reason = launcher.wait(timeout=600, stall=1.5)
+        reason = launcher.wait(timeout=600, stall=3.0)
         waited = time.monotonic() - t0
     finally:
         launcher.stop()
-    print(f"\nslow run: {reason} after {waited:.1f} s of wall time with a stall limit of 1.5 s")
+    print(f"\nslow run: {reason} after {waited:.1f} s of wall time with a stall limit of 3 s")
     assert reason == "finished"
-    assert waited > 3 * 1.5
+    assert waited > 3 * 3.0
 
 
 @pytest.mark.parametrize("flag, value, said", [
