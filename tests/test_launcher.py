@@ -14,8 +14,12 @@ def launcher(tmp_path):
     from soft_arm_bringup.launcher import Launcher, Proc
     launcher = Launcher(scenario=None, out_dir=tmp_path, echo=False)
     # SIGINT at its default (a suite started in the background runs with SIGINT ignored)
-    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True,
+    child = subprocess.Popen([sys.executable, "-c", "import time; print('ready', flush=True); time.sleep(60)"],
+                             start_new_session=True, stdout=subprocess.PIPE, text=True,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # Up and sleeping before the test signals it: a SIGINT during the interpreter's start-up ends it
+    # with "Fatal Python error" and code 1, not as a node killed by SIGINT (a loaded machine did that)
+    assert child.stdout.readline() == "ready\n"
     launcher.procs.append(Proc("soft_arm_sim", child))
     yield launcher
     if child.poll() is None:

@@ -21,7 +21,7 @@ from soft_arm_common.errors import ParameterError
 from soft_arm_common.report import write_report
 from soft_arm_common.spin import run_nodes
 
-CONTAINER = "soft_arm_graph"   # the composed process's name: its log, its report
+from .graph import CONTAINER
 
 
 def factory(name: str):

@@ -121,6 +121,7 @@ ESTIMATOR_NODE = GraphNode(names.ESTIMATOR_NODE, "soft_arm_estimation", "estimat
                            subscribes=(names.CLOCK, names.MOCAP, names.ACTUATION),
                            node_class="soft_arm_estimation.estimator_node:EstimatorNode")
 BY_NAME = {n.name: n for n in (*NODES, LIVE_NODE, MOCAP_NODE, ESTIMATOR_NODE)}
+CONTAINER = "soft_arm_graph"   # the composed graph's process (container.py): its log, its report
 # The loop's answers to a state, in the order they are made (node, the topic of its answer, stamped
 # with the state's time): the launcher's watchdog names the first that is behind the simulator.
 # The sensor model is not in it: its samples come at its own rate.

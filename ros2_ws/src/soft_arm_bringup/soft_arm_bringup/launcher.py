@@ -22,8 +22,7 @@ from soft_arm_common.heartbeat import PERIOD as BEAT_PERIOD
 from soft_arm_common.heartbeat import finished, newest_stamp, read_beat
 from soft_arm_common.report import REPORT_DIR, read_report
 
-from .container import CONTAINER
-from .graph import BY_NAME, LOOP_CHAIN, NODES, dump, parameters
+from .graph import BY_NAME, CONTAINER, LOOP_CHAIN, NODES, dump, parameters
 
 STALL_TIMEOUT = 120.0   # [s] launch_graph's default: wall time without progress before a run is called stalled
 SHUTDOWN = 30.0         # [s] at least, for the simulator to exit once its run is over (its last messages let out)
