@@ -100,7 +100,7 @@ class CosseratEKF:
         self.nq = nq = 3 * (self.n - 1)
         rod = model.rod
         self.mass = dof_mass(rod)   # [kg], [kg m^2] per DOF
-        self.stiffness = self._stiffness(model.state)   # K = -M da/dq at the initial mean
+        self.stiffness = stiffness(rod, model.state)   # K = -M da/dq at the initial mean (prior, slow modes)
         self.B = self.slow_modes(settings.disturbance_modes)                        # (nq, m)
         self.m = m = self.B.shape[1]
         self.d = np.zeros(m)           # [m/s^2] the modes' disturbances
@@ -124,10 +124,6 @@ class CosseratEKF:
         self.linearised_at = -math.inf
         self.updates = self.skipped = self.resets = 0
         self.start = (model.state.copy(), self.P.copy())   # what a reset goes back to (reset)
-
-    def _stiffness(self, state: RodKinematics) -> np.ndarray:
-        """K = -M da/dq (3(N-1) square) about `state`: the prior's and the slow modes' (taken once)."""
-        return stiffness(self.sim.rod, state)
 
     def prior(self, tip_std: float) -> np.ndarray:
         """The initial covariance: the rod's linearised equipartition about the initial mean (positions

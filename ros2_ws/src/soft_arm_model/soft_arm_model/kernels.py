@@ -102,6 +102,21 @@ def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext
     return acc_p, acc_th
 
 
+_ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
+
+
+def input_arrays(n_el: int, m_c=None, n_c=None, loads=None) -> tuple:
+    """The inputs as `accelerations` takes them: (m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext,
+    has_loads) for a rod of n_el elements (placeholders for absent inputs)."""
+    mc = _ZERO1 if m_c is None else np.ascontiguousarray(m_c, dtype=float).reshape(n_el)
+    nc = _ZERO2 if n_c is None else np.ascontiguousarray(n_c, dtype=float).reshape(n_el, 2)
+    if loads is None:
+        return mc, m_c is not None, nc, n_c is not None, _ZERO2, _ZERO1, False
+    f = np.ascontiguousarray(loads.node_forces, dtype=float).reshape(n_el + 1, 2)
+    tau = np.ascontiguousarray(loads.element_moments, dtype=float).reshape(n_el)
+    return mc, m_c is not None, nc, n_c is not None, f, tau, True
+
+
 def constants(rod) -> tuple:
     """The rod's arguments of `accelerations` after the inputs, from a Rod (rod.py): ds, k1,
     k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity."""

@@ -77,12 +77,7 @@ def _solve_static(params, m_c, n_c, loads, initial, load_steps, max_iter):
         nc = None if n_c is None else lam * np.asarray(n_c)
         ld = None if loads is None else ExternalLoads(lam * loads.node_forces, lam * loads.element_moments)
         # the compiled accelerations (kernels.py: Rod.accelerations bit for bit), a few us a call
-        inputs = (np.zeros(n_el) if mc is None else np.ascontiguousarray(mc, dtype=float).reshape(n_el), mc is not None,
-                  np.zeros((n_el, 2)) if nc is None else np.ascontiguousarray(nc, dtype=float).reshape(n_el, 2),
-                  nc is not None,
-                  np.zeros((n_el + 1, 2)) if ld is None else np.ascontiguousarray(ld.node_forces, dtype=float),
-                  np.zeros(n_el) if ld is None else np.ascontiguousarray(ld.element_moments, dtype=float),
-                  ld is not None, *kernels.constants(rod))
+        inputs = (*kernels.input_arrays(n_el, mc, nc, ld), *kernels.constants(rod))
 
         def residual(z):
             set_z(z)

@@ -155,26 +155,25 @@ class Simulator:
         if self._acc is None:
             now = (lag.m_c, lag.n_c) if lag is not None else self.delayed_applied
             self._acc = self._loads_at(st, *now, loads)
-        acc_p, acc_th = self._acc
         if self.compiled:
-            applied = self._lagged_compiled(m_c, n_c, loads)
-        for j in range(0 if self.compiled else self.substeps):
-            cmd = (m_c, n_c) if delay is None else delay.at((j + 0.5) * self.dt)
-            applied = lag.advance(*cmd, self.dt) if lag is not None else cmd
-            half = 0.5 * self.dt
-            st.v += half * acc_p
-            st.omega += half * acc_th
-            st.p += self.dt * st.v
-            st.theta += self.dt * st.omega
-            acc_p, acc_th = self.rod.accelerations(st, *applied, loads)
-            st.v += half * acc_p
-            st.omega += half * acc_th
-            clamp_base(st.v)
-        if self.compiled:
+            applied = self._lagged_compiled(m_c, n_c, loads)   # sets self._acc
+        else:
             acc_p, acc_th = self._acc
+            half = 0.5 * self.dt
+            for j in range(self.substeps):
+                cmd = (m_c, n_c) if delay is None else delay.at((j + 0.5) * self.dt)
+                applied = lag.advance(*cmd, self.dt) if lag is not None else cmd
+                st.v += half * acc_p
+                st.omega += half * acc_th
+                st.p += self.dt * st.v
+                st.theta += self.dt * st.omega
+                acc_p, acc_th = self.rod.accelerations(st, *applied, loads)
+                st.v += half * acc_p
+                st.omega += half * acc_th
+                clamp_base(st.v)
+            self._acc = (acc_p, acc_th)
         if lag is None:
             self.delayed_applied = tuple(a.copy() for a in applied)
-        self._acc = (acc_p, acc_th)
         self._inputs = (None, None, None)
         self.step_count += 1
         st.t = self.step_count * self.control_dt
@@ -207,16 +206,8 @@ class Simulator:
         return self.rod.accelerations(st, m_c, n_c, loads)
 
     def _input_arrays(self, m_c, n_c, loads) -> tuple:
-        """(m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads) as the kernels take them
-        (placeholders for absent inputs)."""
-        n_el = self.params.n_nodes - 1
-        mc = _ZERO1 if m_c is None else np.ascontiguousarray(m_c, dtype=float).reshape(n_el)
-        nc = _ZERO2 if n_c is None else np.ascontiguousarray(n_c, dtype=float).reshape(n_el, 2)
-        if loads is None:
-            return mc, m_c is not None, nc, n_c is not None, _ZERO2, _ZERO1, False
-        f = np.ascontiguousarray(loads.node_forces, dtype=float).reshape(n_el + 1, 2)
-        tau = np.ascontiguousarray(loads.element_moments, dtype=float).reshape(n_el)
-        return mc, m_c is not None, nc, n_c is not None, f, tau, True
+        """The inputs as the kernels take them (soft_arm_model.kernels.input_arrays)."""
+        return model_kernels.input_arrays(self.params.n_nodes - 1, m_c, n_c, loads)
 
     def _accelerations(self, st: RodKinematics, arrays: tuple):
         return model_kernels.accelerations(st.p, st.v, st.theta, st.omega, *arrays, *self._consts)
