@@ -75,6 +75,13 @@ def _bag(out):
     return read_bag(out / "bag")
 
 
+def _every_state_once(bag, steps=601):
+    """Each of the run's steps has its state in the bag, and the only extra states are state 0
+    offered again (the simulator's start_retry on a loaded machine, by design: one event each)."""
+    retries = sum(code == "start_retry" for _, _, _, code, _ in bag.events)
+    return len(bag.t) == steps and bag.counts["/soft_arm/state"] == steps + retries
+
+
 def test_a_topic_of_a_type_the_recorder_does_not_know_is_set_aside_and_the_run_is_complete(tmp_path, probe_env):
     rc, said, out, stranger = run_beside(tmp_path, "blob", 60, ("--duration", "3"), probe_env)
     print(said[-2500:], stranger[-500:])
@@ -84,7 +91,7 @@ def test_a_topic_of_a_type_the_recorder_does_not_know_is_set_aside_and_the_run_i
     assert "probe_msgs/msg/Blob" in m["set_aside"]["/soft_arm/probe"], m["set_aside"]
     assert "not recorded                        /soft_arm/probe: [probe_msgs/msg/Blob]" in said
     bag = _bag(out)
-    assert bag.counts["/soft_arm/state"] == 601 and "/soft_arm/probe" not in bag.counts
+    assert _every_state_once(bag) and "/soft_arm/probe" not in bag.counts, bag.counts
     aside = [text for _, _, source, code, text in bag.events if code == "topic_set_aside"]
     assert len(aside) == 1 and "/soft_arm/probe [probe_msgs/msg/Blob]" in aside[0] and "/stranger" in aside[0]
     assert int(stranger.split("published ")[-1]) > 50   # it did publish during the run
@@ -129,7 +136,7 @@ def test_a_foreign_topic_is_bounded_recorded_up_to_its_bound_and_named(tmp_path)
     assert cam["type"] == "sensor_msgs/msg/Image" and cam["publishers"] == ["/stranger"]
     assert cam["bytes"] <= 5_000_000 and cam["messages"] == 4 and "capped at 4 messages" in cam["capped"]
     bag = _bag(out)
-    assert bag.counts["/soft_arm/camera"] == 4 and bag.counts["/soft_arm/state"] == 601
+    assert bag.counts["/soft_arm/camera"] == 4 and _every_state_once(bag), bag.counts
     capped = [text for _, _, _, code, text in bag.events if code == "foreign_topic_capped"]
     assert len(capped) == 1 and "/soft_arm/camera [sensor_msgs/msg/Image] from /stranger" in capped[0]
     assert "foreign topic                       /soft_arm/camera [sensor_msgs/msg/Image] from /stranger" in said
