@@ -104,8 +104,8 @@ def main(argv=None) -> int:
         print(f"run_scenario: stopped early: {traj.error}; the trajectory up to then is in {path}", file=sys.stderr)
         return 3
     print(f"[run_scenario] {sc.name}: {traj.count - 1} steps, {traj.t[traj.count - 1]:.3f} s sim in {wall:.2f} s "
-              f"wall (real-time factor {traj.t[traj.count - 1] / wall:.1f}), {sim.substeps} substeps/step; "
-              f"wrote {path}")
+              f"wall (real-time factor {traj.t[traj.count - 1] / wall:.1f}), {sim.substeps} {sim.integrator} "
+              f"substeps/step; wrote {path}")
     return 0
 
 

@@ -20,8 +20,11 @@ MARKER_EVERY = Param("marker_every", 10, doc="publish the shape marker every thi
                      integer=True, low=1, dynamic=True)
 # The simulator's stepping, lag and initial state (soft_arm_sim: config.SIM, lockstep.LOCKSTEP), which
 # the target node takes too: a pressure_program target is the simulator's response (targets.py).
-SUBSTEPS_PARAM = Param("substeps", "auto", doc="Verlet sub-steps per control period", either=("auto",),
-                       integer=True, low=1)
+SUBSTEPS_PARAM = Param("substeps", "auto", doc="sub-steps per control period (auto: Verlet's from the stability "
+                       "limit, sdirk2's from the bending motion)", either=("auto",), integer=True, low=1)
+INTEGRATOR_PARAM = Param("integrator", "verlet", doc="verlet: explicit velocity Verlet (sub-steps set by the stability "
+                         "limit); sdirk2: the stiff stepper, L-stable, second order (sub-steps set by the bending "
+                         "motion; soft_arm_sim/implicit.py)", choices=("verlet", "sdirk2"))
 CFL_PARAM = Param("cfl", 0.8, "-", "safety factor on the stability limit (substeps auto)", low=0.0, low_open=True,
                   high=1.0)
 ACTUATOR_TAU_PARAM = Param("actuator_tau", 0.03, "s", "first-order lag of every chamber's pressure (actuator.py); "

@@ -11,6 +11,7 @@ from soft_arm_common.timing import (
                                    CFL_PARAM,
                                    CONTROL_PERIOD,
                                    INITIAL_PARAM,
+                                   INTEGRATOR_PARAM,
                                    MARKER_EVERY,
                                    SUBSTEPS_PARAM,
 )
@@ -24,7 +25,7 @@ from .targets import TARGET
 
 # A pressure_program target is the simulator's response: the target node steps its own copy of the
 # arm as the simulator does (its sub-steps, lag, dead time, valves' slew limit and initial state).
-RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, ACTUATOR_TAU_PARAM, ACTUATOR_DEAD_TIME_PARAM,
+RESPONSE = Section("sim", (SUBSTEPS_PARAM, CFL_PARAM, INTEGRATOR_PARAM, ACTUATOR_TAU_PARAM, ACTUATOR_DEAD_TIME_PARAM,
                            ACTUATOR_SLEW_PARAM),
                    "The simulator's stepping, for a pressure_program target (the arm's response)")
 TARGET_OWN = Section("", (MARKER_EVERY, INITIAL_PARAM), "The target node's marker rate (as the simulator's) and, "

@@ -297,8 +297,8 @@ class CosseratEKF:
 
 def model_simulator(rod: dict, control_period: float, stepping: dict, initial: str = "straight"):
     """The EKF's model: a Simulator on the rod model `rod` (the rod.* values: the controller's model,
-    not the arm) at the control period [s], with the stepping's substeps, cfl, actuator_tau and
-    actuator_dead_time (the sim.* values), from the scenario's initial state on that model
+    not the arm) at the control period [s], with the stepping's substeps, cfl, integrator,
+    actuator_tau and actuator_dead_time (the sim.* values), from the scenario's initial state on that model
     (straight, or its static equilibrium)."""
     from soft_arm_model.rod_params import rod_from_dict
     from soft_arm_model.statics import solve_static
@@ -307,7 +307,8 @@ def model_simulator(rod: dict, control_period: float, stepping: dict, initial: s
     params = rod_from_dict(rod)
     sim = Simulator(params, control_period, stepping.get("substeps", "auto"), stepping.get("cfl", 0.8),
                     actuator_tau=stepping.get("actuator_tau", 0.0),
-                    actuator_dead_time=stepping.get("actuator_dead_time", 0.0))
+                    actuator_dead_time=stepping.get("actuator_dead_time", 0.0),
+                    integrator=stepping.get("integrator", "verlet"))
     if initial == "static":
         sim.state = solve_static(params)
     return sim

@@ -81,15 +81,30 @@ def max_stable_dt(params: RodParams) -> float:
     return (2.0 / w) * (math.sqrt(1.0 + zeta * zeta) - zeta)
 
 
-def substeps_for(params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8) -> int:
-    """Velocity-Verlet sub-steps per control period of control_dt [s]: the smallest count that keeps
-    the sub-step below cfl * max_stable_dt for "auto"; an explicit count is refused (ParameterError)
-    when its sub-step reaches the stability limit."""
+# [s] the stiff stepper's (sdirk2) largest "auto" sub-step: 1 sub-step at 200 Hz, 4 at 50 Hz. Its
+# response to 1 Hz pressure programs differs from Verlet's by at most 0.006 % of L in RMS shape
+# over 12 arms of the population (docs/simulator.md)
+IMPLICIT_DT = 5e-3
+
+
+def substeps_for(params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
+                 integrator: str = "verlet") -> int:
+    """Sub-steps per control period of control_dt [s]. Velocity Verlet: the smallest count that
+    keeps the sub-step below cfl * max_stable_dt for "auto"; an explicit count is refused
+    (ParameterError) when its sub-step reaches the stability limit. SDIRK2 (the stiff stepper,
+    L-stable at any step): "auto" is the smallest count whose sub-step is at most IMPLICIT_DT
+    (set by the bending motion, not by the stiff modes), or the Verlet count if that is smaller;
+    any integer >= 1 is accepted."""
+    if isinstance(substeps, bool) or (substeps != "auto" and (not isinstance(substeps, int) or substeps < 1)):
+        raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1")
+    if integrator == "sdirk2":
+        if substeps != "auto":
+            return substeps
+        return min(max(1, math.ceil(control_dt / IMPLICIT_DT - 1e-12)),
+                   substeps_for(params, control_dt, "auto", cfl))
     limit = max_stable_dt(params)
     if substeps == "auto":
         return max(1, math.ceil(control_dt / (cfl * limit) - 1e-12))
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ParameterError(f"substeps = {substeps!r}: must be 'auto' or an integer >= 1")
     dt = control_dt / substeps
     if dt >= limit:
         need = math.ceil(control_dt / limit + 1e-12)

@@ -13,6 +13,7 @@ from soft_arm_common.timing import (
     ACTUATOR_TAU_PARAM,
     CFL_PARAM,
     CONTROL_PERIOD_PARAM,
+    INTEGRATOR_PARAM,
     SUBSTEPS_PARAM,
 )
 from soft_arm_model.chambers import CHAMBER_PARAMS, GEOMETRY_FIELDS, ChamberGeometry, geometry_of
@@ -23,6 +24,7 @@ SIM = Section("sim", (
     CONTROL_PERIOD_PARAM,
     SUBSTEPS_PARAM,
     CFL_PARAM,
+    INTEGRATOR_PARAM,
     Param("mode", "lockstep", doc="lockstep: wait for each actuation; realtime: a wall timer",
           choices=("lockstep", "realtime")),
     Param("rate_factor", 1.0, "-", "realtime mode: sim seconds per wall second", low=0.0, low_open=True),
@@ -49,6 +51,7 @@ class SimConfig:
     control_period: float = 0.005
     substeps: object = "auto"      # "auto" or an integer >= 1
     cfl: float = 0.8
+    integrator: str = "verlet"
     mode: str = "lockstep"
     rate_factor: float = 1.0
     duration: float = 10.0
@@ -62,7 +65,8 @@ class SimConfig:
 
     def __post_init__(self):
         SIM.check({k: getattr(self, k) for k in SIM.names()})
-        substeps_for(self.rod, self.control_period, self.substeps, self.cfl)  # refuses an unstable count
+        # refuses an unstable count
+        substeps_for(self.rod, self.control_period, self.substeps, self.cfl, self.integrator)
         check_valves(self.actuator_slew, self.chambers)
 
 
@@ -89,7 +93,8 @@ def sim_config_from_dicts(rod: dict, sim: dict, chambers: dict | None = None) ->
         valves = geometry_of(VALVES.merge({k: x for k, x in chambers.items() if k in VALVES.names()}),
                              params.length)
     return SimConfig(rod=params, control_period=v["control_period"], substeps=substeps,
-                     cfl=v["cfl"], mode=v["mode"], rate_factor=v["rate_factor"], duration=v["duration"],
+                     cfl=v["cfl"], integrator=v["integrator"], mode=v["mode"], rate_factor=v["rate_factor"],
+                     duration=v["duration"],
                      actuator_tau=v["actuator_tau"], actuator_dead_time=v["actuator_dead_time"],
                      actuator_slew=v["actuator_slew"], command_timeout=v["command_timeout"],
                      timeout_policy=v["timeout_policy"], chambers=valves,

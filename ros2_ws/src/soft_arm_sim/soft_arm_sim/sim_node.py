@@ -54,7 +54,8 @@ class SimNode(SoftArmNode):
         self.create_timer(0.05, self.driver.watchdog)
         self.get_logger().info(
             f"rod '{config.rod.name}' N={config.rod.n_nodes}, control_period={config.control_period} s, "
-            f"substeps={sim.substeps} (stability limit {sim.dt_limit:.3e} s), mode={config.mode}")
+            f"integrator={sim.integrator}, substeps={sim.substeps} (Verlet's stability limit {sim.dt_limit:.3e} s), "
+            f"mode={config.mode}")
 
     def configure(self, overrides):
         config = sim_config_from_dicts(self.values(ROD, overrides), self.values(SIM, overrides),

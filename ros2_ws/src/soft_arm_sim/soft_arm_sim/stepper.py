@@ -1,8 +1,10 @@
-"""Time stepper: velocity Verlet with automatic sub-steps inside each control period.
+"""Time stepper: velocity Verlet (the default) or the stiff SDIRK2 stepper (implicit.py), with
+sub-steps inside each control period.
 
 Inputs (m_c, n_c) are held constant over a control period (zero-order hold, as a digital
-controller applies them). The sub-step count is the smallest that keeps dt_sub below
+controller applies them). Verlet's sub-step count is the smallest that keeps dt_sub below
 `cfl * max_stable_dt`; an explicit count that would be unstable is refused (stability.substeps_for).
+SDIRK2 is stable at any step; its "auto" count is set by the bending motion (stability.substeps_for).
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ from soft_arm_model.rod_params import RodParams
 from soft_arm_model.stability import max_frequency, max_stable_dt, substeps_for
 from soft_arm_model.statics import solve_static
 
-from . import kernels
+from . import implicit, kernels
 from .actuator import DeadTime, FirstOrderLag, SlewLimit
 from .config import SIM, SimConfig, check_valves
 
@@ -40,20 +42,24 @@ class Simulator:
 
     def __init__(self, params: RodParams, control_dt: float, substeps="auto", cfl: float = 0.8,
                  state: RodKinematics | None = None, compiled: bool = True, actuator_tau: float = 0.0,
-                 actuator_dead_time: float = 0.0, actuator_slew: float = 0.0, chambers=None):
-        """actuator_tau [s]: first-order lag of the actuation (actuator.py); 0: ideal, the inputs
+                 actuator_dead_time: float = 0.0, actuator_slew: float = 0.0, chambers=None,
+                 integrator: str = "verlet"):
+        """integrator: "verlet" (explicit velocity Verlet, kernels.py) or "sdirk2" (the stiff
+        stepper, implicit.py). actuator_tau [s]: first-order lag of the actuation (actuator.py); 0: ideal, the inputs
         act as given over the control period. actuator_dead_time [s]: each command reaches the
         actuator this long after it is given (actuator.DeadTime); 0: at once. actuator_slew
         [Pa/s]: the valves' slew limit on the chambers (soft_arm_model.chambers.ChamberGeometry)
         that `valves` applies (actuator.SlewLimit); 0: none."""
         SIM["control_period"].check(control_dt, "control_dt")
         SIM["cfl"].check(cfl, "cfl")
+        SIM["integrator"].check(integrator, "integrator")
+        self.integrator = integrator
         self.params = params
         self.rod = Rod(params)
         self.control_dt = float(control_dt)
         self.dt_limit = max_stable_dt(params)
         self.omega_max = max_frequency(params)
-        self.substeps = substeps_for(params, self.control_dt, substeps, cfl)
+        self.substeps = substeps_for(params, self.control_dt, substeps, cfl, integrator)
         self.dt = self.control_dt / self.substeps
         self.state = state.copy() if state is not None else RodKinematics.straight(self.rod.grid)
         self.step_count = 0
@@ -73,6 +79,8 @@ class Simulator:
         # compiled: kernels.py (bitwise equal to the numpy path).
         self.compiled = compiled
         self._consts = model_kernels.constants(self.rod)
+        self.newton_iterations = self.jacobians = self.splits = 0   # sdirk2's, over the run
+        self._newton = None                            # sdirk2's Jacobian, kept across periods
         if compiled:  # compile (or load the cache) now, not in the first control step
             w, inputs = self.state.copy(), self._input_arrays(None, None, None)
             acc = self._accelerations(w, inputs)
@@ -84,7 +92,7 @@ class Simulator:
         with initial "static", from the rod's equilibrium under gravity (statics.solve_static)."""
         sim = cls(config.rod, config.control_period, config.substeps, config.cfl, actuator_tau=config.actuator_tau,
                   actuator_dead_time=config.actuator_dead_time, actuator_slew=config.actuator_slew,
-                  chambers=config.chambers)
+                  chambers=config.chambers, integrator=config.integrator)
         if initial == "static":
             sim.state = solve_static(config.rod)
         return sim
@@ -98,8 +106,10 @@ class Simulator:
 
     def state_modified(self) -> None:
         """Call after changing `state` in place between steps: the accelerations cached for the old
-        state are recomputed at the next step."""
+        state are recomputed at the next step (sdirk2: its Jacobian and first guess too)."""
         self._acc = None
+        if self._newton is not None:
+            self._newton.reset()
 
     def valves(self, m_c=None, n_c=None, pressures=None):
         """The fields (m_c, n_c) the valves let through this control period for a command: the
@@ -114,6 +124,8 @@ class Simulator:
     def step(self, m_c=None, n_c=None, loads=None) -> RodKinematics:
         """Advance one control period with m_c (N-1,) [N m], n_c (N-1, 2) [N] and external loads
         (forcing.ExternalLoads) held constant. Returns the state (owned by the simulator)."""
+        if self.integrator == "sdirk2":
+            return self._step_implicit(m_c, n_c, loads)
         if self.actuator is not None or self.dead_time is not None:
             return self._step_lagged(m_c, n_c, loads)
         rod, st, dt = self.rod, self.state, self.dt
@@ -199,6 +211,45 @@ class Simulator:
                                           lag is not None, m_app, n_app, *late, *early, early_until, f, tau, has_loads,
                                           *self._consts)
         return late if self.substeps - 1 >= early_until else early
+
+    def _step_implicit(self, m_c, n_c, loads) -> RodKinematics:
+        """One control period of SDIRK2 sub-steps (implicit.sdirk2): the lag integrated exactly to
+        each stage's time, the dead time's command switching at its exact time in the period."""
+        st, lag, delay, n_el = self.state, self.actuator, self.dead_time, self.params.n_nodes - 1
+        if delay is None:
+            late = early = (_zeros_or(m_c, (n_el,)), _zeros_or(n_c, (n_el, 2)))
+            switch = 0.0
+        else:
+            delay.push(m_c, n_c)
+            late, early = (delay.m_c[delay.q], delay.n_c[delay.q]), (delay.m_c[delay.q + 1], delay.n_c[delay.q + 1])
+            switch = delay.r
+        if lag is not None:
+            tau, m_app, n_app = lag.tau, lag.m_c, lag.n_c
+        else:
+            tau, m_app, n_app = 1.0, np.zeros(n_el), np.zeros((n_el, 2))
+        f, tau_ext, has_loads = self._input_arrays(None, None, loads)[4:]
+        if self._newton is None:
+            self._newton = implicit.NewtonState.of(n_el)
+        nw = self._newton
+        fresh = nw.fresh
+        iters, jacs, slowest, splits = implicit.sdirk2(
+            st.p, st.v, st.theta, st.omega, self.substeps, self.dt, lag is not None, tau, m_app, n_app, *early, *late,
+            switch, f, tau_ext, has_loads, *self._consts, self.params.length, implicit.TOL, implicit.MAX_ITER,
+            *nw.blocks, fresh, nw.a_p, nw.a_t)
+        nw.after(fresh, jacs, slowest)
+        self.jacobians += jacs
+        if iters < 0:
+            raise BlowUpError(f"sdirk2: Newton did not converge in step {self.step_count + 1} (t = {st.t:.6g} s), "
+                              f"even with the sub-step split in {2 ** implicit.MAX_SPLIT}: numerical blow-up")
+        self.newton_iterations += iters
+        self.splits += splits
+        if lag is None and delay is not None:
+            self.delayed_applied = tuple(a.copy() for a in late)
+        self._acc, self._inputs = None, (None, None, None)
+        self.step_count += 1
+        st.t = self.step_count * self.control_dt
+        self._check(st)
+        return st
 
     def _loads_at(self, st, m_c, n_c, loads):
         if self.compiled:
