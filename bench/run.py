@@ -13,6 +13,7 @@ from . import (
     sim_core,
     speed,
     stability,
+    stiff,
     studies,
     vs_pyelastica,
 )
@@ -22,7 +23,7 @@ SECTIONS = {"sim": sim_core.run, "controller": controller.run, "inprocess": cont
             "allocation": allocation.run, "graph": graph.run, "pyelastica": vs_pyelastica.run,
             "physical": physical.run, "stability": stability.run, "sources": graph.run_sources,
             "studies": studies.run, "estimation": estimation.run, "speed": speed.run,
-            "profile": profile.run}
+            "profile": profile.run, "stiff": stiff.run}
 
 
 def main(argv=None) -> int:

@@ -7,7 +7,8 @@ import math
 
 import numpy as np
 from soft_arm_model.grid import Grid
-from soft_arm_model.rod_params import RodParams
+from soft_arm_model.rod_params import Damping, RodParams
+from soft_arm_model.statics import solve_static
 
 from .stepper import Simulator
 
@@ -35,3 +36,26 @@ def rms_shape(a: np.ndarray, b: np.ndarray, length: float) -> float:
     w = Grid(length, a.shape[1]).node_weights / length
     per_t = np.sqrt(np.einsum("n,tnk->t", w, (a - b) ** 2))
     return float(np.sqrt(np.mean(per_t**2))) / length
+
+
+def convergence_cases() -> dict:
+    """name -> (RodParams, actuator_tau [s], actuator_dead_time [s]): the stiff stepper's order in
+    time is checked on these (a light silicone rod with both dampings, with and without the lag and
+    a dead time that switches inside a period, and the undamped paper rod)."""
+    silicone = RodParams.silicone(21, gravity=(0.0, 9.81), damping=Damping(viscous_linear=0.5, viscous_angular=0.5,
+                                                                           kelvin_voigt=1e-4))
+    return {"silicone, KV and viscous damping": (silicone, 0.0, 0.0),
+            "silicone, lag 20 ms and dead time 7.5 ms": (silicone, 0.02, 0.0075),
+            "paper rod, undamped": (RodParams.paper(gravity=(0.0, -0.5)), 0.0, 0.0)}
+
+
+CONVERGENCE_PERIOD, CONVERGENCE_STEPS = 0.02, 50   # [s] control period, and 1 s of the drive
+
+
+def convergence_run(case: str, substeps: int, integrator: str = "sdirk2") -> np.ndarray:
+    """The shapes (CONVERGENCE_STEPS, N, 2) [m] of a convergence case under the drive at
+    CONVERGENCE_PERIOD with `substeps` sub-steps, from its static equilibrium."""
+    params, tau, dead = convergence_cases()[case]
+    sim = Simulator(params, CONVERGENCE_PERIOD, substeps=substeps, state=solve_static(params), integrator=integrator,
+                    actuator_tau=tau, actuator_dead_time=dead)
+    return shapes(sim, CONVERGENCE_STEPS)

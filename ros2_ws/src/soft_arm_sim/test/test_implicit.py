@@ -16,7 +16,7 @@ from soft_arm_model.rod_params import Damping, RodParams
 from soft_arm_model.stability import _by_block, substeps_for
 from soft_arm_model.statics import solve_static
 from soft_arm_sim import implicit
-from soft_arm_sim.comparison import rms_shape, shapes
+from soft_arm_sim.comparison import convergence_cases, convergence_run, rms_shape, shapes
 from soft_arm_sim.config import sim_config_from_dicts
 from soft_arm_sim.stepper import Simulator
 
@@ -63,28 +63,16 @@ def test_the_jacobian_is_the_linearisations_and_the_block_solve_is_exact():
     assert err < 1e-8 and residual < 1e-12
 
 
-CASES = {
-    "silicone, KV and viscous damping": (RodParams.silicone(21, gravity=(0.0, 9.81), damping=Damping(
-        viscous_linear=0.5, viscous_angular=0.5, kelvin_voigt=1e-4)), 0.0, 0.0),
-    "silicone, lag 20 ms and dead time 7.5 ms": (RodParams.silicone(21, gravity=(0.0, 9.81), damping=Damping(
-        viscous_linear=0.5, viscous_angular=0.5, kelvin_voigt=1e-4)), 0.02, 0.0075),
-    "paper rod, undamped": (RodParams.paper(gravity=(0.0, -0.5)), 0.0, 0.0),
-}
+CASES = convergence_cases()
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_second_order_in_time(case):
-    """Self-convergence over 1 s of the drive (comparison.drive) at a 20 ms control period, against 128 sub-steps:
-    the error falls 4x per halving of the sub-step once it resolves the motion."""
-    params, tau, dead = CASES[case]
-
-    def run(n):
-        sim = Simulator(params, 0.02, substeps=n, state=solve_static(params), integrator="sdirk2", actuator_tau=tau,
-                        actuator_dead_time=dead)
-        return shapes(sim, 50)
-
-    ref = run(128)
-    errors = [rms_shape(run(n), ref, params.length) for n in (2, 4, 8, 16)]
+    """Self-convergence over 1 s of the drive (comparison.drive) at a 20 ms control period, against
+    128 sub-steps: the error falls 4x per halving of the sub-step once it resolves the motion."""
+    ref = convergence_run(case, 128)
+    length = CASES[case][0].length
+    errors = [rms_shape(convergence_run(case, n), ref, length) for n in (2, 4, 8, 16)]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     print(f"\n{case}: RMS shape error / L at h = 10, 5, 2.5, 1.25 ms: {[f'{e:.2e}' for e in errors]}, "
           f"orders {orders.round(2)}")
