@@ -163,3 +163,28 @@ def test_the_estimation_study_on_the_runner_reproduces_its_table(tmp_path):
         for k, v in want.items():
             assert r[k] == (pytest.approx(v, rel=1e-6, nan_ok=True) if isinstance(v, float) else v), (r["state"], k)
     assert "| paper_damped | Cosserat EKF |" in text and rows[2]["times_true"] < rows[1]["times_true"]
+
+
+def test_the_stiff_stepper_population_rows_are_reproduced_and_its_table_is_theirs(tmp_path):
+    """studies/population_step19_stiff.yaml: a program case of the stiff stepper computed again
+    equals its committed row (its error's RMS to 1e-6 relative), and stepper.md is the report of
+    the committed rows (studies/stiff_population.py)."""
+    import math
+
+    import pyarrow.parquet as pq
+    from soft_arm_study.cases import expand
+    from soft_arm_study.run_case import run_case
+    from soft_arm_study.study_file import load_study
+
+    from studies.stiff_population import STUDY, report
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    study = load_study(root / "studies/population_step19_stiff.yaml")
+    committed = pq.read_table(STUDY / "results.parquet").to_pylist()
+    assert (STUDY / "stepper.md").read_text() == report(committed)
+    case = next(c for c in expand(study)
+                if (c.labels["variant"], c.labels["task"], c.labels["arm"]) == ("sdirk2", "program_0.5", 2))
+    want = next(r for r in committed if r["case"] == case.id)
+    got = run_case(study, tmp_path, case)
+    assert got["status"] == want["status"] == "ok"
+    assert math.isclose(got["p_err_rms_rel"], want["p_err_rms_rel"], rel_tol=1e-6)
