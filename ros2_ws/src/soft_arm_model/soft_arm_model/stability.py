@@ -83,7 +83,7 @@ def max_stable_dt(params: RodParams) -> float:
 
 # [s] the stiff stepper's (sdirk2) largest "auto" sub-step: 1 sub-step at 200 Hz, 4 at 50 Hz. Its
 # response to 1 Hz pressure programs differs from Verlet's by at most 0.006 % of L in RMS shape
-# over 12 arms of the population (docs/simulator.md)
+# over 12 arms of the population; closed loops feel it more (docs/model.md, the stiff stepper)
 IMPLICIT_DT = 5e-3
 
 
