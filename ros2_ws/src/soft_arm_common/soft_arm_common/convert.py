@@ -117,8 +117,9 @@ def target_fields(msg, n: int):
 
 
 # --- soft_arm_msgs/OuterLoopCommand -------------------------------------------------------------
-def command_to_msg(msg, cmd, grid, step: int, t_ns: int):
-    """Fill an OuterLoopCommand from the outer stage's command (theta* triple and its solve)."""
+def command_to_msg(msg, cmd, grid, step: int, t_ns: int, message: str | None = None):
+    """Fill an OuterLoopCommand from the outer stage's command (theta* triple and its solve);
+    message: the text to send (None: the result's own)."""
     r = cmd.result
     header(msg, t_ns, step)
     msg.s, msg.s_theta = f64(grid.s_nodes), f64(grid.s_elements)
@@ -129,7 +130,8 @@ def command_to_msg(msg, cmd, grid, step: int, t_ns: int):
         msg.n_c_star = f64(cmd.n_c_star)
     msg.residual_rel, msg.residual_abs = float(r.residual_rel), float(r.residual_abs)
     msg.iterations, msg.solve_time = int(r.iterations), float(r.solve_time)
-    msg.solver, msg.status, msg.message = r.solver, int(r.status), r.message
+    msg.solver, msg.status = r.solver, int(r.status)
+    msg.message = r.message if message is None else message
     return msg
 
 

@@ -144,6 +144,13 @@ class OuterLoop:
                                solver=solver, message=msg)
 
 
+def text_on_change(result: OuterLoopResult, previous_status: int | None) -> str:
+    """The result's message when its status differs from the previous step's, else "" (a run of
+    steps of one status explains itself at its first step; the text is then not built at all: it
+    costs more than the solve). The graph's outer_command carries this."""
+    return result.message if result.status != previous_status else ""
+
+
 def not_converged_text(g: OuterLoopGains, res, k_v, pt, converged: bool, r_rel: float) -> str:
     """Why the equation does not hold (the result's message): the nodes where a gain sits at its
     bound (p~_t has the wrong sign for a K_v within bounds) or where p~_t = 0 (no gain has any

@@ -18,6 +18,7 @@ from .controller import OuterStage, controller_settings
 from .controller_node import ControllerNode
 from .gains import FILTER, LAWS, OUTER
 from .node_sections import OUTER_NODE_SECTIONS, PHYSICAL_OUTER
+from .outer_loop import text_on_change
 
 
 class OuterLoopNode(ControllerNode):
@@ -25,6 +26,7 @@ class OuterLoopNode(ControllerNode):
         super().__init__(names.OUTER_LOOP, OUTER_NODE_SECTIONS, **kwargs)
         self.stage = OuterStage.from_settings(self.rod, self.control_period, self.configure({}))
         self.pub = self.publisher(OuterLoopCommand, names.OUTER_COMMAND)
+        self.status = None   # the last step's outer-loop status: its message goes out when it changes
         self.state_input(self._on_state)
         self.lockstep_input(Target, names.TARGET, self._on_target, (names.TARGET_NODE,))
         self.get_logger().info(f"outer loop '{type(self.stage.solver).__name__}' for N={self.rod.n_nodes}")
@@ -45,7 +47,10 @@ class OuterLoopNode(ControllerNode):
 
     def on_pair(self, stamp: int, step_state, target):
         step, state = step_state
-        self.last_output = command_to_msg(OuterLoopCommand(), self.stage.step(state, target), self.grid, step, stamp)
+        cmd = self.stage.step(state, target)
+        text = text_on_change(cmd.result, self.status)
+        self.status = cmd.result.status
+        self.last_output = command_to_msg(OuterLoopCommand(), cmd, self.grid, step, stamp, text)
         self.pub.publish(self.last_output)
 
 

@@ -114,3 +114,28 @@ def test_the_not_converged_text_is_built_only_when_read(recorded, monkeypatch):
     assert text == real(ol.gains, failed[0].residual, failed[0].k_v, built[0][3], built[0][4], failed[0].residual_rel)
     assert "least-squares point returned" in text or "above the tolerance" in text
     assert all(r.message == "" for r in results if r.status != STATUS_NOT_CONVERGED)
+
+
+def test_the_graph_sends_the_text_only_when_the_status_changes(recorded, monkeypatch):
+    """outer_loop.text_on_change, as the outer-loop node sends it: the message of a step whose
+    status differs from the previous step's, "" otherwise, and for those the text is never built."""
+    import soft_arm_control.outer_loop as ol_mod
+    from soft_arm_control.outer_loop import OuterLoop, text_on_change
+
+    ol, cases = recorded
+    ol = OuterLoop(ol.params)
+    built = []
+    real = ol_mod.not_converged_text
+    monkeypatch.setattr(ol_mod, "not_converged_text", lambda *a: built.append(a) or real(*a))
+    previous, sent, changes = None, [], 0
+    for p, v, tg, _ in cases:
+        r = ol.solve(p, v, tg)
+        sent.append((r.status, text_on_change(r, previous)))
+        changes += r.status != previous and r.status != ol_mod.STATUS_OK
+        previous = r.status
+    statuses = [s for s, _ in sent]
+    assert len(set(statuses)) > 1, "the recorded states should hold more than one status"
+    first = [i == 0 or statuses[i] != statuses[i - 1] for i in range(len(sent))]
+    assert all((text != "") == (is_first and status != ol_mod.STATUS_OK)
+               for (status, text), is_first in zip(sent, first, strict=True))
+    assert len(built) == changes > 0
