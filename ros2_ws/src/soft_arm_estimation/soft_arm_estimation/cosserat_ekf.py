@@ -30,7 +30,6 @@ from there with the commands since (and the covariance, for the tip's standard d
 """
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 
@@ -281,7 +280,7 @@ class CosseratEKF:
         tip = slice(2 * (n1 - 1), 2 * n1)
         sim, cov = self.sim, self.P[tip, tip]
         if k > self.k:
-            sim = copy.deepcopy(self.sim)
+            sim = self.sim.fork()
             try:
                 self._step_mean(sim, self.k, k)
             except BlowUpError:   # the prediction from the mean blew up: the filter starts again

@@ -104,6 +104,21 @@ class Simulator:
         the settings only)."""
         return cls.from_config(scenario.sim, scenario.initial if initial_state else "straight")
 
+    # what a control step never changes: shared by a fork (the rest is copied)
+    _FIXED = frozenset(("params", "rod", "control_dt", "dt_limit", "omega_max", "substeps", "dt", "integrator",
+                        "compiled", "_consts"))
+
+    def fork(self) -> Simulator:
+        """A simulator that goes on from this one's exact point (state, actuator, caches) and steps
+        bit for bit as a deep copy would, sharing the rod and its constants, which stepping never
+        changes: a cheap copy.deepcopy for a prediction (the Cosserat EKF's estimate)."""
+        import copy
+
+        twin = object.__new__(Simulator)
+        for key, value in self.__dict__.items():
+            twin.__dict__[key] = value if key in self._FIXED else copy.deepcopy(value)
+        return twin
+
     def state_modified(self) -> None:
         """Call after changing `state` in place between steps: the accelerations cached for the old
         state are recomputed at the next step (sdirk2: its Jacobian and first guess too)."""
