@@ -22,11 +22,14 @@ SCENARIOS = ("silicone_vacuum", "thick_upright", "silicone_tracking")
 # The valves' slew limit binds within the first second at 20 kPa/s (the shipped 100 kPa/s binds
 # after 2 s, when the program has faded in).
 SLOW_VALVES = {"sim.actuator_slew": 2e4}
+# The stiff stepper in the simulator, the target's response (a pressure program) and nowhere else.
+STIFF = {"sim.integrator": "sdirk2"}
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize(("name", "sets"), [*((n, {}) for n in SCENARIOS), ("silicone_tracking", SLOW_VALVES)],
-                         ids=[*SCENARIOS, "silicone_tracking, slow valves"])
+@pytest.mark.parametrize(("name", "sets"), [*((n, {}) for n in SCENARIOS), ("silicone_tracking", SLOW_VALVES),
+                                            ("silicone_tracking", STIFF)],
+                         ids=[*SCENARIOS, "silicone_tracking, slow valves", "silicone_tracking, sdirk2"])
 def test_a_step17_scenario_through_the_graph_is_its_in_process_run(name, sets, tmp_path):
     out = tmp_path / "run"
     args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
@@ -41,6 +44,10 @@ def test_a_step17_scenario_through_the_graph_is_its_in_process_run(name, sets, t
     said = re.search(r"^\[main\] pre-flight: controller\.physical\.k_i = (\S+) 1/s from the model", res.stdout, re.M)
     assert said and float(said.group(1)) == k_i, res.stdout[-2000:]
     assert "pre-flight margin of the physical law" in res.stdout and "UNSTABLE" not in res.stdout
+    if sets == STIFF:   # the stepper acts: the run differs from Verlet's
+        assert "integrator=sdirk2" in (out / "logs" / "soft_arm_sim.log").read_text()
+        verlet = run_closed_loop(load_scenario(CONFIG / f"{name}.yaml", {"sim.duration": 1.0}))
+        assert np.abs(verlet.p - run_closed_loop(sc).p).max() > 1e-9
     graph, ref = read_bag(out / "bag"), run_closed_loop(sc)
     assert graph.p.shape == ref.p.shape == (201, sc.sim.rod.n_nodes, 2)
     gap = max(np.abs(graph.p - ref.p).max(), np.abs(graph.theta - ref.theta).max())
