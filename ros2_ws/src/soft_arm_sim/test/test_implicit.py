@@ -191,3 +191,27 @@ def test_an_unknown_integrator_is_named():
         sim_config_from_dicts({"model": "paper"}, {"integrator": "rk4"})
     with pytest.raises(ParameterError, match="integrator"):
         Simulator(RodParams.paper(), 0.005, integrator="euler")
+
+
+@pytest.mark.parametrize("case", ["isotropic K_5 (k1_t != k1)", "external tip loads"])
+def test_the_other_branches_of_the_model_converge_to_verlet(case):
+    """The torque stiffness apart from K_1 and external loads enter sdirk2's accelerations (and its
+    Jacobian) as Verlet's: over 2 s of the drive with them (undamped, where Verlet is second
+    order too), sdirk2 at 16 sub-steps is within 1e-6 of L of Verlet at 64, and 4x closer than at
+    4 sub-steps."""
+    if case.startswith("isotropic"):
+        params, loads = RodParams.paper(k5_reading="isotropic"), None
+    else:
+        params = RodParams.paper()
+        loads = ExternalLoads.tip(Grid(params.length, params.n_nodes), force=(0.2 * params.rho_sigma, 0.0),
+                                  moment=0.05 * params.k2)
+    from soft_arm_sim.comparison import drive
+
+    def run(n, integrator):
+        sim = Simulator(params, 0.005, substeps=n, state=solve_static(params), integrator=integrator)
+        return np.array([sim.step(*drive(k, 0.005, params), loads).p.copy() for k in range(400)])
+
+    ref = run(64, "verlet")
+    coarse, fine = (rms_shape(run(n, "sdirk2"), ref, params.length) for n in (4, 16))
+    print(f"\n{case}: sdirk2 at 4 and 16 sub-steps against Verlet at 64: {coarse:.2e}, {fine:.2e} of L")
+    assert fine < 1e-6 and fine < coarse / 4
