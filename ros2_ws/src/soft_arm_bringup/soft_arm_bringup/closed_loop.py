@@ -96,7 +96,15 @@ def run_closed_loop(scenario: Scenario, progress=None, duration: float | None = 
     """The scenario's closed loop; initial_offset [m] (N, 2), if given, is added to the initial
     node positions (row 0, the clamped base, must be zero): the seam of sensitivity studies.
     stages, if given, gets the loop's wall time [s] by stage (target, estimator, controller, log,
-    simulator; bench/profile.py)."""
+    simulator; bench/profile.py). It runs with the graph's nodes' BLAS threads (one:
+    soft_arm_common.blas), so that its numbers are theirs whatever the caller's pool."""
+    from soft_arm_common.blas import blas_threads_limited
+
+    with blas_threads_limited():
+        return _run_closed_loop(scenario, progress, duration, initial_offset, stages)
+
+
+def _run_closed_loop(scenario, progress, duration, initial_offset, stages) -> ClosedLoopLog:
     scenario = designed(scenario, say=lambda _: None, warn=_warn)   # preflight.design_k_i, as the launcher runs it
     cfg = scenario.sim
     params = cfg.rod

@@ -27,8 +27,12 @@ def executor_kind(kind: str | None = None) -> str:
 
 
 def init(argv) -> None:
+    """rclpy's init without its signal handlers, in a process with one BLAS thread (blas.py)."""
+    from .blas import limit_blas_threads
+
     try:
         executor_kind()  # a bad SOFT_ARM_EXECUTOR stops the process before it joins the graph
+        limit_blas_threads()
     except ValueError as e:
         raise SystemExit(str(e)) from None
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
