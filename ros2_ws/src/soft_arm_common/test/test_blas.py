@@ -44,3 +44,12 @@ def test_the_in_process_loop_runs_one_thread_and_gives_the_pool_back():
                          capture_output=True, text=True, timeout=120, env={**os.environ, "OPENBLAS_NUM_THREADS": "2"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "True True"
+
+
+def test_a_node_with_a_bad_thread_count_stops_before_joining_the_graph():
+    from soft_arm_bringup.launcher import executable
+
+    res = subprocess.run([str(executable("soft_arm_sim", "sim_node"))], capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "SOFT_ARM_BLAS_THREADS": "two"})
+    assert res.returncode != 0
+    assert "SOFT_ARM_BLAS_THREADS = 'two': must be an integer >= 1" in res.stderr, res.stderr[-2000:]
