@@ -12,7 +12,7 @@ from soft_arm_model.forcing import ExternalLoads
 from soft_arm_model.grid import Grid
 from soft_arm_model.linearise import acceleration_jacobian
 from soft_arm_model.rod import Rod
-from soft_arm_model.rod_params import Damping, RodParams
+from soft_arm_model.rod_params import RodParams
 from soft_arm_model.stability import _by_block, substeps_for
 from soft_arm_model.statics import solve_static
 from soft_arm_sim import implicit
@@ -106,34 +106,6 @@ def test_undamped_energy_is_never_gained_and_its_loss_falls_with_the_step(case):
           "elastic energy; it never rises")
     assert 0 < losses[2] < losses[1] < losses[0] < 1e-3
     assert losses[0] / losses[2] > (8.0 if case == "paper" else 4.0)
-
-
-def test_damped_dynamics_settle_on_the_static_solution():
-    p = RodParams.paper(n_nodes=21, gravity=(-0.3, 0.0), damping=Damping(viscous_linear=2.0, viscous_angular=2.0))
-    sim = Simulator(p, 0.005, integrator="sdirk2")
-    for _ in range(6000):
-        sim.step()
-    err = np.linalg.norm(sim.state.p - solve_static(p).p, axis=1).max()
-    print(f"\nsdirk2, damped dynamics vs static after 30 s: max node error {err:.2e} m")
-    assert err < 1e-6
-
-
-def test_first_natural_frequency_matches_euler_bernoulli():
-    from soft_arm_model.references import euler_bernoulli_f1
-
-    p = RodParams.silicone(51, gravity=(0.0, 0.0))
-    st0 = solve_static(p, loads=ExternalLoads.tip(Grid(p.length, p.n_nodes), force=(1e-4, 0.0)), load_steps=1)
-    sim = Simulator(p, 0.005, state=st0, integrator="sdirk2")
-    f_eb = euler_bernoulli_f1(p)
-    n = int(3.5 / f_eb / 0.005)
-    y = np.array([sim.step().p[-1, 0] for _ in range(n)])
-    t = 0.005 * np.arange(1, n + 1)
-    i = np.where(np.sign(y[:-1]) * np.sign(y[1:]) < 0)[0]
-    crossings = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
-    f = 1.0 / (2.0 * np.mean(np.diff(crossings)))
-    print(f"\nsdirk2 ({sim.substeps} sub-step of 5 ms): f1 = {f:.5f} Hz, Euler-Bernoulli {f_eb:.5f} Hz, "
-          f"{100 * (f / f_eb - 1):+.3f} %")
-    assert abs(f / f_eb - 1.0) < 0.02
 
 
 @pytest.mark.parametrize("name", ["paper_damped", "silicone_hanging", "thick_arm"])

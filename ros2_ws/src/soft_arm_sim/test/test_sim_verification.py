@@ -52,22 +52,24 @@ def test_hanging_rod_static_stretch_is_analytic():
     assert np.max(np.abs(st.p[:, 0])) < 1e-12
 
 
-def test_damped_dynamics_settle_on_the_static_solution():
+@pytest.mark.parametrize("integrator", ["verlet", "sdirk2"])
+def test_damped_dynamics_settle_on_the_static_solution(integrator):
     p = RodParams.paper(n_nodes=21, gravity=(-0.3, 0.0), damping=Damping(viscous_linear=2.0, viscous_angular=2.0))
-    sim = Simulator(p, 0.005)
+    sim = Simulator(p, 0.005, integrator=integrator)
     for _ in range(6000):
         sim.step()
     ref = solve_static(p)
     err = np.linalg.norm(sim.state.p - ref.p, axis=1).max()
-    print(f"\ndamped dynamics vs static after 30 s: max node error {err:.2e} m")
+    print(f"\n{integrator}: damped dynamics vs static after 30 s: max node error {err:.2e} m")
     assert err < 1e-6
 
 
-def test_first_natural_frequency_matches_euler_bernoulli():
+@pytest.mark.parametrize("integrator", ["verlet", "sdirk2"])
+def test_first_natural_frequency_matches_euler_bernoulli(integrator):
     p = RodParams.silicone(51, gravity=(0.0, 0.0))
     grid = Grid(p.length, p.n_nodes)
     st0 = solve_static(p, loads=ExternalLoads.tip(grid, force=(1e-4, 0.0)), load_steps=1)  # tip 0.5 mm
-    sim = Simulator(p, 0.005, state=st0)
+    sim = Simulator(p, 0.005, state=st0, integrator=integrator)
     f_eb = euler_bernoulli_f1(p)
     n = int(3.5 / f_eb / 0.005)
     y = np.array([sim.step().p[-1, 0] for _ in range(n)])
@@ -76,7 +78,8 @@ def test_first_natural_frequency_matches_euler_bernoulli():
     crossings = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
     f = 1.0 / (2.0 * np.mean(np.diff(crossings)))
     rel = f / f_eb - 1.0
-    print(f"\nf1 = {f:.5f} Hz, Euler-Bernoulli {f_eb:.5f} Hz, relative error {100 * rel:+.3f} % (L/r = 50)")
+    print(f"\n{integrator} ({sim.substeps} sub-steps): f1 = {f:.5f} Hz, Euler-Bernoulli {f_eb:.5f} Hz, relative "
+          f"error {100 * rel:+.3f} % (L/r = 50)")
     assert abs(rel) < 0.02
 
 
