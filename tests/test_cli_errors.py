@@ -172,6 +172,28 @@ def test_a_replay_rate_out_of_range_is_named(tmp_path, rate):
     assert "Traceback" not in res.stderr
 
 
+@pytest.mark.parametrize("cause", ["KeyboardInterrupt", "ValueError"])
+def test_a_ctrl_c_inside_a_compiled_call_is_still_one_line_and_130(cause, monkeypatch, capfd):
+    """numba turns a KeyboardInterrupt raised during a compiled call into a SystemError caused by it
+    (ci22: the pre-start check's statics at N = 1001): that is a Ctrl-C too; any other SystemError
+    is not."""
+    from soft_arm_bringup import launch_graph
+
+    def run(*_a, **_k):
+        try:
+            raise {"KeyboardInterrupt": KeyboardInterrupt, "ValueError": ValueError}[cause]()
+        except BaseException as e:
+            raise SystemError("CPUDispatcher(<function accelerations>) returned a result with an exception set") from e
+
+    monkeypatch.setattr(launch_graph, "run", run)
+    if cause == "ValueError":
+        with pytest.raises(SystemError):
+            launch_graph.main(["paper_damped"])
+        return
+    assert launch_graph.main(["paper_damped"]) == 130
+    assert capfd.readouterr().err.strip() == "launch_graph: stopped by SIGINT (Ctrl-C)"
+
+
 def test_without_out_a_run_goes_to_the_scenarios_output_dir_and_never_shares_it(tmp_path):
     """A scenario's output.dir is honoured (with the start time appended); two runs started in the
     same second used to collide (1 s resolution): the second gets a folder of its own."""

@@ -339,6 +339,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:   # Ctrl-C outside the run itself (the pre-start check, the analysis)
         print("launch_graph: stopped by SIGINT (Ctrl-C)", file=sys.stderr)
         return 130
+    except SystemError as e:
+        # a Ctrl-C that lands inside a compiled (numba) call, e.g. the pre-start check's statics,
+        # comes out as "... returned a result with an exception set", caused by the KeyboardInterrupt
+        if not isinstance(e.__cause__ or e.__context__, KeyboardInterrupt):
+            raise
+        print("launch_graph: stopped by SIGINT (Ctrl-C)", file=sys.stderr)
+        return 130
     if m["run_status"] != "finished":
         errors = [e["text"] for e in m["events"] if e["level"] >= 2]
         print(f"launch_graph: the simulator stopped: {m['run_status']}; {'; '.join(errors)}", file=sys.stderr)
