@@ -38,7 +38,8 @@ def solver_rows(nodes=(11, 51, 101)) -> list[dict]:
     for n in nodes:
         params, log, samples = recorded_states(n)
         cases = [("sweep (ours)", OuterLoop(params, OuterLoopGains()), 1),
-                 ("global (sweep + projected LM, ours)", OuterLoop(params, OuterLoopGains(), global_solve=True), 1),
+                 ("global (projected LM from the last point, ours)",
+                  OuterLoop(params, OuterLoopGains(), global_solve=True), 1),
                  ("least_squares, max_nfev=30", BaselineOuterLoop(params, OuterLoopGains(), max_nfev=30), 1)]
         if n == 11:
             cases.append(("least_squares, tight (tol 1e-10)", BaselineOuterLoop(params, OuterLoopGains(),

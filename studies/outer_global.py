@@ -31,11 +31,15 @@ CONFIG = ROOT / "ros2_ws/src/soft_arm_bringup/config"
 
 
 SOLVERS = ("sweep", "global", "least_squares_baseline", "axial")   # axial: with the actuator's n_c too
+# Step 11's global solve, which these figures describe: from the sweep's answer every step. Since
+# Step 19 the default start is the previous step's point (global_start: previous; its closed-loop
+# figures are in docs/controller.md and test_global_solve.py).
+STEP11 = {"controller.outer.global_start": "sweep"}
 
 
 def run(name: str, solver: str):
     """(scenario, the row of the table, the closed-loop log) of one run."""
-    sc = load_scenario(CONFIG / f"{name}.yaml", {"controller.outer.solver": solver})
+    sc = load_scenario(CONFIG / f"{name}.yaml", {**STEP11, "controller.outer.solver": solver})
     log = run_closed_loop(sc)
     s = log.summary()
     status = log.status[:-1]
@@ -118,7 +122,7 @@ def discontinuity(sc, run: dict, size: float = 1e-6, every: int = 100, seed: int
         st, tg = sim.state, target(k * dt)
         cmd = ctl.outer.step(st, tg)
         if k % every == 0 and k > 0:
-            probe = OuterLoop(params, settings.outer, global_solve=True)
+            probe = OuterLoop(params, settings.outer, global_solve=True, global_start="sweep")
             probe.theta_prev = ctl.outer.solver.theta_prev
             ref = probe.solve(st.p, st.v, tg).theta_star
             probe.theta_prev = ctl.outer.solver.theta_prev
@@ -166,7 +170,7 @@ def late_mode(solvers=("sweep", "global"), etas=(0.05, 0.1, 0.2), k_ps=(4.0, 9.0
     for solver in solvers:
         for eta in etas:
             for k_p in k_ps:
-                sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver,
+                sc = load_scenario(CONFIG / "paper_damped.yaml", {**STEP11, "controller.outer.solver": solver,
                                                                   "rod.kelvin_voigt": eta, "controller.outer.k_p": k_p})
                 log = run_closed_loop(sc)
                 d = decay(log.t, log.p_err)
@@ -188,7 +192,8 @@ def axial_mode(solver: str = "sweep", k3s=((1.0, 1.5), (2.0, 1.5), (1.0, 3.0))) 
 
     rows = []
     for k3 in k3s:
-        sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver, "rod.k3": list(k3)})
+        sc = load_scenario(CONFIG / "paper_damped.yaml", {**STEP11, "controller.outer.solver": solver,
+                                                            "rod.k3": list(k3)})
         rod = sc.sim.rod
         log = run_closed_loop(sc)
         tangent = np.diff(log.p_star, axis=1)
@@ -221,7 +226,7 @@ def gain_changes(solver: str = "sweep") -> list[dict]:
     time: a mode the law reaches would move with its gains."""
     rows = []
     for change in GAIN_CHANGES:
-        log = run_closed_loop(load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver,
+        log = run_closed_loop(load_scenario(CONFIG / "paper_damped.yaml", {**STEP11, "controller.outer.solver": solver,
                                                                            **change}))
         rows.append({"solver": solver, "change": change, **decay(log.t, log.p_err),
                      "p_err_10s": float(log.p_err[-1])})
@@ -236,7 +241,7 @@ def sensitivity(seeds: int, size: float = 1e-9) -> dict:
     the phase of its history rather than the solve."""
     out = {}
     for solver in SOLVERS:
-        sc = load_scenario(CONFIG / "paper_damped.yaml", {"controller.outer.solver": solver})
+        sc = load_scenario(CONFIG / "paper_damped.yaml", {**STEP11, "controller.outer.solver": solver})
         n = sc.sim.rod.n_nodes
         finals, last_max, last_mean = [], [], []
         for seed in range(seeds):
@@ -319,11 +324,11 @@ def main(argv=None) -> int:
     fig.tight_layout()
     fig.savefig(ROOT / "docs/figures/outer_closed_loop.png", dpi=110)
 
-    sc = load_scenario(CONFIG / "paper.yaml", {"controller.outer.solver": "global"})
+    sc = load_scenario(CONFIG / "paper.yaml", {**STEP11, "controller.outer.solver": "global"})
     shipped = run_variant(sc, "global")
     diag = {mode: run_variant(sc, mode) for mode in ("perfect_inner", "feedforward")}
     # With n_c (solver axial) the equation holds at every step: what is left is the inner loop's.
-    sc_axial = load_scenario(CONFIG / "paper.yaml", {"controller.outer.solver": "axial"})
+    sc_axial = load_scenario(CONFIG / "paper.yaml", {**STEP11, "controller.outer.solver": "axial"})
     diag["axial"], diag["axial_perfect_inner"] = (run_variant(sc_axial, mode) for mode in ("global", "perfect_inner"))
     sign = energy_sign(shipped)
     jump = discontinuity(sc, shipped)

@@ -51,6 +51,7 @@ class ControllerSettings:
     midpoint: bool = True
     law: str = "paper"                      # "paper" (eq. (m_c) and the design equation) or "physical"
     physical: PhysicalGains = PhysicalGains()
+    global_start: str = "previous"          # solver "global": "previous" (a continuation) or "sweep"
 
 
 SECTION_KEYS = ("law", "outer", "inner", "filter", "physical", "model")
@@ -73,8 +74,9 @@ def controller_settings(section: dict | None) -> ControllerSettings:
     filt = FILTER.merge(section.get("filter"), "controller.filter")
     physical = PHYSICAL.check(PHYSICAL.merge(section.get("physical"), "controller.physical"))
     solver, nfev, midpoint = outer.pop("solver"), outer.pop("baseline_max_nfev"), inner.pop("midpoint")
+    global_start = outer.pop("global_start")
     return ControllerSettings(OuterLoopGains(**outer), InnerLoopGains(**inner), FilterParams(**filt), solver, nfev,
-                              midpoint, law, PhysicalGains(**physical))
+                              midpoint, law, PhysicalGains(**physical), global_start)
 
 
 def controller_rod(rod_section: dict | None, controller_section: dict | None) -> dict:
@@ -132,14 +134,15 @@ class OuterStage:
 
     def __init__(self, params: RodParams, dt: float, gains=OuterLoopGains(), filt=FilterParams(),
                  solver: str = "sweep", baseline_max_nfev: int = 30, law: str = "paper",
-                 physical: PhysicalGains = PhysicalGains()):
+                 physical: PhysicalGains = PhysicalGains(), global_start: str = "previous"):
         OUTER["solver"].check(solver, "controller.outer.solver")
+        OUTER["global_start"].check(global_start, "controller.outer.global_start")
         self.law = law
         self.physical = PhysicalOuterLoop(params, physical.ramp, physical.axial, physical.ramp_rates) \
             if law in ("physical", "pcc") \
             else None
         if solver in ("sweep", "global"):
-            self.solver = OuterLoop(params, gains, global_solve=solver == "global")
+            self.solver = OuterLoop(params, gains, global_solve=solver == "global", global_start=global_start)
         elif solver == "axial":
             self.solver = AxialOuterLoop(params, gains)
         else:
@@ -150,7 +153,7 @@ class OuterStage:
     @classmethod
     def from_settings(cls, params: RodParams, dt: float, settings: ControllerSettings) -> OuterStage:
         return cls(params, dt, settings.outer, settings.filter, settings.solver, settings.baseline_max_nfev,
-                   settings.law, settings.physical)
+                   settings.law, settings.physical, settings.global_start)
 
     def retune(self, settings: ControllerSettings) -> None:
         """A run-time change of the dynamic parameters (the node's post-set, and replay

@@ -80,17 +80,22 @@ class FilterParams:
 
 
 SOLVERS = ("sweep", "global", "least_squares_baseline", "axial")
+GLOBAL_STARTS = ("previous", "sweep")
 LAWS = Section("controller", (
     Param("law", "paper", doc="paper: eq. (m_c) and the design equation, as published; physical: the law "
           "for physical arms (physical.py, docs/physical_control.md); pcc: the PD baseline on segment curvature",
           choices=("paper", "physical", "pcc")),
 ), "The control law")
 OUTER = from_dataclass(OuterLoopGains, "controller.outer", extra=(
-    Param("solver", "sweep", doc="the outer-loop solve: sweep from the tip; global (the sweep, then all nodes at "
-          "once, global_kernel.py); least_squares_baseline (scipy, the paper's method); axial (exact, in closed form, "
-          "with the actuator's axial force n_c as a second unknown: outer_axial.py; ideal actuation, or chambers with "
-          "allocation.n_c_mode: design)",
+    Param("solver", "sweep", doc="the outer-loop solve: sweep from the tip; global (all nodes at once, "
+          "global_kernel.py, from global_start); least_squares_baseline (scipy, the paper's method); axial (exact, "
+          "in closed form, with the actuator's axial force n_c as a second unknown: outer_axial.py; ideal actuation, "
+          "or chambers with allocation.n_c_mode: design)",
           choices=SOLVERS),
+    Param("global_start", "previous", doc="global: where each step's solve starts. previous: the last step's "
+          "point (a continuation; the equation is met wherever the least-squares baseline meets it), and the "
+          "sweep's answer where that fails; sweep: the sweep's answer only (meets it less often, tracks the "
+          "transient closer: docs/controller.md)", choices=GLOBAL_STARTS),
     Param("baseline_max_nfev", 30, doc="least_squares_baseline: function evaluations per step", integer=True,
           low=1),
 ), doc="Outer loop (theta*, K_v), eq. (desired rotation differential form)")
