@@ -81,7 +81,9 @@ class Simulator:
         self._consts = model_kernels.constants(self.rod)
         self.newton_iterations = self.jacobians = self.splits = 0   # sdirk2's, over the run
         self._newton = None                            # sdirk2's Jacobian, kept across periods
-        if compiled:  # compile (or load the cache) now, not in the first control step
+        if compiled and integrator == "sdirk2":   # compile (or load the cache) now, not in the first step
+            self.fork().step()
+        elif compiled:
             w, inputs = self.state.copy(), self._input_arrays(None, None, None)
             acc = self._accelerations(w, inputs)
             kernels.verlet(w.p, w.v, w.theta, w.omega, *acc, 1, self.dt, *inputs, *self._consts)
@@ -166,10 +168,7 @@ class Simulator:
                 st.omega += half * acc_th
             clamp_base(st.v)
         self._acc = (acc_p, acc_th)
-        self.step_count += 1
-        st.t = self.step_count * self.control_dt
-        self._check(st)
-        return st
+        return self._end_period(st)
 
     def _step_lagged(self, m_c, n_c, loads) -> RodKinematics:
         """One control period through the actuator lag and dead time: the applied inputs change
@@ -202,21 +201,15 @@ class Simulator:
         if lag is None:
             self.delayed_applied = tuple(a.copy() for a in applied)
         self._inputs = (None, None, None)
-        self.step_count += 1
-        st.t = self.step_count * self.control_dt
-        self._check(st)
-        return st
+        return self._end_period(st)
 
     def _lagged_compiled(self, m_c, n_c, loads):
         """_step_lagged's sub-steps in one compiled call (kernels.verlet_lagged, the same operations
         as one call a sub-step); sets self._acc, returns the command of the last sub-step."""
-        st, lag, delay, n_el = self.state, self.actuator, self.dead_time, self.params.n_nodes - 1
-        if delay is None:
-            late = early = (_zeros_or(m_c, (n_el,)), _zeros_or(n_c, (n_el, 2)))
-            early_until = 0
-        else:
-            late, early = (delay.m_c[delay.q], delay.n_c[delay.q]), (delay.m_c[delay.q + 1], delay.n_c[delay.q + 1])
-            early_until = sum((j + 0.5) * self.dt < delay.r for j in range(self.substeps))   # DeadTime.at's rule
+        st, lag, delay = self.state, self.actuator, self.dead_time
+        late, early = self._period_commands(m_c, n_c)
+        early_until = 0 if delay is None else sum((j + 0.5) * self.dt < delay.r   # DeadTime.at's rule
+                                                  for j in range(self.substeps))
         if lag is not None:
             lag_a, m_app, n_app = math.exp(-self.dt / lag.tau), lag.m_c, lag.n_c   # FirstOrderLag.advance's
         else:
@@ -231,17 +224,14 @@ class Simulator:
         """One control period of SDIRK2 sub-steps (implicit.sdirk2): the lag integrated exactly to
         each stage's time, the dead time's command switching at its exact time in the period."""
         st, lag, delay, n_el = self.state, self.actuator, self.dead_time, self.params.n_nodes - 1
-        if delay is None:
-            late = early = (_zeros_or(m_c, (n_el,)), _zeros_or(n_c, (n_el, 2)))
-            switch = 0.0
-        else:
+        if delay is not None:
             delay.push(m_c, n_c)
-            late, early = (delay.m_c[delay.q], delay.n_c[delay.q]), (delay.m_c[delay.q + 1], delay.n_c[delay.q + 1])
-            switch = delay.r
+        late, early = self._period_commands(m_c, n_c)
+        switch = 0.0 if delay is None else delay.r
         if lag is not None:
             tau, m_app, n_app = lag.tau, lag.m_c, lag.n_c
         else:
-            tau, m_app, n_app = 1.0, np.zeros(n_el), np.zeros((n_el, 2))
+            tau, m_app, n_app = 1.0, _ZERO1, _ZERO2   # never read without a lag
         f, tau_ext, has_loads = self._input_arrays(None, None, loads)[4:]
         if self._newton is None:
             self._newton = implicit.NewtonState.of(n_el)
@@ -261,10 +251,24 @@ class Simulator:
         if lag is None and delay is not None:
             self.delayed_applied = tuple(a.copy() for a in late)
         self._acc, self._inputs = None, (None, None, None)
+        return self._end_period(st)
+
+    def _end_period(self, st: RodKinematics) -> RodKinematics:
+        """A control period's close, whichever the stepper: the step count, the time, the checks."""
         self.step_count += 1
         st.t = self.step_count * self.control_dt
         self._check(st)
         return st
+
+    def _period_commands(self, m_c, n_c):
+        """(late, early): the commands (m_c (N-1,), n_c (N-1, 2)) acting in this control period, the
+        dead time's pushed already: early until the dead time's switch (delay.r into the period),
+        late after it; without a dead time both are the command given (zeros for None)."""
+        delay, n_el = self.dead_time, self.params.n_nodes - 1
+        if delay is None:
+            given = (_zeros_or(m_c, (n_el,)), _zeros_or(n_c, (n_el, 2)))
+            return given, given
+        return (delay.m_c[delay.q], delay.n_c[delay.q]), (delay.m_c[delay.q + 1], delay.n_c[delay.q + 1])
 
     def _loads_at(self, st, m_c, n_c, loads):
         if self.compiled:
