@@ -102,6 +102,57 @@ def accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext
     return acc_p, acc_th
 
 
+@njit(cache=True)
+def strain_positions(z, p, theta, ds):
+    """The static solve's unknowns z = (theta_e, q_e,0, q_e,1) (3(N-1),) to the rod's nodes in
+    place: p_(e+1) = p_e + ds R(theta_e) q_e from the base p_0 (statics.py's set_z, the same
+    operations: the sums are numpy's cumsum, the first node's step taken as it is)."""
+    n_el = theta.shape[0]
+    for e in range(n_el):
+        th, q0, q1 = z[e], z[n_el + e], z[2 * n_el + e]
+        c, s = math.cos(th), math.sin(th)
+        d0 = ds * (c * q0 - s * q1)
+        d1 = ds * (s * q0 + c * q1)
+        if e == 0:
+            p[1, 0], p[1, 1] = d0, d1
+        else:
+            p[e + 1, 0], p[e + 1, 1] = p[e, 0] + d0, p[e, 1] + d1
+        theta[e] = th
+
+
+@njit(cache=True)
+def static_residual(z, p, v, theta, omega, weight, out, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads, ds,
+                    k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
+    """The static solve's residual (statics.py) into out (3(N-1),): the accelerations of the rod
+    at z (strain_positions; v, omega zero), (p_tt,0 | p_tt,1 of nodes 1..N-1 | theta_tt) x weight."""
+    n_el = theta.shape[0]
+    strain_positions(z, p, theta, ds)
+    ap, at = accelerations(p, v, theta, omega, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads, ds, k1, k1_t,
+                           k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity)
+    for e in range(n_el):
+        out[e] = ap[e + 1, 0] * weight[e]
+        out[n_el + e] = ap[e + 1, 1] * weight[n_el + e]
+        out[2 * n_el + e] = at[e] * weight[2 * n_el + e]
+
+
+@njit(cache=True)
+def static_jacobian(z, r, h, p, v, theta, omega, weight, jac, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads,
+                    ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity):
+    """The static solve's forward-difference Jacobian into jac (n, n), n = 3(N-1): column k is
+    (residual(z + h e_k) - r) / h with r = residual(z), in one call (statics._newton's loop of
+    n residual calls, the same operations). p and theta are left at the last column's point."""
+    n = z.size
+    zp = z.copy()
+    col = np.empty(n)
+    for k in range(n):
+        zp[k] = z[k] + h
+        static_residual(zp, p, v, theta, omega, weight, col, m_c, has_m_c, n_c, has_n_c, f_ext, tau_ext, has_loads,
+                        ds, k1, k1_t, k1_t_is_k1, k2, eta, c_lin, c_ang, node_mass, inertia, hinge_lengths, gravity)
+        for i in range(n):
+            jac[i, k] = (col[i] - r[i]) / h
+        zp[k] = z[k]
+
+
 _ZERO1, _ZERO2 = np.zeros(1), np.zeros((1, 2))  # placeholders for absent inputs (never read)
 
 

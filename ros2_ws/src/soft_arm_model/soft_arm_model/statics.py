@@ -3,7 +3,8 @@
 Newton's method in strain coordinates: the unknowns are each element's angle theta_e and
 local strain q_e, and positions follow by p_{e+1} = p_e + ds R(theta_e) q_e. Rotations then
 never fight the stiff axial and shear springs, which makes plain Newton converge on large
-deflections. The Jacobian is built by finite differences (dense, 3(N-1) columns). Load
+deflections. The Jacobian is built by finite differences (dense, 3(N-1) columns), in one compiled call
+(StaticResidual). Load
 stepping (the factor multiplies gravity, m_c, n_c and external loads together) is adaptive.
 
 The inverse, hold_inputs: the inputs a chamber can make (m_c at the hinges, n_c along b_3) that
@@ -64,26 +65,12 @@ def _solve_static(params, m_c, n_c, loads, initial, load_steps, max_iter):
     g0 = np.asarray(params.gravity)
     weight = np.concatenate([rod.node_mass[1:], rod.node_mass[1:], rod.element_inertia / params.length])
 
-    def set_z(z):
-        th, q = z[:n_el], np.stack([z[n_el:2 * n_el], z[2 * n_el:]], axis=1)
-        c, s = np.cos(th), np.sin(th)
-        dp = ds * np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
-        state.p[1:] = np.cumsum(dp, axis=0)
-        state.theta[:] = th
-
     def residual_at(lam):
         rod.gravity = lam * g0
         mc = None if m_c is None else lam * np.asarray(m_c)
         nc = None if n_c is None else lam * np.asarray(n_c)
         ld = None if loads is None else ExternalLoads(lam * loads.node_forces, lam * loads.element_moments)
-        # the compiled accelerations (kernels.py: Rod.accelerations bit for bit), a few us a call
-        inputs = (*kernels.input_arrays(n_el, mc, nc, ld), *kernels.constants(rod))
-
-        def residual(z):
-            set_z(z)
-            ap, at = kernels.accelerations(state.p, state.v, state.theta, state.omega, *inputs)
-            return np.concatenate([ap[1:, 0], ap[1:, 1], at]) * weight
-        return residual
+        return StaticResidual(state, weight, (*kernels.input_arrays(n_el, mc, nc, ld), *kernels.constants(rod)))
 
     lam_done, dlam = 0.0, 1.0 / load_steps
     while lam_done < 1.0 - 1e-12:
@@ -96,21 +83,40 @@ def _solve_static(params, m_c, n_c, loads, initial, load_steps, max_iter):
             continue
         z, lam_done = z_new, lam
         dlam = min(2.0 * dlam, 1.0 / load_steps)
-    set_z(z)
+    kernels.strain_positions(z, state.p, state.theta, ds)
     rod.gravity = g0
     return state.copy(), rod
 
 
-def _newton(residual, z, max_iter):
+class StaticResidual:
+    """The static solve's residual at one load factor, r(z) (3(N-1),): the accelerations of the
+    rod at the strain coordinates z (theta_e, then q_e,0, q_e,1; velocities zero) times weight,
+    which scales them to forces; and its forward-difference Jacobian. Both compiled
+    (kernels.static_residual, static_jacobian: the same operations as set_z and Rod.accelerations
+    in numpy, bit for bit; test_statics.py). Evaluating it moves state's p and theta to z.
+    inputs: kernels.input_arrays then kernels.constants."""
+
+    def __init__(self, state: RodKinematics, weight: np.ndarray, inputs: tuple):
+        self.state, self.weight, self.inputs = state, weight, inputs
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        st, out = self.state, np.empty(z.size)
+        kernels.static_residual(z, st.p, st.v, st.theta, st.omega, self.weight, out, *self.inputs)
+        return out
+
+    def jacobian(self, z: np.ndarray, r: np.ndarray, h: float) -> np.ndarray:
+        """(n, n): column k is (r(z + h e_k) - r) / h, r = r(z)."""
+        st, jac = self.state, np.empty((z.size, z.size))
+        kernels.static_jacobian(z, r, h, st.p, st.v, st.theta, st.omega, self.weight, jac, *self.inputs)
+        return jac
+
+
+def _newton(residual: StaticResidual, z, max_iter):
     """Full Newton steps with a finite-difference Jacobian; the converged z, or None."""
     r = residual(z)
     h = 1e-8
     for _ in range(max_iter):
-        jac = np.empty((z.size, z.size))
-        for k in range(z.size):
-            zp = z.copy()
-            zp[k] += h
-            jac[:, k] = (residual(zp) - r) / h
+        jac = residual.jacobian(z, r, h)
         try:
             dz = np.linalg.solve(jac, -r)
         except np.linalg.LinAlgError:

@@ -1,16 +1,19 @@
 """hold_inputs (statics.py), the inverse of solve_static: it recovers the chamber-like inputs that
 made an equilibrium, the equilibrium of its inputs is the centreline it was given, and the
 section at the base of a sideways arm turns from the tangent by the shear angle of the weight.
-solve_static keeps a stable equilibrium where full Newton steps find an unstable coil."""
+solve_static keeps a stable equilibrium where full Newton steps find an unstable coil. Its compiled
+residual and Jacobian are the numpy reference's bit for bit."""
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from soft_arm_model import kernels
+from soft_arm_model.forcing import ExternalLoads
 from soft_arm_model.grid import Grid
 from soft_arm_model.linearise import is_stable
-from soft_arm_model.rod import Rod
+from soft_arm_model.rod import Rod, RodKinematics
 from soft_arm_model.rod_params import RodParams
-from soft_arm_model.statics import _solve_static, distal_weight, hold_inputs, solve_static
+from soft_arm_model.statics import StaticResidual, _solve_static, distal_weight, hold_inputs, solve_static
 
 G = 9.81
 GRAVITY = {"hanging": (0.0, G), "sideways": (G, 0.0), "upright": (0.0, -G)}
@@ -111,3 +114,38 @@ def test_is_stable_tells_a_column_that_stands_from_one_that_buckles(length, stan
     eq = solve_static(params)
     assert np.abs(eq.p[:, 0]).max() < 1e-12
     assert is_stable(Rod(params), eq) is stands
+
+
+def test_the_compiled_residual_and_jacobian_are_the_numpy_reference_bit_for_bit():
+    """StaticResidual (kernels.static_residual, static_jacobian) against the static solve in numpy:
+    positions from the strains by np.cumsum, Rod.accelerations, a forward difference a column;
+    on a sideways arm with m_c, n_c and external loads, at a bent point."""
+    params = soft_arm("sideways", n=15)
+    rod = Rod(replace(params, damping=type(params.damping)()))
+    n_el, rng = params.n_nodes - 1, np.random.default_rng(4)
+    m_c, n_c = chamber_like_inputs(params, seed=4)
+    loads = ExternalLoads(1e-3 * rng.standard_normal((n_el + 1, 2)), 1e-5 * rng.standard_normal(n_el))
+    z = np.concatenate([0.3 * rng.standard_normal(n_el), 0.02 * rng.standard_normal(n_el),
+                        1 + 0.01 * rng.standard_normal(n_el)])
+    weight = rng.uniform(0.5, 2.0, 3 * n_el)
+
+    def reference(z):
+        state = RodKinematics.straight(rod.grid)
+        c, s = np.cos(z[:n_el]), np.sin(z[:n_el])
+        q0, q1 = z[n_el:2 * n_el], z[2 * n_el:]
+        state.p[1:] = np.cumsum(rod.ds * np.stack([c * q0 - s * q1, s * q0 + c * q1], axis=1), axis=0)
+        state.theta[:] = z[:n_el]
+        ap, at = rod.accelerations(state, m_c, n_c, loads)
+        return np.concatenate([ap[1:, 0], ap[1:, 1], at]) * weight
+
+    state = RodKinematics.straight(rod.grid)
+    residual = StaticResidual(state, weight, (*kernels.input_arrays(n_el, m_c, n_c, loads), *kernels.constants(rod)))
+    r, h = residual(z), 1e-8
+    assert np.array_equal(r, reference(z))
+    want = np.empty((z.size, z.size))
+    for k in range(z.size):
+        zp = z.copy()
+        zp[k] += h
+        want[:, k] = (reference(zp) - r) / h
+    assert np.array_equal(residual.jacobian(z, r, h), want)
+    assert np.abs(want).max() > 0 and np.abs(r).max() > 0
