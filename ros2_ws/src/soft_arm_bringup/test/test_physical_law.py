@@ -300,3 +300,54 @@ def test_the_sheared_hold_holds_a_sideways_arm_with_the_feedforward_alone():
     print(f"\nsideways, feedforward alone: {100 * r_s:.3f} % sheared hold, {100 * r_u:.2f} % unsheared")
     assert sheared.error is None and unsheared.error is None
     assert r_s <= 0.01 and r_u >= 0.05
+
+
+def _sideways_program(duration: float, overrides: dict):
+    """silicone_hanging turned sideways tracking a 0.5 Hz pressure program with the Step 17 law, its
+    model 5 % heavier than the arm (a weight error a lab has)."""
+    import yaml
+
+    raw = yaml.safe_load((CONFIG / "silicone_hanging.yaml").read_text())
+    raw["target"] = {"type": "pressure_program", "frequency": 0.5, "duration": duration, "seed": 3}
+    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+           "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
+           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+           "rod.gravity": [9.81, 0.0], "sim.duration": duration,
+           "controller.model.density": 1.05 * raw["rod"]["density"]}
+    return load_scenario(raw, {**law, **overrides})
+
+
+def test_from_rest_the_first_command_is_zero_and_the_models_hold_of_the_rest_is_taken_off():
+    """rest_offset: at the first, resting state (theta* is its shape) the feedforward is the model's
+    hold of a shape the arm holds with nothing; it is taken off that and every later command."""
+    from soft_arm_control.controller import Controller
+    from soft_arm_control.targets import Target
+    from soft_arm_sim.stepper import Simulator
+
+    sc = _sideways_program(1.0, {"controller.physical.rest_offset": True})
+    sim, target = Simulator.from_scenario(sc), Target.from_scenario(sc)
+    plain = Controller.from_scenario(_sideways_program(1.0, {}))
+    ctl = Controller.from_scenario(sc)
+    _, first = ctl.step(sim.state, target(0.0))
+    _, held = plain.step(sim.state, target(0.0))
+    print(f"\nthe model's hold of the rest: max |m_c| {np.abs(held.m_c_design).max():.3e} N m")
+    assert np.abs(held.m_c_design).max() > 1e-4          # the heavy model holds the rest with a moment
+    assert np.array_equal(first.m_c_design, np.zeros_like(first.m_c_design))
+    assert np.array_equal(ctl.inner.inner.rest_m, held.m_c_design)
+
+
+def test_from_rest_a_sideways_arm_with_a_heavy_model_tracks_a_program():
+    """The same arm and program, 6 s: with the feedforward from the arm's rest the weight error
+    enters by the motion from rest, not whole (RMS of ||p~|| after 2 s over the motion's
+    amplitude: 7.4 % against 28.9 %, measured)."""
+    from soft_arm_study.run_case import case_metrics
+
+    rms = {}
+    for on in (False, True):
+        sc = _sideways_program(6.0, {"controller.physical.rest_offset": on})
+        log = run_closed_loop(sc)
+        assert log.error is None
+        rms[on] = case_metrics(log, sc)["p_err_rms_rel"]
+    print(f"\nsideways, model 5 % heavy, 0.5 Hz program: RMS {100 * rms[False]:.1f} % -> {100 * rms[True]:.1f} % "
+          "from rest")
+    assert rms[True] <= 0.10 and rms[False] >= 0.2

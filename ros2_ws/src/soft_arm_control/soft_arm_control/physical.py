@@ -129,6 +129,13 @@ class PhysicalGains:
                                                           "(soft_arm_model.statics.hold_inputs); false: the "
                                                           "unsheared, unstretched hold K_2 u(theta*) - M_g (Step "
                                                           "10's, and Step 17's as it first shipped)"))
+    rest_offset: bool = field(default=False, metadata=spec("-", "the arm starts at rest with its chambers vented: "
+                                                           "the model's hold of that first shape (m_c and n_c, "
+                                                           "which the arm itself needs none of) is the model's "
+                                                           "error there, and is taken off every command, so that "
+                                                           "the feedforward's error grows with the motion from "
+                                                           "rest, not with the weight (a sideways arm's moment is "
+                                                           "mostly its weight's)"))
     anti_windup: str = field(default="auto", metadata=spec("-", "with chambers: a segment's integral does not "
                                                            "grow a moment (or axial force) that its chambers "
                                                            "already fail to make (conditional integration). "
@@ -266,6 +273,7 @@ class PhysicalInnerLoop:
         self.node_mass, self.element_inertia = rod.node_mass, rod.element_inertia   # (N,) [kg], (N-1,) [kg m^2]
         self.last_theta_tt = self.last_n_c = None   # lead: the last step's theta*_tt, n_c* (N-1,)
         self.stretch_star = None   # lambda* (N-1,) of this step's n_c* (shear_hold; None: unstretched)
+        self.rest_m = self.rest_n = None   # rest_offset: the first command's m_c, n_c (N-1,) [N m], [N]
 
     def shape_of(self, theta_star: np.ndarray) -> np.ndarray:
         """Node positions (N, 2) [m] of an unstretched, unsheared rod with rotations theta*."""
@@ -416,12 +424,24 @@ class PhysicalInnerLoop:
         if self.pcc:
             return k2 * u_star - self.proj.spread @ feedback
         if self.gains.feedforward == "static" and not (self.gains.valve_tau or self.gains.valve_dead_time):
+            if self.gains.rest_offset:
+                return self._from_rest(self._hold(theta_star, None, None)) - self.proj.spread @ feedback
             m_c = k2 * u_star - self.proj.spread @ feedback - self.gravity_moment(shape_star)
             return m_c + self.sheared_hold(theta_star)[0] if self.gains.shear_hold else m_c
         tt = np.zeros_like(theta_star) if theta_star_tt is None else theta_star_tt
-        m_c = self.feedforward_moment(theta_star, theta_star_t, tt) - self.proj.spread @ feedback
+        m_c = self._from_rest(self.feedforward_moment(theta_star, theta_star_t, tt)) - self.proj.spread @ feedback
         self.last_theta_tt = tt
         return m_c
+
+    def _from_rest(self, ff: np.ndarray) -> np.ndarray:
+        """The feedforward m_c (N-1,) [N m] less its first value (rest_offset; else as it is):
+        theta* starts at the first measured shape, at rest, so that value is the model's hold of
+        a shape the arm holds with no input."""
+        if not self.gains.rest_offset:
+            return ff
+        if self.rest_m is None:
+            self.rest_m = ff.copy()
+        return ff - self.rest_m
 
     def n_c(self, p: np.ndarray, theta_star: np.ndarray, n_c_star: np.ndarray) -> np.ndarray:
         """n_c (N-1,) [N] along b_3 for the measured p (N, 2) and the outer loop's n_c* (N-1,): n_c*
@@ -437,6 +457,10 @@ class PhysicalInnerLoop:
             last, now = self.last_n_c, lead
             lead = now if last is None else now + ahead * (now - last) / self.dt
             self.last_n_c = now
+        if self.gains.rest_offset:   # as _from_rest: the first n_c is the model's hold of the rest's stretch
+            if self.rest_n is None:
+                self.rest_n = lead.copy()
+            lead = lead - self.rest_n
         if not self.gains.k_i_axial:
             return lead
         error = element_stretch(p, self.ds) - stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
