@@ -211,6 +211,19 @@ def validate(data: dict, origin: str) -> None:
             raise ScenarioError(str(e)) from None
 
 
+def check_rest_offset(data: dict, initial: str) -> None:
+    """controller.physical.rest_offset takes the model's hold of the first state as its error: the
+    arm must start at rest with no input (initial: static, no prescribed actuation)."""
+    physical = ((data.get("controller") or {}).get("physical") or {})
+    if not physical.get("rest_offset"):
+        return
+    actuation = (data.get("actuation") or {}).get("type", "none")
+    if initial != "static" or actuation != "none":
+        raise ScenarioError(f"controller.physical.rest_offset = True needs the arm to start at rest with no input "
+                            f"(initial.type: static, actuation.type: none), got initial.type = {initial!r}, "
+                            f"actuation.type = {actuation!r}")
+
+
 def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     """A scenario file (or an already parsed mapping) with --set overrides, validated."""
     if isinstance(path_or_dict, dict):
@@ -223,6 +236,7 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     alloc = data.get("allocation")
     sim = sim_config_from_dicts(data.get("rod") or {}, data.get("sim") or {}, alloc if allocation_on(alloc) else None)
     initial = INITIAL.merge(data.get("initial"))["type"]
+    check_rest_offset(data, initial)
     out = OUTPUT.merge(data.get("output"))
     return Scenario(name=name, sim=sim, initial=initial, actuation=data.get("actuation") or {"type": "none"},
                     sections=data, output_dir=Path(out["dir"] or f"runs/{name}"),

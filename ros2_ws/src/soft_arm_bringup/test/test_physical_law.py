@@ -351,3 +351,13 @@ def test_from_rest_a_sideways_arm_with_a_heavy_model_tracks_a_program():
     print(f"\nsideways, model 5 % heavy, 0.5 Hz program: RMS {100 * rms[False]:.1f} % -> {100 * rms[True]:.1f} % "
           "from rest")
     assert rms[True] <= 0.10 and rms[False] >= 0.2
+
+
+def test_from_rest_needs_an_arm_that_starts_at_rest():
+    from soft_arm_bringup.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"rest_offset = True needs the arm to start at rest.*'straight'"):
+        load_scenario(CONFIG / "silicone_hanging.yaml", {"controller.physical.rest_offset": True,
+                                                         "initial.type": "straight"})
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {"controller.physical.rest_offset": True})
+    assert sc.initial == "static"
