@@ -64,6 +64,10 @@ class CosseratEKFSettings:
     disturbance_noise: float = field(default=0.05, metadata=spec(
         "1/s^0.5", "the square root of the spectral density of each mode's disturbance's random walk, as a "
         "fraction of |g| (of 1 m/s^2 without gravity)", low=0.0))
+    covariance_modes: int = field(default=0, metadata=spec(
+        "-", "the covariance on the rod's slowest this many modes about the initial mean (their amplitudes and "
+        "rates) and the disturbances, a reduced-rank filter: its cost a sample no longer grows as the cube of "
+        "6 (N - 1) (the mean stays the full model's; 0: on every DOF)", integer=True, low=0))
     relinearise: float = field(default=1.0, metadata=spec(
         "s", "how often the covariance's linearisation is taken again at the filter's mean (the mean is always "
         "the nonlinear model's)", low=0.0))
@@ -115,6 +119,11 @@ class CosseratEKF:
         self.P[:2 * nq, :2 * nq] = self.prior(settings.initial_std)
         self.g = float(np.linalg.norm(rod.gravity)) or 1.0   # [m/s^2] the disturbances' scale
         self.P[2 * nq:, 2 * nq:] = np.eye(m) * (settings.disturbance_std * self.g) ** 2
+        self.basis = self.basis_inv = None   # covariance_modes: x = basis z, z = basis_inv x (modal_basis)
+        if settings.covariance_modes:
+            self.basis, self.basis_inv = self.modal_basis(settings.covariance_modes)
+            self.P = self.basis_inv @ self.P @ self.basis_inv.T
+        self.H_cov = self.H if self.basis is None else self.H @ self.basis   # the measurement on P's coordinates
         self.loads = None
         self.k = 0                     # the filter's step: its mean is the state at k T
         self.commands: dict[int, tuple] = {}
@@ -141,6 +150,20 @@ class CosseratEKF:
         p[:nq, :nq] = kt * compliance
         p[nq:, nq:] = np.diag(kt / mass)
         return p
+
+    def modal_basis(self, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """(T (size, 2 r + m), T_inv (2 r + m, size)) of covariance_modes = r: x = T z with z the
+        amplitudes of the r slowest modes about the initial mean (M-orthonormal, V), their rates
+        and the disturbances; T_inv = blockdiag(V^T M, V^T M, I) projects onto them."""
+        r = min(int(count), self.nq)
+        v = normal_modes(self.mass, self.stiffness)[1][:, :r]
+        vm = v.T * self.mass[None, :]
+        t = np.zeros((self.size, 2 * r + self.m))
+        t_inv = np.zeros((2 * r + self.m, self.size))
+        nq = self.nq
+        t[:nq, :r], t[nq:2 * nq, r:2 * r], t_inv[:r, :nq], t_inv[r:2 * r, nq:2 * nq] = v, v, vm, vm
+        t[2 * nq:, 2 * r:] = t_inv[2 * r:, 2 * nq:] = np.eye(self.m)
+        return t, t_inv
 
     def slow_modes(self, count: int) -> np.ndarray:
         """B (3(N-1), count): the rod's `count` slowest modes about the initial mean (K phi = omega^2 M phi),
@@ -175,7 +198,9 @@ class CosseratEKF:
 
     def transition(self, state: RodKinematics, m_c=None, n_c=None) -> np.ndarray:
         """Phi = expm(A T) (6(N-1) + m square) of the model linearised about `state` with the command
-        and the disturbance (constant over the period)."""
+        and the disturbance (constant over the period); with covariance_modes, that of the model
+        reduced to P's coordinates, A_r = T_inv A T (2 r + m square: the slow modes' Galerkin
+        projection, the fast modes' coupling left out)."""
         from scipy.linalg import expm
 
         rod, nq = self.sim.rod, self.nq
@@ -184,6 +209,8 @@ class CosseratEKF:
         a[nq:2 * nq, :nq] = acceleration_jacobian(rod, state, m_c, n_c, self.loads, of="position").toarray()
         a[nq:2 * nq, nq:2 * nq] = acceleration_jacobian(rod, state, m_c, n_c, self.loads, of="velocity").toarray()
         a[nq:2 * nq, 2 * nq:] = self.B
+        if self.basis is not None:
+            a = self.basis_inv @ a @ self.basis
         return expm(a * self.T)
 
     def _linearise(self) -> None:
@@ -195,7 +222,7 @@ class CosseratEKF:
         gq = np.zeros(self.size)
         gq[self.nq:2 * self.nq] = self.qc
         gq[2 * self.nq:] = (self.settings.disturbance_noise * self.g) ** 2
-        g = np.diag(gq)
+        g = np.diag(gq) if self.basis is None else (self.basis_inv * gq[None, :]) @ self.basis_inv.T
         self.phi, self.qd = phi, 0.5 * (phi @ g @ phi.T + g) * self.T
         self.powers = {1: (self.phi, self.qd)}
         self.linearised_at = t
@@ -249,10 +276,11 @@ class CosseratEKF:
         x = self._vector(st)
         base = np.outer(self.w_base, st.p[0]).ravel()[rows]
         r = np.asarray(y, dtype=float).ravel()[rows] - (h @ x + base)
+        h = self.H_cov[rows]
         hp = h @ self.P
         sigma = max(float(sigma), SIGMA_FLOOR)
         gain = np.linalg.solve(hp @ h.T + sigma**2 * np.eye(h.shape[0]), hp).T
-        self._set(st, x + gain @ r)
+        self._set(st, x + (gain @ r if self.basis is None else self.basis @ (gain @ r)))
         self.sim.state_modified()
         p = self.P - gain @ hp
         self.P = 0.5 * (p + p.T)
@@ -272,23 +300,28 @@ class CosseratEKF:
         self.phi, self.powers, self.linearised_at = None, {}, -math.inf
         self.resets += 1
 
+    def _tip(self, p: np.ndarray, tip: slice) -> np.ndarray:
+        """The tip's 2 x 2 block of a covariance p on P's coordinates."""
+        return p[tip, tip] if self.basis is None else self.basis[tip] @ p @ self.basis[tip].T
+
     def estimate(self, t: float) -> ShapeEstimate:
         """The state at t [s] (a state's time, not before the last sample): the model's prediction
         from the filter's mean with the commands since, and the tip's standard deviation."""
         k = round(t / self.T)
         n1 = self.n - 1
         tip = slice(2 * (n1 - 1), 2 * n1)
-        sim, cov = self.sim, self.P[tip, tip]
+        sim, cov = self.sim, self._tip(self.P, tip)
         if k > self.k:
             sim = self.sim.fork()
             try:
                 self._step_mean(sim, self.k, k)
             except BlowUpError:   # the prediction from the mean blew up: the filter starts again
                 self.reset(self.k)
-                sim, cov = self.sim, self.P[tip, tip]
+                sim, cov = self.sim, self._tip(self.P, tip)
             if self.phi is not None:
                 phi, qd = self._over(k - self.k)
-                cov = phi[tip] @ self.P @ phi[tip].T + qd[tip, tip]
+                cov = (phi[tip] @ self.P @ phi[tip].T + qd[tip, tip] if self.basis is None else
+                       self._tip(phi @ self.P @ phi.T + qd, tip))
         st = sim.state
         return ShapeEstimate(float(t), st.p.copy(), st.v.copy(), st.theta.copy(), st.omega.copy(),
                              float(math.sqrt(max(np.trace(cov), 0.0))))

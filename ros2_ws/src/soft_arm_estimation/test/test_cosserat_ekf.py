@@ -148,3 +148,38 @@ def test_bad_settings_are_refused_by_name():
         CosseratEKFSettings(acceleration_noise=0.0)
     with pytest.raises(ParameterError, match="relinearise"):
         CosseratEKFSettings(relinearise=-1.0)
+
+
+def test_the_reduced_covariance_on_every_mode_is_the_full_filter():
+    """covariance_modes = 3 (N - 1), every mode: the basis is square and M-orthonormal, so the
+    filter on the modal coordinates is the full one in other coordinates (estimates within 1e-9
+    of a millimetre-sized error, the tip's standard deviation within 1e-6 of itself)."""
+    runs = []
+    for modes in (0, 30):
+        truth = model_simulator(ROD, T, STEPPING)
+        sensor = MocapSensor(MocapSettings(), truth.rod.grid.s_nodes)
+        ekf = CosseratEKF(CosseratEKFSettings(covariance_modes=modes), model_simulator(ROD, T, STEPPING), sensor.s)
+        runs.append((_run(ekf, truth, 300, sensor), ekf.P.shape))
+    (full, full_shape), (reduced, reduced_shape) = runs
+    print(f"\nall 30 modes: P {reduced_shape} against {full_shape}; max difference of the errors "
+          f"{np.abs(full[0] - reduced[0]).max():.1e} m, of tip_std {np.abs(full[2] - reduced[2]).max():.1e} m")
+    assert reduced_shape == full_shape == (66, 66)
+    assert np.abs(full[0] - reduced[0]).max() < 1e-9
+    np.testing.assert_allclose(reduced[2], full[2], rtol=1e-6)
+
+
+def test_the_reduced_covariance_on_the_slowest_modes_follows_the_arm_as_the_full_one():
+    """covariance_modes = 6 of the paper rod's 30: P is 18 square (6 amplitudes, 6 rates, 6
+    disturbances) against 66, and the driven arm is followed as closely (the full filter's
+    max-node error RMS after 0.5 s within 10 %)."""
+    rms, shapes = {}, {}
+    for modes in (0, 6):
+        truth = model_simulator(ROD, T, STEPPING)
+        sensor = MocapSensor(MocapSettings(), truth.rod.grid.s_nodes)
+        ekf = CosseratEKF(CosseratEKFSettings(covariance_modes=modes), model_simulator(ROD, T, STEPPING), sensor.s)
+        err_p, _, std = _run(ekf, truth, 400, sensor)
+        rms[modes], shapes[modes] = np.sqrt(np.mean(err_p[100:] ** 2)), ekf.P.shape
+        assert 0 < std[-1] < 1e-3
+    print(f"\n6 modes: P {shapes[6]}, max-node error RMS {1e3 * rms[6]:.4f} mm (full {1e3 * rms[0]:.4f} mm)")
+    assert shapes[6] == (18, 18)
+    assert rms[6] <= 1.1 * rms[0] and rms[6] < 0.5e-3
