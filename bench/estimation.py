@@ -20,16 +20,18 @@ SILICONE = {"model": "physical", "length": 0.5, "density": 1070.0, "youngs_modul
             "radius": 0.01, "gravity": [0.0, 9.81], "viscous_linear": 1.0, "viscous_angular": 1.0,
             "kelvin_voigt": 1.0e-4}
 EKF_SAMPLES = {11: 200, 51: 100, 101: 30}   # per run (the dearer the fewer)
+COVARIANCE_MODES = (0, 12, 24)   # the full covariance, and on the slowest 12 and 24 modes
 
 
-def ekf_times(n: int, samples: int) -> tuple[list, int]:
+def ekf_times(n: int, samples: int, covariance_modes: int = 0) -> tuple[list, int]:
     """[ms] per sample of the Cosserat EKF on the silicone arm at N = n (its update, and the
     estimates of the sample period's two control steps), and the model's sub-steps per period."""
     rod = {**SILICONE, "n_nodes": n}
     period, stepping = 0.005, {"substeps": "auto", "actuator_tau": 0.0}
     truth = model_simulator(rod, period, stepping)
     sensor = MocapSensor(MocapSettings(), truth.rod.grid.s_nodes)
-    ekf = CosseratEKF(CosseratEKFSettings(), model_simulator(rod, period, stepping), sensor.s)
+    ekf = CosseratEKF(CosseratEKFSettings(covariance_modes=covariance_modes), model_simulator(rod, period, stepping),
+                      sensor.s)
     times, spent = [], 0.0
     for k in range(2 * samples):
         t = k * period
@@ -75,15 +77,17 @@ def run(repeats: int = 5) -> None:
         print(f"  shape_fit N={n}: {rows[-1]['median_ms']:.3f} ms median, {rows[-1]['p99_ms']:.3f} ms p99 per sample",
               flush=True)
     for n, samples in EKF_SAMPLES.items():
-        times = []
-        for _ in range(max(1, repeats // 2)):
-            run_times, substeps = ekf_times(n, samples)
-            times += run_times
-        times = np.array(times)
-        rows.append({"method": "cosserat_ekf", "N": n, "median_ms": float(np.median(times)),
-                     "p99_ms": float(np.percentile(times, 99))})
-        print(f"  cosserat_ekf N={n} ({substeps} sub-steps per 5 ms): {rows[-1]['median_ms']:.3f} ms median, "
-              f"{rows[-1]['p99_ms']:.3f} ms p99 per sample", flush=True)
+        for modes in COVARIANCE_MODES:
+            times = []
+            for _ in range(max(1, repeats // 2)):
+                run_times, substeps = ekf_times(n, samples, modes)
+                times += run_times
+            times = np.array(times)
+            method = "cosserat_ekf" + (f", covariance_modes {modes}" if modes else "")
+            rows.append({"method": method, "N": n, "median_ms": float(np.median(times)),
+                         "p99_ms": float(np.percentile(times, 99))})
+            print(f"  {method} N={n} ({substeps} sub-steps per 5 ms): {rows[-1]['median_ms']:.3f} ms median, "
+                  f"{rows[-1]['p99_ms']:.3f} ms p99 per sample", flush=True)
     save("Estimator cost per sample", rows, [("method", "estimator"), ("N", "N"),
                                              ("median_ms", "ms per sample, median"), ("p99_ms", "p99")],
          notes=f"One update (the iterated EKF's on {MARKERS} markers, 4 curvature modes and a stretch) and one "
@@ -92,4 +96,5 @@ def run(repeats: int = 5) -> None:
                "stepped through them), on the hanging silicone arm (E = 1 MPa, r = 1 cm, L = 0.5 m) driven at "
                f"0.5 Hz, {', '.join(f'{v} samples at N = {k}' for k, v in EKF_SAMPLES.items())} per run, "
                f"{max(1, repeats // 2)} runs; the covariance's linearisation (expm of 6 (N - 1) square) every 1 s "
-               "is in the p99. The target is 2 ms at N = 51.")
+               "is in the p99. covariance_modes r: the covariance on the slowest r modes (2 r + 6 square, the "
+               "mean the full model's). The target is 2 ms at N = 51.")
