@@ -188,3 +188,29 @@ def test_the_stiff_stepper_population_rows_are_reproduced_and_its_table_is_their
     got = run_case(study, tmp_path, case)
     assert got["status"] == want["status"] == "ok"
     assert math.isclose(got["p_err_rms_rel"], want["p_err_rms_rel"], rel_tol=1e-6)
+
+
+def test_the_rest_offset_population_row_is_reproduced_and_holds_where_step17_ki_lagged(tmp_path):
+    """studies/population_step17_rest.yaml: arm 18's program to 0.5 Hz (sideways, its model E +8 %)
+    computed again equals its committed row (the RMS to 1e-6 relative); it holds the dynamic
+    criterion (<= 10 %), where the same law without the offset (population_step17_ki) lagged."""
+    import math
+
+    import pyarrow.parquet as pq
+    from soft_arm_study.cases import expand
+    from soft_arm_study.run_case import run_case
+    from soft_arm_study.study_file import load_study
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    study = load_study(root / "studies/population_step17_rest.yaml")
+    committed = pq.read_table(root / "studies/results/population_step17_rest/results.parquet").to_pylist()
+    before = pq.read_table(root / "studies/results/population_step17_ki/results.parquet").to_pylist()
+    case = next(c for c in expand(study) if (c.labels["task"], c.labels["arm"]) == ("program_0.5", 18))
+    want = next(r for r in committed if r["case"] == case.id)
+    was = next(r for r in before if (r["task"], r["arm"]) == ("program_0.5", 18))
+    got = run_case(study, tmp_path, case)
+    print(f"\narm 18, program to 0.5 Hz: RMS {100 * got['p_err_rms_rel']:.2f} % (committed "
+          f"{100 * want['p_err_rms_rel']:.2f} %, without the offset {100 * was['p_err_rms_rel']:.1f} %)")
+    assert got["status"] == want["status"] == "ok"
+    assert math.isclose(got["p_err_rms_rel"], want["p_err_rms_rel"], rel_tol=1e-6)
+    assert got["p_err_rms_rel"] <= 0.10 < was["p_err_rms_rel"]
