@@ -334,6 +334,10 @@ def test_from_rest_the_first_command_is_zero_and_the_models_hold_of_the_rest_is_
     assert np.abs(held.m_c_design).max() > 1e-4          # the heavy model holds the rest with a moment
     assert np.array_equal(first.m_c_design, np.zeros_like(first.m_c_design))
     assert np.array_equal(ctl.inner.inner.rest_m, held.m_c_design)
+    # a run-time change rebuilds the stage (the node's post-set): the offset is the first state's still
+    again = Controller.from_scenario(sc).inner.keep_learnt(ctl.inner)
+    assert again.inner.rest_m is ctl.inner.inner.rest_m and again.inner.rest_n is ctl.inner.inner.rest_n
+    assert again.inner.rest_n is not None
 
 
 def test_from_rest_a_sideways_arm_with_a_heavy_model_tracks_a_program():

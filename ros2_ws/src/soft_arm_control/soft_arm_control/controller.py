@@ -238,6 +238,10 @@ class InnerStage:
             if (old is not None and hasattr(old.inner, name) and hasattr(self.inner, name)
                     and getattr(old.inner, name).shape == getattr(self.inner, name).shape):
                 setattr(self.inner, name, getattr(old.inner, name))
+        for name in ("rest_m", "rest_n"):   # rest_offset's, taken at the run's first state, not at the change
+            if (old is not None and getattr(old.inner, name, None) is not None and hasattr(self.inner, name)
+                    and old.inner.grid.n_nodes == self.inner.grid.n_nodes):
+                setattr(self.inner, name, getattr(old.inner, name))
         return self
 
     def step(self, state, cmd) -> Actuation:

@@ -425,23 +425,24 @@ class PhysicalInnerLoop:
             return k2 * u_star - self.proj.spread @ feedback
         if self.gains.feedforward == "static" and not (self.gains.valve_tau or self.gains.valve_dead_time):
             if self.gains.rest_offset:
-                return self._from_rest(self._hold(theta_star, None, None)) - self.proj.spread @ feedback
+                return self._from_rest(self._hold(theta_star, None, None), "rest_m") - self.proj.spread @ feedback
             m_c = k2 * u_star - self.proj.spread @ feedback - self.gravity_moment(shape_star)
             return m_c + self.sheared_hold(theta_star)[0] if self.gains.shear_hold else m_c
         tt = np.zeros_like(theta_star) if theta_star_tt is None else theta_star_tt
-        m_c = self._from_rest(self.feedforward_moment(theta_star, theta_star_t, tt)) - self.proj.spread @ feedback
+        ff = self._from_rest(self.feedforward_moment(theta_star, theta_star_t, tt), "rest_m")
+        m_c = ff - self.proj.spread @ feedback
         self.last_theta_tt = tt
         return m_c
 
-    def _from_rest(self, ff: np.ndarray) -> np.ndarray:
-        """The feedforward m_c (N-1,) [N m] less its first value (rest_offset; else as it is):
-        theta* starts at the first measured shape, at rest, so that value is the model's hold of
-        a shape the arm holds with no input."""
+    def _from_rest(self, ff: np.ndarray, slot: str) -> np.ndarray:
+        """A feedforward (m_c: slot "rest_m", or n_c: "rest_n"; (N-1,)) less its first value
+        (rest_offset; else as it is): theta* and the stretch start at the first measured shape,
+        at rest, so that value is the model's hold of a shape the arm holds with no input."""
         if not self.gains.rest_offset:
             return ff
-        if self.rest_m is None:
-            self.rest_m = ff.copy()
-        return ff - self.rest_m
+        if getattr(self, slot) is None:
+            setattr(self, slot, ff.copy())
+        return ff - getattr(self, slot)
 
     def n_c(self, p: np.ndarray, theta_star: np.ndarray, n_c_star: np.ndarray) -> np.ndarray:
         """n_c (N-1,) [N] along b_3 for the measured p (N, 2) and the outer loop's n_c* (N-1,): n_c*
@@ -457,10 +458,7 @@ class PhysicalInnerLoop:
             last, now = self.last_n_c, lead
             lead = now if last is None else now + ahead * (now - last) / self.dt
             self.last_n_c = now
-        if self.gains.rest_offset:   # as _from_rest: the first n_c is the model's hold of the rest's stretch
-            if self.rest_n is None:
-                self.rest_n = lead.copy()
-            lead = lead - self.rest_n
+        lead = self._from_rest(lead, "rest_n")
         if not self.gains.k_i_axial:
             return lead
         error = element_stretch(p, self.ds) - stretch_of(n_c_star, theta_star, self.n_gravity, k_a)
