@@ -40,7 +40,8 @@ UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"   # rmw's node name of an endpoint whose pa
 NAME_WAIT = 1.0       # [s] how long a new publisher's node name is waited for (once per GID)
 RECHECK = 2.0         # [s] how often a GID without a node name is looked up again
 
-PAIR_WAIT = 0.05      # [s] how long a delivered message waits for its twin copy (normally microseconds)
+PAIR_WAIT = 0.25      # [s] how long a delivered message waits for its twin copy (normally microseconds; on a
+                      # loaded CI one twin came more than 50 ms late, and its message was refused as unidentified)
 KEEP = 20000          # twin copies kept unpaired at most (the oldest go first)
 DEPTH = 5000          # the served subscription's queue: a stranger's flood must not push our messages out
                       # (1000 lost 4 of the sim's states to a 2 s flood of 2541 on a loaded machine)
