@@ -156,7 +156,7 @@ class OuterLoop:
         near the last one keeps K_v off its bounds. On paper_damped (N = 11) the loop from the
         sweep's answer alone met the equation on 41.6 % of its steps (median relative residual
         1.8e-4), the least-squares baseline, warm-started, on 54.7 % (9.6e-9); this one on
-        62.8 % (1.5e-13), and on the baseline's own states wherever the baseline does
+        65.4 % (1.8e-13), and on the baseline's own states wherever the baseline does
         (docs/controller.md)."""
         g = self.gains
         ks, ka = self.params.k1
