@@ -15,6 +15,8 @@ one delivers a message, the twin's copies are taken with `rcl_take_serialized_me
 (Two publishers sending the very same bytes: the first copy's publisher is named; the content
 is the same either way.) The GID is looked up in the graph (`get_publishers_info_by_topic`) to
 the publishing node's namespace and name, and the message is deserialised for the callback.
+A message whose twin copy never comes (the twin matched its publisher after the served one did)
+is ours only if every publisher on the topic is one of our sources.
 
 What this does not stop: a stranger that takes one of our node names in our namespace (ROS 2
 names are not authenticated without SROS2, and the Fast DDS wheel has no security plugins).
@@ -40,8 +42,8 @@ UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"   # rmw's node name of an endpoint whose pa
 NAME_WAIT = 1.0       # [s] how long a new publisher's node name is waited for (once per GID)
 RECHECK = 2.0         # [s] how often a GID without a node name is looked up again
 
-PAIR_WAIT = 0.25      # [s] how long a delivered message waits for its twin copy (normally microseconds; on a
-                      # loaded CI one twin came more than 50 ms late, and its message was refused as unidentified)
+PAIR_WAIT = 0.25      # [s] how long a delivered message waits for its twin copy (normally microseconds); a
+                      # copy that does not come is judged by SourceCheck.unpaired_sender
 KEEP = 20000          # twin copies kept unpaired at most (the oldest go first)
 DEPTH = 5000          # the served subscription's queue: a stranger's flood must not push our messages out
                       # (1000 lost 4 of the sim's states to a 2 s flood of 2541 on a loaded machine)
@@ -128,10 +130,12 @@ class SourceCheck:
         served, twin_qos = (QoSProfile(depth=depth, reliability=qos.reliability, durability=qos.durability,
                                        history=HistoryPolicy.KEEP_LAST)
                             for depth in (max(qos.depth, DEPTH), TWIN_DEPTH))
-        self.sub = node.create_subscription(msg_type, topic, self._on_message, served, raw=True)
-        self.topic = self.sub.topic_name
+        # the twin first: each subscription matches a publisher on its own, and a twin that matches it
+        # later than the served one misses its first messages (see unpaired_sender)
         twin = reader.create_subscription(msg_type, topic, lambda _msg: None, twin_qos, raw=True)
         self.twin = TwinTaker(twin)
+        self.sub = node.create_subscription(msg_type, topic, self._on_message, served, raw=True)
+        self.topic = self.sub.topic_name
         self.unpaired: OrderedDict = OrderedDict()
         self.verdicts: dict[bytes, tuple[str, bool]] = {}
         self.unnamed: dict[bytes, float] = {}   # GID -> when it was last looked up without a name
@@ -185,8 +189,30 @@ class SourceCheck:
                 return f"a publisher whose node is not discovered (GID {gid.hex()})", False
             time.sleep(0.01)
 
+    def unpaired_sender(self) -> tuple[str, bool]:
+        """Who sent a delivered message whose twin copy did not come within PAIR_WAIT. The served
+        subscription and its twin match each publisher separately, so the served one can take a
+        publisher's first messages before the twin has matched it, and those copies never come to the
+        twin (ci27 and the next run, on a loaded machine: the first /soft_arm/target message, refused,
+        and the run exited 5). Such a message is ours only if every publisher that the graph knows on
+        the topic is one of our sources, each named (waiting up to NAME_WAIT for the names). A stranger
+        on the topic, or a publisher whose node has no name, leaves it refused as unidentified."""
+        end = time.monotonic() + NAME_WAIT
+        ns = self.node.get_namespace()
+        while True:
+            infos = self.node.get_publishers_info_by_topic(self.topic)
+            if not any(i.node_name == UNKNOWN_NODE for i in infos) or time.monotonic() >= end:
+                break
+            time.sleep(0.01)
+        if infos and all(i.node_name != UNKNOWN_NODE and i.node_namespace == ns and i.node_name in self.sources
+                         for i in infos):
+            names = sorted({f"{ns.rstrip('/')}/{i.node_name}" for i in infos})
+            return " or ".join(names), True
+        return self.who(None)
+
     def _on_message(self, data: bytes) -> None:
-        who, ours = self.who(self._sender(bytes(data)))
+        gid = self._sender(bytes(data))
+        who, ours = self.who(gid) if gid is not None else self.unpaired_sender()
         if ours:
             self.callback(data if self.raw else self.deserialize(data, self.msg_type))
             return

@@ -67,3 +67,20 @@ def test_a_gid_without_a_node_name_is_waited_for_once_then_refused_at_once_until
 
 def test_refusals_are_announced_the_first_times_then_at_powers_of_ten():
     assert [n for n in range(1, 20001) if announce(n)] == [1, 2, 3, 10, 100, 1000, 10000]
+
+
+def test_a_message_without_a_twin_copy_is_ours_only_if_every_publisher_on_the_topic_is(monkeypatch):
+    monkeypatch.setattr(sources, "NAME_WAIT", 0.05)
+    g = Graph()
+    sim, stranger = bytes([1] * 16), bytes([2] * 16)
+    c = _check(g)
+    g.infos = [_info("soft_arm_sim", "/soft_arm", sim)]
+    assert c.unpaired_sender() == ("/soft_arm/soft_arm_sim", True)
+    g.infos = [_info("soft_arm_sim", "/soft_arm", sim), _info("stranger", "/", stranger)]
+    assert c.unpaired_sender() == c.who(None) and c.unpaired_sender()[1] is False
+    g.infos = [_info("soft_arm_sim", "/soft_arm", sim), _info(sources.UNKNOWN_NODE, "/", stranger)]
+    assert c.unpaired_sender()[1] is False          # a publisher not named yet: not known to be ours
+    g.infos = [_info("soft_arm_sim", "/other", sim)]
+    assert c.unpaired_sender()[1] is False          # our node's name in another namespace
+    g.infos = []
+    assert c.unpaired_sender()[1] is False          # nobody known on the topic
