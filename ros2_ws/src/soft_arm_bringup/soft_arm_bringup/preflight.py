@@ -168,9 +168,9 @@ class LoopMap:
         if alloc is None:
             return offset, ""
         self(x)
-        g, sat = alloc.geometry, alloc.saturation(alloc.p_prev)
+        sat = alloc.saturation(alloc.p_prev)
         at = [f"segment {i} chamber {j} at {'p_max' if sat[i, j] == 2 else 'p_min'}"
-              for i, j in zip(*np.nonzero(sat), strict=True) if sat[i, j] == 2 or g.p_min < 0]
+              for i, j in zip(*np.nonzero(at_bound(alloc)), strict=True)]
         return offset, (f"{len(at)} chamber(s) at a bound: " + ", ".join(at[:4]) + (", ..." if len(at) > 4 else "")
                         if at else "")
 
@@ -241,6 +241,13 @@ class LoopMap:
                 return slice(i, i + get().size)
             i += get().size
         raise KeyError(name)
+
+def at_bound(alloc) -> np.ndarray:
+    """The chambers (n_seg, alpha) bool at a pressure bound under the allocation's last pressures:
+    at p_max, or at p_min where it is below 0 (a chamber vented at p_min = 0 is not a bound)."""
+    sat = alloc.saturation(alloc.p_prev)
+    return (sat == 2) | ((sat == 1) & (alloc.geometry.p_min < 0))
+
 
 def jacobian(f: LoopMap, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     """dF/dx at x by central differences, step h times each state's scale."""
@@ -377,6 +384,7 @@ class KiScan:
     rho: np.ndarray       # [-] (modes only: inert and neutral states left out)
     worst: np.ndarray     # [-] max over segments and times of ||p(t)||_L2 / ||p_open||_L2
     settle_time: float    # [s] T
+    about: str = ""       # "" about the closed loop's fixed point; else where it was linearised, and why
 
     @property
     def allowed(self) -> np.ndarray:
@@ -404,7 +412,7 @@ class KiScan:
         return (f"k_i = {self.k_i[i]:.3g} 1/s leaves {100 * self.worst[i]:.3g} % of a segment disturbance's static "
                 f"deflection over [{t:g}, {3 * t:g}] s (at 2/3 x the open loop's slowest decay, {rule_k_i:.3g} 1/s: "
                 f"{100 * self.worst[first]:.3g} %; {int(np.count_nonzero(self.rho < 1.0))} of {self.k_i.size} rates "
-                f"up to {self.k_i[-1]:.3g} 1/s stable)")
+                f"up to {self.k_i[-1]:.3g} 1/s stable{'; ' + self.about if self.about else ''})")
 
 
 @dataclass
@@ -454,9 +462,14 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
     worst ||p||_L2 over n dt in [T, 3T] and over the segments (those whose integral acts at x*: one
     held at a bound deflects nothing), over the same disturbance's static
     deflection without the integral (||p_open||, J_1's other states alone), for k = rule_k_i x
-    SCAN."""
+    SCAN. Where the closed loop at rule_k_i has no fixed point on the model, J_1 is taken about the
+    open loop's (open_loop_point)."""
     f = LoopMap(with_k_i(scenario, rule_k_i))
-    x, _ = loop_point(f, newton)
+    free, about = None, ""
+    try:
+        x, _ = loop_point(f, newton)
+    except NoFixedPoint:
+        x, free, about = open_loop_point(scenario, f, newton)
     j1 = jacobian(f, x)
     integral = f.slice("integral")
     rest = np.ones(x.size, dtype=bool)
@@ -476,6 +489,8 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
     # A segment whose integral has no authority at x* (its chambers at a bound: the anti-windup
     # holds it, its column of J is 0) deflects nothing; it is left out, not divided by 0.
     seen = scale > 1e-12 * scale.max(initial=0.0)
+    if free is not None:
+        seen &= free
     if not seen.any():
         raise NoAuthority("no segment's moment moves the model's arm at the loop's fixed point (every "
                           "segment's chambers at a bound): no disturbance to scan")
@@ -495,7 +510,33 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
             err = max(err, float(np.max(norm(xs) / scale)))
             xs = late_power @ xs + late_sum @ b
         worst.append(err)
-    return KiScan(ks, np.array(rho), np.array(worst), settle_time)
+    return KiScan(ks, np.array(rho), np.array(worst), settle_time, about)
+
+
+def open_loop_point(scenario, f: LoopMap, newton: int = 30) -> tuple[np.ndarray, np.ndarray, str]:
+    """(x, free, about): a point to linearise f (the loop at the rule's rate) about where it has no
+    fixed point on the model: the open loop's (k_i = 0), with f's integrals at zero. With the
+    feedforward from rest, the model is its own rest and is asked the target's whole moment, while
+    the arm is asked only the change from its rest: the model's loop can hold chambers at a bound
+    that the arm never reaches (seed 16's sideways arm 19: the model's base segment at p_max, the
+    arm's pressures within -16 and +13 kPa of its -30 / +24 kPa; the decay rule's 0.0241 1/s left it
+    2.96 % at 10 s, 0.4 1/s settles it to 0.06 %). free (n_segments,) bool: the segments with no
+    chamber at a bound there (as describe counts them), the only ones scanned; a segment at a bound
+    is held by the anti-windup, and on one side only. NoFixedPoint where the open loop has none
+    either."""
+    f0 = LoopMap(with_k_i(scenario, 0.0))
+    x0, _ = loop_point(f0, newton)
+    x = f.start()
+    for name in f0.names():
+        x[f.slice(name)] = x0[f0.slice(name)]
+    f0(x0)
+    alloc = f0.ctl.inner.allocator
+    integral = f.slice("integral")
+    free = np.ones(integral.stop - integral.start, dtype=bool) if alloc is None else ~at_bound(alloc).any(axis=1)
+    held = np.flatnonzero(~free)
+    return x, free, ("linearised about the open loop's fixed point, the closed loop's having none on the model"
+                     + (f"; segment(s) {', '.join(map(str, held))} left out, a chamber at a bound there"
+                        if held.size else ""))
 
 
 def with_k_i(scenario, k_i: float):

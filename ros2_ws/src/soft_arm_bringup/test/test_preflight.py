@@ -209,6 +209,34 @@ def test_the_disturbance_rule_settles_a_population_arm_the_decay_rule_leaves_slo
     assert "the disturbance rule: k_i = " in said[-1]
 
 
+def test_without_a_closed_loop_fixed_point_the_disturbance_rule_scans_about_the_open_loops():
+    """Seed 16's arm 19 (sideways, c 0.098 1/s), with the feedforward from rest: on the model the
+    loop at the decay rule's 0.0241 1/s holds the base segment's chambers at their bounds and has no
+    fixed point (the model is asked the target's whole moment; the arm, only the change from its
+    rest, stays within -16 / +13 kPa), so the rule's rate was kept and the arm was 2.96 % at 10 s.
+    Linearised about the open loop's fixed point, base segment left out, the rule chooses 0.386 1/s
+    (measured 0.065 % at 10 s)."""
+    from soft_arm_study.population import draw_arm
+
+    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+           "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
+           "controller.physical.ramp_rates": False, "preflight.design_lead": True,
+           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+           "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
+           "controller.physical.rest_offset": True, "sim.duration": 10.0}
+    sc = load_scenario(draw_arm(16, 19).scenario("static"), law)
+    said = []
+    run = designed(sc, say=said.append, warn=pytest.fail)
+    k_i = run.sections["controller"]["physical"]["k_i"]
+    print(f"\n{said[-1]}")
+    assert "linearised about the open loop's fixed point" in said[-1] and "segment(s) 0 left out" in said[-1]
+    assert k_i >= 10 * 0.0241
+    log = run_closed_loop(sc)
+    ratio = log.p_err[-1] / log.p_err[0]
+    print(f"at 10 s: {100 * ratio:.3g} %")
+    assert log.error is None and ratio <= 0.01
+
+
 def test_a_segment_held_at_a_bound_is_left_out_of_the_disturbance_scan(monkeypatch):
     """A loop of one node (p: 2 states) and two segments' integrals, the second held by the
     anti-windup (its column of J is 0 in the node's rows, and its row is e_i): its disturbance
