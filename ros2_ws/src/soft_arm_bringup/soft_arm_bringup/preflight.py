@@ -373,6 +373,7 @@ LATE = 16                             # samples of (T, 3T]
 GOAL = 0.01          # the share of a disturbance's deflection left over [T, 3T] that is enough: the static
                      # criterion's 1 % for a model error as large as the initial error
 GAIN_MARGIN = 2.0    # the rate chosen is at most the scan's slowest unstable one over this
+SCAN_GAIN = 0.5      # a scan about the open loop's fixed point must at least halve the decay rule's error
 
 
 @dataclass
@@ -397,14 +398,19 @@ class KiScan:
     @property
     def best(self) -> int:
         """The index of the rate chosen: among the allowed rates the slowest that leaves at most
-        GOAL of a disturbance, else the one that leaves least; the decay rule's (0) if none is."""
+        GOAL of a disturbance, else the one that leaves least; the decay rule's (0) if none is. A
+        scan about the open loop's fixed point (`about`) that leaves no less than SCAN_GAIN of
+        the decay rule's error at any rate tells nothing: the decay rule's rate is kept (seed 16's
+        sideways arm 87 left 107 % at every rate, took the fastest, 2.07 1/s, and grew 1.31 x over
+        its last 10 s)."""
         allowed = self.allowed
         if not allowed.any():
             return 0
         meets = allowed & (self.worst <= GOAL)
         if meets.any():
             return int(np.argmax(meets))
-        return int(np.argmin(np.where(allowed, self.worst, np.inf)))
+        i = int(np.argmin(np.where(allowed, self.worst, np.inf)))
+        return 0 if self.about and self.worst[i] > SCAN_GAIN * self.worst[0] else i
 
     def text(self, rule_k_i: float) -> str:
         i, first = self.best, int(np.argmin(np.abs(self.k_i - rule_k_i)))

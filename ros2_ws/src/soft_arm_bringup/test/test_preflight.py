@@ -275,6 +275,10 @@ def test_the_disturbance_rule_chooses_the_slowest_rate_that_is_enough_within_a_g
     assert scan.best == 3        # none allowed is within 1 %: the least error among the allowed
     scan = KiScan(k, np.full(8, 1.01), worst, 10.0)
     assert scan.best == 0        # none stable: the decay rule's own rate
+    flat = np.array([1.07, 1.07, 1.069, 1.068, 1.068, 1.067, 1.067, 1.066])
+    assert KiScan(k, np.full(8, 0.99), flat, 10.0).best == 7          # about x*: the least, however little less
+    assert KiScan(k, np.full(8, 0.99), flat, 10.0, "about x_open").best == 0   # about the open loop's: no news
+    assert KiScan(k, np.full(8, 0.99), flat / np.arange(1, 9), 10.0, "about x_open").best == 7   # it halves
     assert "k_i = 0.1 1/s" in scan.text(0.1)
 
 
