@@ -2,6 +2,7 @@
 SIGINT on the launcher, and two concurrent runs on one machine."""
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -227,9 +228,10 @@ def test_two_concurrent_runs_do_not_cross_talk(tmp_path):
     from soft_arm_bringup.bag.read import read_bag
     a, b = read_bag(runs[0] / "bag"), read_bag(runs[1] / "bag")
     assert abs(a.p_star[0] - b.p_star[0]).max() > 1e-3
-    ids = {line.split("ROS_DOMAIN_ID=")[1].split(",")[0] for line in outs for line in line.splitlines()
-           if "ROS_DOMAIN_ID=" in line}
-    assert len(ids) == 2
+    # Each run on a domain of its own: the domain its scenario line names (a launcher may also say
+    # "[main] ROS_DOMAIN_ID=4 skipped: 1 node(s) alive there", of another test's node).
+    ids = [re.search(r"^\[main\] scenario .*ROS_DOMAIN_ID=(\d+),", text, re.M).group(1) for text in outs]
+    assert len(set(ids)) == 2, ids
 
 
 
