@@ -143,6 +143,8 @@ class LoopMap:
         gains = self.inner.gains
         if gains.k_i:   # (an integral that does not run is a constant, an eigenvalue 1 of no consequence)
             self.parts.append(("integral", lambda: self.inner.integral, m_scale))   # [N m s]
+            if gains.integral_filter:
+                self.parts.append(("integral_input", lambda: self.inner.integral_input, m_scale))   # [N m]
         if self.ctl.outer.physical.axial and gains.k_i_axial:
             self.parts.append(("integral_axial", lambda: self.inner.integral_axial, 1.0))
         if lag is not None:
@@ -223,7 +225,7 @@ class LoopMap:
         if self.sim.dead_time is not None:
             self.sim.dead_time.m_c[...], self.sim.dead_time.n_c[...] = act.m_c, n_full
             self.sim.delayed_applied = (act.m_c.copy(), n_full.copy())
-        for name in ("integral", "integral_axial"):
+        for name in ("integral", "integral_axial", "integral_input"):
             setattr(self.inner, name, np.zeros_like(getattr(self.inner, name)))
         if self.ctl.inner.allocator is not None:
             self.p_prev = self.ctl.inner.allocator.p_prev.copy()

@@ -365,3 +365,61 @@ def test_from_rest_needs_an_arm_that_starts_at_rest():
                                                          "initial.type": "straight"})
     sc = load_scenario(CONFIG / "silicone_hanging.yaml", {"controller.physical.rest_offset": True})
     assert sc.initial == "static"
+
+
+def test_the_integral_filter_low_passes_the_integrals_input_exactly_for_a_held_error():
+    """controller.physical.integral_filter tau_f: for a shape error held still, the integral's input
+    after n steps is (1 - a^n) G e with a = exp(-dt / tau_f), so the integral is dt sum_j (1 - a^j)
+    G e; without the filter it is n dt G e, as before."""
+    from soft_arm_control.physical import PhysicalGains, PhysicalInnerLoop
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    rod, dt = sc.sim.rod, sc.sim.control_period
+    theta_star = np.zeros(rod.n_nodes - 1)
+    loops = {tf: PhysicalInnerLoop(rod, PhysicalGains(k_i=1.0, integral_filter=tf), dt) for tf in (0.0, 0.3)}
+    p = loops[0.0].shape_of(np.linspace(0.0, 0.3, rod.n_nodes - 1))
+    ge = loops[0.0].gain @ (p - loops[0.0].shape_of(theta_star)).ravel()
+    n = 50
+    for loop in loops.values():
+        for _ in range(n):
+            loop.m_c(p, theta_star, theta_star, theta_star, theta_star)
+    a = np.exp(-dt / 0.3)
+    want = dt * sum(1.0 - a ** j for j in range(1, n + 1)) * ge
+    assert np.allclose(loops[0.3].integral, want, rtol=1e-12, atol=0.0)
+    assert np.allclose(loops[0.3].integral_input, (1.0 - a ** n) * ge, rtol=1e-12, atol=0.0)
+    plain = np.zeros_like(ge)
+    for _ in range(n):
+        plain = plain + dt * ge
+    assert np.allclose(loops[0.0].integral, plain, rtol=1e-12, atol=0.0)
+    assert np.abs(loops[0.3].integral).max() < 0.5 * np.abs(plain).max()   # it lags: not the plain one
+
+
+def test_the_integral_filter_lets_the_model_take_the_rate_that_settles_a_lightly_damped_arm():
+    """Seed 16's upright arm 65 (c 0.084 1/s, 100 Hz; the feedforward from rest): a 3.16 Hz mode
+    decays at 0.051 1/s on the model and lags too much for the damping's filter. The integral
+    feeds it back as a negative damping (about k_i / omega^2): on the model k_i = 0.5 makes it grow
+    (rho > 1), so the disturbance rule's gain margin held k_i to 0.0686 1/s and the arm was 6.05 %
+    at 10 s. The input low-passed over 0.3 s cuts that by 1 / (1 + (omega tau_f)^2) (35 x at 20
+    rad/s): on the model k_i = 0.5 decays, and the arm settles (<= 1 % at 10 s)."""
+    from soft_arm_bringup.preflight import designed, loop_margin
+    from soft_arm_study.population import draw_arm
+
+    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+           "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
+           "controller.physical.ramp_rates": False, "preflight.design_lead": True,
+           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+           "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
+           "controller.physical.rest_offset": True, "sim.duration": 10.0}
+    base = draw_arm(16, 65).scenario("static")
+    rho, ratio = {}, {}
+    for tf in (0.0, 0.3):
+        fixed = load_scenario(base, {**law, "controller.physical.integral_filter": tf, "preflight.design_k_i": False,
+                                     "controller.physical.k_i": 0.5})
+        rho[tf] = loop_margin(designed(fixed, say=lambda _: None)).rho
+        log = run_closed_loop(load_scenario(base, {**law, "controller.physical.integral_filter": tf}))
+        assert log.error is None
+        ratio[tf] = log.p_err[-1] / log.p_err[0]
+    print(f"\nmodel at k_i 0.5: rho {rho[0.0]:.6f} unfiltered, {rho[0.3]:.6f} filtered; the arm at 10 s (k_i from "
+          f"the model): {100 * ratio[0.0]:.3g} % unfiltered, {100 * ratio[0.3]:.3g} % filtered")
+    assert rho[0.0] > 1.0 > rho[0.3]
+    assert ratio[0.0] > 0.02 and ratio[0.3] <= 0.01

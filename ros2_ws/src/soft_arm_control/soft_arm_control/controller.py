@@ -234,7 +234,7 @@ class InnerStage:
     def keep_learnt(self, old: InnerStage | None) -> InnerStage:
         """This stage in place of `old` after a run-time change (the node's post-set, and replay
         --regression at the change's stamp): the integral keeps what it learnt."""
-        for name in ("integral", "integral_axial"):
+        for name in ("integral", "integral_axial", "integral_input"):
             if (old is not None and hasattr(old.inner, name) and hasattr(self.inner, name)
                     and getattr(old.inner, name).shape == getattr(self.inner, name).shape):
                 setattr(self.inner, name, getattr(old.inner, name))

@@ -52,6 +52,13 @@ valves lag: on silicone_hanging at c = 0.05 1/s the pre-flight predicts 0.020 ->
 zeta = 0.3, against zeta omega_1 = 1.77). The filter keeps the fast modes, which the hold and the
 valves' lag turn against a rate feedback, out of it: unfiltered (damping_modes 0) zeta = 0.024
 already makes the model's 61 Hz mode grow at 1.0 1/s; filtered, zeta = 1.2 is stable (4.7 1/s).
+The integral's filter (`integral_filter` tau_f > 0, Step 17 item 7): dI/dt = f, tau_f df/dt = G e - f
+(exact for e held over the control period). At a mode of angular frequency omega the integral's
+moment lags the displacement by 90 degrees, a negative damping of about k_i / omega^2; the filter
+cuts it by 1 / (1 + (omega tau_f)^2), so that a mode the material damps little and the damping's
+filter does not reach no longer bounds k_i (population arm 65: 0.0686 -> 2.2 1/s from the
+pre-flight). Its lag enters the integral's own loop where k_i nears 1 / tau_f; the pre-flight
+carries f as a state, so its margin and k_i rule see both.
 Optional k_p, k_d (a PD on the smoothed segment curvature, in units of K_2) are kept for the
 study; they destabilise the arm through the hold (docs/physical_control.md) and default to 0.
 """
@@ -78,6 +85,13 @@ class PhysicalGains:
 
     k_i: float = field(default=0.5, metadata=spec("1/s", "rate of the quasi-static integral: the segment curvature "
                                                   "error it removes per second, as a fraction", dynamic=True, low=0.0))
+    integral_filter: float = field(default=0.0, metadata=spec("s", "tau_f: time constant of a first-order "
+                                                              "low-pass on the integral's input G e (0: none). The "
+                                                              "integral feeds a mode of angular frequency omega back "
+                                                              "as a negative damping of about k_i / omega^2; the "
+                                                              "filter cuts that by 1 / (1 + (omega tau_f)^2) where "
+                                                              "the material damps a mode little",
+                                                              low=0.0, high=10.0))
     damping_ratio: float = field(default=0.0, metadata=spec("-", "zeta: damping the feedback adds to the model's "
                                                             "slowest mode (of free vibration about its equilibrium "
                                                             "under gravity, omega_1), through a gain 2 zeta / omega_1 "
@@ -267,6 +281,7 @@ class PhysicalInnerLoop:
         self.proj = SegmentProjection(self.grid, equal_segments(params.length, gains.segments), gains.modes)
         self.integral = np.zeros(gains.segments)   # [N m s] int G e dt on the segments
         self.integral_axial = np.zeros(gains.segments)   # [s] int mean_seg(|p_s| - lambda*) dt
+        self.integral_input = np.zeros(gains.segments)   # [N m] G e low-passed over integral_filter
         self.steps = (np.zeros(gains.segments), np.zeros(gains.segments))   # this step's increments of both
         self.gain = None if pcc else task_gain(params, gains.segments)   # G (n_seg, 2N) [N m / m]
         rod = Rod(params)
@@ -407,7 +422,12 @@ class PhysicalInnerLoop:
             # Quasi-static integral: the segment moments that would remove the shape error at rest
             # (G e, least squares), accumulated at the rate k_i.
             shape_error = self.shape_of(phi) - shape_star
-            step = self.dt * (self.gain @ shape_error.ravel())
+            if g.integral_filter:   # exact for an input held over the step
+                a = np.exp(-self.dt / g.integral_filter)
+                self.integral_input = a * self.integral_input + (1.0 - a) * (self.gain @ shape_error.ravel())
+                step = self.dt * self.integral_input
+            else:
+                step = self.dt * (self.gain @ shape_error.ravel())
             self.integral = self.integral + step
             self.steps = (step, self.steps[1])
             feedback = g.k_i * self.integral
