@@ -388,13 +388,15 @@ class KiScan:
     worst: np.ndarray     # [-] max over segments and times of ||p(t)||_L2 / ||p_open||_L2
     settle_time: float    # [s] T
     about: str = ""       # "" about the closed loop's fixed point; else where it was linearised, and why
+    k_max: float = math.inf   # [1/s] the fastest rate the integral's filter allows (integral_cap)
 
     @property
     def allowed(self) -> np.ndarray:
-        """The rates (bool mask) the rule may choose: stable, and within a gain margin of GAIN_MARGIN
-        below the slowest unstable rate of the scan (the arm is not its model)."""
+        """The rates (bool mask) the rule may choose: stable, within a gain margin of GAIN_MARGIN
+        below the slowest unstable rate of the scan (the arm is not its model), and at most k_max."""
         stable = self.rho < 1.0
         unstable = self.k_i[~stable]
+        stable = stable & (self.k_i <= self.k_max)
         return stable & (self.k_i <= unstable.min() / GAIN_MARGIN) if unstable.size else stable
 
     @property
@@ -518,7 +520,19 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
             err = max(err, float(np.max(norm(xs) / scale)))
             xs = late_power @ xs + late_sum @ b
         worst.append(err)
-    return KiScan(ks, np.array(rho), np.array(worst), settle_time, about)
+    return KiScan(ks, np.array(rho), np.array(worst), settle_time, about,
+                  integral_cap(float(physical_settings(scenario)["integral_filter"])))
+
+
+def integral_cap(tau_f: float) -> float:
+    """The fastest rate [1/s] the disturbance rule may give an integral whose input is low-passed
+    over tau_f [s] (controller.physical.integral_filter; inf without it): 1 / (2 tau_f). On a
+    quasi-static arm of unit gain the pair closes tau_f s^2 + s + k_i, damped at 1 / (2 sqrt(k_i
+    tau_f)): 0.71 at the cap, 0.63 on an arm 25 % softer than its model. Above it the filter's lag
+    enters the integral's own loop, which the model's spectral radius alone does not bound (the
+    arm is not its model): seed 16's arms 60, 73 and 96 took 5.3-7.7 1/s at tau_f 0.3 s, all stable
+    on the model, and the arms grew or rang (a program at 230 %)."""
+    return 1.0 / (2.0 * tau_f) if tau_f > 0 else math.inf
 
 
 def open_loop_point(scenario, f: LoopMap, newton: int = 30) -> tuple[np.ndarray, np.ndarray, str]:
@@ -568,7 +582,7 @@ def damping_that_decays(scenario, design: KiDesign, say=print):
     """(scenario, its KiDesign): where the open loop does not decay (design.k_i 0) with the
     scenario's damping_ratio zeta > 0, the first of zeta x DAMPING_STEPS with which it does (said),
     else the scenario and design as given."""
-    zeta = float(PHYSICAL.merge((scenario.sections.get("controller") or {}).get("physical"))["damping_ratio"])
+    zeta = float(physical_settings(scenario)["damping_ratio"])
     if design.k_i > 0 or zeta <= 0:
         return scenario, design
     for step in DAMPING_STEPS:
@@ -624,6 +638,11 @@ def hertz(eigenvalue: complex, dt: float) -> float:
     return abs(math.atan2(eigenvalue.imag, eigenvalue.real)) / (2 * math.pi * dt)
 
 
+def physical_settings(scenario) -> dict:
+    """The scenario's controller.physical, with the law's defaults."""
+    return PHYSICAL.merge((scenario.sections.get("controller") or {}).get("physical"))
+
+
 def preflight_settings(scenario) -> dict:
     return PREFLIGHT.check(PREFLIGHT.merge(scenario.sections.get("preflight"), "preflight"))
 
@@ -645,7 +664,7 @@ def designed(scenario, say=print, warn=None):
         scenario = with_valves(scenario, say)
     if not settings["design_k_i"]:
         return scenario
-    kept = float(PHYSICAL.merge((scenario.sections.get("controller") or {}).get("physical"))["k_i"])
+    kept = float(physical_settings(scenario)["k_i"])
     try:
         design = design_k_i(scenario, closed_loop=False)
         if settings["design_damping"]:

@@ -279,6 +279,13 @@ def test_the_disturbance_rule_chooses_the_slowest_rate_that_is_enough_within_a_g
     assert KiScan(k, np.full(8, 0.99), flat, 10.0).best == 7          # about x*: the least, however little less
     assert KiScan(k, np.full(8, 0.99), flat, 10.0, "about x_open").best == 0   # about the open loop's: no news
     assert KiScan(k, np.full(8, 0.99), flat / np.arange(1, 9), 10.0, "about x_open").best == 7   # it halves
+    from soft_arm_bringup.preflight import integral_cap
+
+    assert integral_cap(0.0) == np.inf and integral_cap(0.5) == 1.0
+    capped = KiScan(k, np.full(8, 0.99), worst, 10.0, k_max=integral_cap(1.0))   # the filter's cap: 0.5 1/s
+    assert list(capped.allowed) == [True] * 5 + [False] * 3 and capped.best == 3
+    capped = KiScan(k, np.full(8, 0.99), worst, 10.0, k_max=integral_cap(2.0))   # 0.25 1/s: none within 1 %
+    assert capped.best == 2 and capped.k_i[capped.best] <= 0.25
     assert "k_i = 0.1 1/s" in scan.text(0.1)
 
 
