@@ -57,8 +57,9 @@ The integral's filter (`integral_filter` tau_f > 0, Step 17 item 7): dI/dt = f, 
 moment lags the displacement by 90 degrees, a negative damping of about k_i / omega^2; the filter
 cuts it by 1 / (1 + (omega tau_f)^2), so that a mode the material damps little and the damping's
 filter does not reach no longer bounds k_i (population arm 65: 0.0686 -> 1.55 1/s from the
-pre-flight, at most 1 / (2 tau_f): preflight.integral_cap). Its lag enters the integral's own loop where k_i nears 1 / tau_f; the pre-flight
-carries f as a state, so its margin and k_i rule see both.
+pre-flight, at most 1 / (2 tau_f): preflight.integral_cap). Its lag enters the integral's own
+loop where k_i nears 1 / tau_f; the pre-flight carries f as a state, so its margin and k_i rule
+see both.
 Optional k_p, k_d (a PD on the smoothed segment curvature, in units of K_2) are kept for the
 study; they destabilise the arm through the hold (docs/physical_control.md) and default to 0.
 """
