@@ -520,8 +520,7 @@ def disturbance_scan(scenario, rule_k_i: float, settle_time: float, newton: int 
             err = max(err, float(np.max(norm(xs) / scale)))
             xs = late_power @ xs + late_sum @ b
         worst.append(err)
-    return KiScan(ks, np.array(rho), np.array(worst), settle_time, about,
-                  integral_cap(float(physical_settings(scenario)["integral_filter"])))
+    return KiScan(ks, np.array(rho), np.array(worst), settle_time, about, integral_cap(f.inner.gains.integral_filter))
 
 
 def integral_cap(tau_f: float) -> float:

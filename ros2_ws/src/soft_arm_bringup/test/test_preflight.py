@@ -9,6 +9,7 @@ from soft_arm_bringup.closed_loop import run_closed_loop
 from soft_arm_bringup.preflight import NoFixedPoint, check_margin, design_k_i, designed, loop_margin
 from soft_arm_bringup.scenario import ScenarioError, load_scenario
 from soft_arm_common.errors import ParameterError
+from soft_arm_control.physical import PhysicalGains
 
 CONFIG = Path(__file__).resolve().parents[2] / "soft_arm_bringup/config"
 LOW_DAMPING = {"rod.viscous_linear": 0.3, "rod.viscous_angular": 0.3}   # Step 17's unstable row
@@ -247,7 +248,7 @@ def test_a_segment_held_at_a_bound_is_left_out_of_the_disturbance_scan(monkeypat
     a, c, g = 0.99, 0.01, 0.5   # p_{k+1} = a p + c I_1; I_1 += g p_y (the integral removes p_y's error)
     j = np.array([[a, 0.0, c, 0.0], [0.0, a, 0.0, 0.0], [-g, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
     slices = {"p": slice(0, 2), "integral": slice(2, 4)}
-    fake = SimpleNamespace(slice=slices.__getitem__, dt=0.01,
+    fake = SimpleNamespace(slice=slices.__getitem__, dt=0.01, inner=SimpleNamespace(gains=PhysicalGains()),
                            sim=SimpleNamespace(rod=SimpleNamespace(grid=SimpleNamespace(node_weights=np.ones(2)))))
     monkeypatch.setattr(preflight, "with_k_i", lambda scenario, k: scenario)
     monkeypatch.setattr(preflight, "LoopMap", lambda scenario: fake)
