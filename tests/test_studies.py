@@ -214,3 +214,58 @@ def test_the_rest_offset_population_row_is_reproduced_and_holds_where_step17_ki_
     assert got["status"] == want["status"] == "ok"
     assert math.isclose(got["p_err_rms_rel"], want["p_err_rms_rel"], rel_tol=1e-6)
     assert got["p_err_rms_rel"] <= 0.10 < was["p_err_rms_rel"]
+
+
+def test_the_integral_filter_population_row_is_reproduced_and_settles_where_step17_rest_was_slow(tmp_path):
+    """studies/population_step17_filter.yaml: arm 65's static case (upright, c 0.084 1/s, whose
+    3.16 Hz mode the integral drove unfiltered) computed again equals its committed row (its
+    ||p~||(10 s)/||p~||(0) to 1e-6 relative); it settles (<= 1 % at 10 s), where the same law
+    without the filter (population_step17_rest) was 6.05 %."""
+    import math
+
+    import pyarrow.parquet as pq
+    from soft_arm_study.cases import expand
+    from soft_arm_study.run_case import run_case
+    from soft_arm_study.study_file import load_study
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    study = load_study(root / "studies/population_step17_filter.yaml")
+    committed = pq.read_table(root / "studies/results/population_step17_filter/results.parquet").to_pylist()
+    before = pq.read_table(root / "studies/results/population_step17_rest/results.parquet").to_pylist()
+    case = next(c for c in expand(study) if (c.labels["task"], c.labels["arm"]) == ("static", 65))
+    want = next(r for r in committed if r["case"] == case.id)
+    was = next(r for r in before if (r["task"], r["arm"]) == ("static", 65))
+    got = run_case(study, tmp_path, case)
+    print(f"\narm 65, static: {100 * got['p_err_ratio_10s']:.3g} % at 10 s (committed "
+          f"{100 * want['p_err_ratio_10s']:.3g} %, without the filter {100 * was['p_err_ratio_10s']:.3g} %)")
+    assert got["status"] == want["status"] == "ok"
+    assert math.isclose(got["p_err_ratio_10s"], want["p_err_ratio_10s"], rel_tol=1e-6)
+    assert got["p_err_ratio_10s"] <= 0.01 < was["p_err_ratio_10s"]
+
+
+def test_the_population_baseline_rows_of_the_shipped_defaults_are_reproduced(tmp_path):
+    """studies/population_baseline.yaml (Step 16: the laws with their defaults as shipped): arm 0's
+    first cases computed again equal their committed rows. Bitwise on the BLAS kernels that
+    computed them (OPENBLAS_CORETYPE=SkylakeX: 40 of the first 45 cases; the other 5 are arm 1,
+    whose model solve_static no longer leaves on an unstable coil, 7796cf8); on other kernels to
+    SAME_RUN (1e-10 to 1e-9 relative here) for the physical law's and the paper's programs; the PD's
+    error grows and amplifies the rounding (1.5e-5 relative across two kernel sets), so not it."""
+    import math
+
+    import pyarrow.parquet as pq
+    from soft_arm_study.cases import expand
+    from soft_arm_study.run_case import run_case
+    from soft_arm_study.study_file import load_study
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    study = load_study(root / "studies/population_baseline.yaml")
+    committed = {r["case"]: r for r in pq.read_table(
+        root / "studies/results/population_baseline/results.parquet").to_pylist()}
+    picks = [("physical", "program_0.5"), ("physical", "program_1"), ("paper", "program_0.5")]
+    cases = [c for c in expand(study) if c.labels["arm"] == 0
+             and (c.labels["variant"], c.labels["task"]) in picks]
+    assert len(cases) == 3
+    for case in cases:
+        got, want = run_case(study, tmp_path, case), committed[case.id]
+        assert got["status"] == want["status"] == "ok"
+        assert math.isclose(got["p_err_rms_rel"], want["p_err_rms_rel"], rel_tol=SAME_RUN), case.labels

@@ -394,7 +394,7 @@ def test_the_integral_filter_low_passes_the_integrals_input_exactly_for_a_held_e
     assert np.abs(loops[0.3].integral).max() < 0.5 * np.abs(plain).max()   # it lags: not the plain one
 
 
-def test_the_integral_filter_lets_the_model_take_the_rate_that_settles_a_lightly_damped_arm():
+def test_the_integral_filter_lets_the_model_take_the_rate_that_settles_a_lightly_damped_arm(step17_rest_law):
     """Seed 16's upright arm 65 (c 0.084 1/s, 100 Hz; the feedforward from rest): a 3.16 Hz mode
     decays at 0.051 1/s on the model and lags too much for the damping's filter. The integral
     feeds it back as a negative damping (about k_i / omega^2): on the model k_i = 0.5 makes it grow
@@ -404,12 +404,7 @@ def test_the_integral_filter_lets_the_model_take_the_rate_that_settles_a_lightly
     from soft_arm_bringup.preflight import designed, loop_margin
     from soft_arm_study.population import draw_arm
 
-    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
-           "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
-           "controller.physical.ramp_rates": False, "preflight.design_lead": True,
-           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
-           "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
-           "controller.physical.rest_offset": True, "sim.duration": 10.0}
+    law = {**step17_rest_law, "sim.duration": 10.0}
     base = draw_arm(16, 65).scenario("static")
     rho, ratio = {}, {}
     for tf in (0.0, 0.3):

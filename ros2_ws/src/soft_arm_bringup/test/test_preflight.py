@@ -210,7 +210,7 @@ def test_the_disturbance_rule_settles_a_population_arm_the_decay_rule_leaves_slo
     assert "the disturbance rule: k_i = " in said[-1]
 
 
-def test_without_a_closed_loop_fixed_point_the_disturbance_rule_scans_about_the_open_loops():
+def test_without_a_closed_loop_fixed_point_the_disturbance_rule_scans_about_the_open_loops(step17_rest_law):
     """Seed 16's arm 19 (sideways, c 0.098 1/s), with the feedforward from rest: on the model the
     loop at the decay rule's 0.0241 1/s holds the base segment's chambers at their bounds and has no
     fixed point (the model is asked the target's whole moment; the arm, only the change from its
@@ -219,12 +219,7 @@ def test_without_a_closed_loop_fixed_point_the_disturbance_rule_scans_about_the_
     (measured 0.065 % at 10 s)."""
     from soft_arm_study.population import draw_arm
 
-    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
-           "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
-           "controller.physical.ramp_rates": False, "preflight.design_lead": True,
-           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
-           "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
-           "controller.physical.rest_offset": True, "sim.duration": 10.0}
+    law = {**step17_rest_law, "sim.duration": 10.0}
     sc = load_scenario(draw_arm(16, 19).scenario("static"), law)
     said = []
     run = designed(sc, say=said.append, warn=pytest.fail)
