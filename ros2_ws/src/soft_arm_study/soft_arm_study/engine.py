@@ -69,8 +69,11 @@ class DaskEngine:
             # is nearly free, so cases run in the study's order and a study stopped half-way
             # leaves whole arms. Sending every case at the start (worker-saturation inf) cut the
             # overhead to 2.4 ms a task but let work stealing run them out of order (bench, docs).
+            # No dashboard; the scheduler's HTTP server (health routes) on a free port, so that two
+            # studies side by side do not both ask for 8787 (Dask then warns and takes another)
             self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                        processes=True, dashboard_address=None, silence_logs=40)
+                                        processes=True, dashboard_address=None, silence_logs=40,
+                                        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
             self.client = Client(self.cluster)
             self.client.register_plugin(DieWithRunner())
 

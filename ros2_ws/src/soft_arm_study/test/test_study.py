@@ -285,3 +285,20 @@ def test_criteria_name_a_metric_of_the_study_and_the_model_can_stay_apart_from_t
     arm, model = sc.sim.rod, Controller.from_scenario(sc).model   # K_2 = k4 rho J
     assert arm.k2 / arm.rho_j == pytest.approx(case.values["rod.k4"]) and model.k2 / model.rho_j == pytest.approx(1.0)
     assert case.values["rod.k4"] != pytest.approx(1.0)
+
+
+def test_two_local_clusters_side_by_side_take_no_fixed_port(recwarn):
+    """Two studies at once (a test run beside a study): each LocalCluster's scheduler serves its
+    HTTP routes on a free port of its own, so neither asks for Dask's default 8787 (where Dask
+    warns "Port 8787 is already in use" and takes another)."""
+    from soft_arm_study.engine import DaskEngine
+
+    engines = [DaskEngine(workers=1), DaskEngine(workers=1)]
+    try:
+        ports = [e.cluster.scheduler.http_server.port for e in engines]
+        assert 8787 not in ports and ports[0] != ports[1], ports
+        assert list(e.workers for e in engines) == [1, 1]
+    finally:
+        for e in engines:
+            e.close()
+    assert not [w for w in recwarn if "already in use" in str(w.message)]
