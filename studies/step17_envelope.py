@@ -1,11 +1,13 @@
 """Step 17's table (docs/physical_control.md) from studies/results/step17_envelope/results.parquet,
-the rows of studies/step17_envelope.yaml, with the column of step17_envelope_damped beside them
-where that study has run: one row a change to silicone_hanging, one column a law.
+the rows of studies/step17_envelope.yaml, with the columns of step17_envelope_damped and
+step17_envelope_filter (the law the population judged) beside them where those studies have run:
+one row a change to silicone_hanging, one column a law.
 A still target: ||p~||(10 s) / ||p~||(0) and the max over 30-40 s; a moving one: the RMS of ||p~||
 after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows give it).
 
     scripts/with_env.sh study studies/step17_envelope.yaml --out studies/results/step17_envelope
     scripts/with_env.sh study studies/step17_envelope_damped.yaml --out studies/results/step17_envelope_damped
+    scripts/with_env.sh study studies/step17_envelope_filter.yaml --out studies/results/step17_envelope_filter
     python -m studies.step17_envelope     # writes table.md beside the first results.parquet
 """
 from __future__ import annotations
@@ -17,6 +19,8 @@ import pyarrow.parquet as pq
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "studies/results/step17_envelope"
 DAMPED = ROOT / "studies/results/step17_envelope_damped"
+FILTER = ROOT / "studies/results/step17_envelope_filter"
+COLUMNS = (DAMPED, FILTER)   # the studies whose columns follow step17_envelope's, in this order
 
 
 def cell(r: dict) -> str:
@@ -44,7 +48,7 @@ def table(rows: list[dict], *more: list[dict]) -> str:
 
 
 def main() -> int:
-    parts = [pq.read_table(d / "results.parquet").to_pylist() for d in (RESULTS, DAMPED)
+    parts = [pq.read_table(d / "results.parquet").to_pylist() for d in (RESULTS, *COLUMNS)
              if (d / "results.parquet").exists()]
     text = table(*parts)
     (RESULTS / "table.md").write_text(text + "\n")

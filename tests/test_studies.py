@@ -115,7 +115,7 @@ def test_a_step17_envelope_row_is_reproduced_and_its_table_is_the_rows(tmp_path)
     start) to 5 %. Rounding sets these bounds: the study's workers run numpy at one BLAS thread,
     this process at two, and on other BLAS kernels (SAME_RUN) the row moved by 2.2e-9 of the start
     at 10 s, 3.2e-7 in p_min and 1.2 % in the late figures. table.md is the table of the committed
-    rows, with step17_envelope_damped's beside them."""
+    rows, with step17_envelope_damped's and step17_envelope_filter's beside them."""
     import math
 
     import pyarrow.parquet as pq
@@ -123,13 +123,13 @@ def test_a_step17_envelope_row_is_reproduced_and_its_table_is_the_rows(tmp_path)
     from soft_arm_study.run_case import run_case
     from soft_arm_study.study_file import load_study
 
-    from studies.step17_envelope import DAMPED, RESULTS, table
+    from studies.step17_envelope import COLUMNS, RESULTS, table
 
     root = __import__("pathlib").Path(__file__).resolve().parents[1]
     study = load_study(root / "studies/step17_envelope.yaml")
     committed = pq.read_table(RESULTS / "results.parquet").to_pylist()
-    damped = pq.read_table(DAMPED / "results.parquet").to_pylist()   # its column (step17_envelope_damped.yaml)
-    assert (RESULTS / "table.md").read_text() == table(committed, damped) + "\n"
+    columns = [pq.read_table(d / "results.parquet").to_pylist() for d in COLUMNS]   # step17_envelope_*.yaml
+    assert (RESULTS / "table.md").read_text() == table(committed, *columns) + "\n"
     case = next(c for c in expand(study) if c.labels == {"variant": "Step 17 law",
                                                            "variant_2": "vacuum, p_min -60 kPa"})
     want = next(r for r in committed if r["case"] == case.id)
