@@ -10,6 +10,7 @@ the kernels once (run_case.py warms them up before its first case).
 """
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Iterable, Iterator
 from typing import Protocol
@@ -44,13 +45,29 @@ except ImportError:  # pragma: no cover (distributed is pinned in requirements)
     WorkerPlugin = object
 
 
+class ClosedAtHeartbeat(logging.Filter):
+    """Drops a LocalCluster worker's "Failed to communicate with scheduler during heartbeat" when
+    the scheduler closed the stream (CommClosedError): at a study's end the scheduler can close
+    while a loaded worker still beats, and Dask printed a 30-line traceback after a study that had
+    ended well. Every other record passes, a heartbeat that times out or is refused too."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        from distributed.comm.core import CommClosedError
+
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (record.getMessage().startswith("Failed to communicate with scheduler during heartbeat")
+                    and isinstance(exc, CommClosedError))
+
+
 class DieWithRunner(WorkerPlugin):
-    """A worker plugin (it also runs in workers that a nanny restarts): _die_with_parent."""
+    """A worker plugin (it also runs in workers that a nanny restarts): _die_with_parent, and the
+    worker's log without the heartbeat that finds the scheduler closed (ClosedAtHeartbeat)."""
 
     name = "soft_arm_die_with_runner"
 
     def setup(self, worker) -> None:
         _die_with_parent()
+        logging.getLogger("distributed.worker").addFilter(ClosedAtHeartbeat())
 
 
 class DaskEngine:

@@ -287,6 +287,13 @@ def test_criteria_name_a_metric_of_the_study_and_the_model_can_stay_apart_from_t
     assert case.values["rod.k4"] != pytest.approx(1.0)
 
 
+def _has_heartbeat_filter() -> bool:
+    import logging
+
+    from soft_arm_study.engine import ClosedAtHeartbeat
+    return any(isinstance(f, ClosedAtHeartbeat) for f in logging.getLogger("distributed.worker").filters)
+
+
 def test_two_local_clusters_side_by_side_take_no_fixed_port(recwarn):
     """Two studies at once (a test run beside a study): each LocalCluster's scheduler serves its
     HTTP routes on a free port of its own, so neither asks for Dask's default 8787 (where Dask
@@ -298,7 +305,31 @@ def test_two_local_clusters_side_by_side_take_no_fixed_port(recwarn):
         ports = [e.cluster.scheduler.http_server.port for e in engines]
         assert 8787 not in ports and ports[0] != ports[1], ports
         assert list(e.workers for e in engines) == [1, 1]
+        for e in engines:   # each worker's log has the filter (DieWithRunner.setup)
+            assert list(e.client.run(_has_heartbeat_filter).values()) == [True]
     finally:
         for e in engines:
             e.close()
     assert not [w for w in recwarn if "already in use" in str(w.message)]
+
+
+def test_a_worker_log_drops_only_the_heartbeat_that_finds_the_scheduler_closed():
+    """ClosedAtHeartbeat (a LocalCluster worker's log filter): the heartbeat's record with a
+    CommClosedError (the scheduler gone at the study's end) is dropped; the same message with
+    another OSError (a timeout, a refused connection) and any other record are kept."""
+    import logging
+
+    from distributed.comm.core import CommClosedError
+    from soft_arm_study.engine import ClosedAtHeartbeat
+
+    def record(msg, exc):
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, None,
+                                 (type(exc), exc, None) if exc else None)
+
+    beat = "Failed to communicate with scheduler during heartbeat."
+    keep = ClosedAtHeartbeat().filter
+    assert not keep(record(beat, CommClosedError("in <TCP (closed)>: Stream is closed")))
+    assert keep(record(beat, TimeoutError("timed out")))
+    assert keep(record(beat, ConnectionRefusedError("refused")))
+    assert keep(record("Compute Failed", CommClosedError("closed")))
+    assert keep(record("another error", None))
