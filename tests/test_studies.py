@@ -190,25 +190,32 @@ def test_the_stiff_stepper_population_rows_are_reproduced_and_its_table_is_their
     assert math.isclose(got["p_err_rms_rel"], want["p_err_rms_rel"], rel_tol=1e-6)
 
 
-def test_the_rest_offset_population_row_is_reproduced_and_holds_where_step17_ki_lagged(tmp_path):
-    """studies/population_step17_rest.yaml: arm 18's program to 0.5 Hz (sideways, its model E +8 %)
-    computed again equals its committed row (the RMS to 1e-6 relative); it holds the dynamic
-    criterion (<= 10 %), where the same law without the offset (population_step17_ki) lagged."""
-    import math
-
+def _population_row_again(tmp_path, name: str, task: str, arm: int, before: str) -> tuple[dict, dict, dict]:
+    """studies/NAME.yaml's case of `task` on `arm` run again on the runner, its committed row, and
+    the committed row of the same task and arm in the study folder `before`."""
     import pyarrow.parquet as pq
     from soft_arm_study.cases import expand
     from soft_arm_study.run_case import run_case
     from soft_arm_study.study_file import load_study
 
     root = __import__("pathlib").Path(__file__).resolve().parents[1]
-    study = load_study(root / "studies/population_step17_rest.yaml")
-    committed = pq.read_table(root / "studies/results/population_step17_rest/results.parquet").to_pylist()
-    before = pq.read_table(root / "studies/results/population_step17_ki/results.parquet").to_pylist()
-    case = next(c for c in expand(study) if (c.labels["task"], c.labels["arm"]) == ("program_0.5", 18))
+    study = load_study(root / f"studies/{name}.yaml")
+    committed = pq.read_table(root / f"studies/results/{name}/results.parquet").to_pylist()
+    earlier = pq.read_table(root / f"studies/results/{before}/results.parquet").to_pylist()
+    case = next(c for c in expand(study) if (c.labels["task"], c.labels["arm"]) == (task, arm))
     want = next(r for r in committed if r["case"] == case.id)
-    was = next(r for r in before if (r["task"], r["arm"]) == ("program_0.5", 18))
-    got = run_case(study, tmp_path, case)
+    was = next(r for r in earlier if (r["task"], r["arm"]) == (task, arm))
+    return run_case(study, tmp_path, case), want, was
+
+
+def test_the_rest_offset_population_row_is_reproduced_and_holds_where_step17_ki_lagged(tmp_path):
+    """studies/population_step17_rest.yaml: arm 18's program to 0.5 Hz (sideways, its model E +8 %)
+    computed again equals its committed row (the RMS to 1e-6 relative); it holds the dynamic
+    criterion (<= 10 %), where the same law without the offset (population_step17_ki) lagged."""
+    import math
+
+    got, want, was = _population_row_again(tmp_path, "population_step17_rest", "program_0.5", 18,
+                                           "population_step17_ki")
     print(f"\narm 18, program to 0.5 Hz: RMS {100 * got['p_err_rms_rel']:.2f} % (committed "
           f"{100 * want['p_err_rms_rel']:.2f} %, without the offset {100 * was['p_err_rms_rel']:.1f} %)")
     assert got["status"] == want["status"] == "ok"
@@ -223,19 +230,7 @@ def test_the_integral_filter_population_row_is_reproduced_and_settles_where_step
     without the filter (population_step17_rest) was 6.05 %."""
     import math
 
-    import pyarrow.parquet as pq
-    from soft_arm_study.cases import expand
-    from soft_arm_study.run_case import run_case
-    from soft_arm_study.study_file import load_study
-
-    root = __import__("pathlib").Path(__file__).resolve().parents[1]
-    study = load_study(root / "studies/population_step17_filter.yaml")
-    committed = pq.read_table(root / "studies/results/population_step17_filter/results.parquet").to_pylist()
-    before = pq.read_table(root / "studies/results/population_step17_rest/results.parquet").to_pylist()
-    case = next(c for c in expand(study) if (c.labels["task"], c.labels["arm"]) == ("static", 65))
-    want = next(r for r in committed if r["case"] == case.id)
-    was = next(r for r in before if (r["task"], r["arm"]) == ("static", 65))
-    got = run_case(study, tmp_path, case)
+    got, want, was = _population_row_again(tmp_path, "population_step17_filter", "static", 65, "population_step17_rest")
     print(f"\narm 65, static: {100 * got['p_err_ratio_10s']:.3g} % at 10 s (committed "
           f"{100 * want['p_err_ratio_10s']:.3g} %, without the filter {100 * was['p_err_ratio_10s']:.3g} %)")
     assert got["status"] == want["status"] == "ok"

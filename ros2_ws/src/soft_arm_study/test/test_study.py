@@ -216,36 +216,9 @@ def _workers_of(pid: int) -> list[int]:
     return [int(line.split()[0]) for line in ps if int(line.split()[1]) == pid and int(line.split()[0]) != pid]
 
 
-def test_after_a_sigkill_of_the_runner_only_the_missing_cases_run(tmp_path):
-    import signal
-    import time
-
-    f = _small(tmp_path, "killed", "[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]")   # 12 cases
-    out = tmp_path / "out"
-    runner = subprocess.Popen([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "2", "--out",
-                               str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              start_new_session=True)
-    end = time.monotonic() + 300
-    while time.monotonic() < end and len(list((out / "cases").glob("*.json"))) < 3:
-        time.sleep(0.05)
-    runner.send_signal(signal.SIGKILL)
-    runner.wait()
-    end = time.monotonic() + 30   # its workers die with it (PR_SET_PDEATHSIG)
-    while time.monotonic() < end and _workers_of(runner.pid):
-        time.sleep(0.2)
-    assert not _workers_of(runner.pid), "workers of the killed runner left behind"
-    done = {p.stem for p in (out / "cases").glob("*.json")}
-    assert 3 <= len(done) < 12, len(done)
-    res = subprocess.run([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "2", "--out", str(out)],
-                         capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr[-3000:]
-    assert f"{12 - len(done)} cases run, {len(done)} done before; 12 ok" in res.stdout, res.stdout
-
-
-def test_a_study_stopped_by_ctrl_c_exits_130_keeps_its_rows_and_leaves_no_worker(tmp_path):
-    """SIGINT (Ctrl-C) to the runner: exit 130 with the line that says how to go on, the finished
-    cases' rows kept, no worker left behind, and the same command then runs only the rest."""
-    import signal
+def _stopped_after_three(tmp_path, sig) -> tuple[subprocess.Popen, str, set, Path]:
+    """A 12-case study's runner sent `sig` once 3 cases have rows: the runner (exited), its stderr,
+    the finished cases' ids once its workers are gone (asserted), and the study file."""
     import time
 
     f = _small(tmp_path, "stopped", "[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]")   # 12 cases
@@ -256,20 +229,41 @@ def test_a_study_stopped_by_ctrl_c_exits_130_keeps_its_rows_and_leaves_no_worker
     end = time.monotonic() + 300
     while time.monotonic() < end and len(list((out / "cases").glob("*.json"))) < 3:
         time.sleep(0.05)
-    runner.send_signal(signal.SIGINT)
+    runner.send_signal(sig)
     _, err = runner.communicate(timeout=120)
-    assert runner.returncode == 130, err[-3000:]
-    assert "stopped by SIGINT (Ctrl-C); the finished cases are kept" in err
-    end = time.monotonic() + 30
+    end = time.monotonic() + 30   # its workers die with it (DieWithRunner)
     while time.monotonic() < end and _workers_of(runner.pid):
         time.sleep(0.2)
     assert not _workers_of(runner.pid), "workers of the stopped runner left behind"
     done = {p.stem for p in (out / "cases").glob("*.json")}
     assert 3 <= len(done) < 12, len(done)
-    res = subprocess.run([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "2", "--out", str(out)],
-                         capture_output=True, text=True, timeout=600)
+    return runner, err, done, f
+
+
+def _only_the_rest_run(tmp_path, f: Path, done: set) -> None:
+    res = subprocess.run([sys.executable, "-m", "soft_arm_study.cli", str(f), "--workers", "2", "--out",
+                          str(tmp_path / "out")], capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     assert f"{12 - len(done)} cases run, {len(done)} done before; 12 ok" in res.stdout, res.stdout
+
+
+def test_after_a_sigkill_of_the_runner_only_the_missing_cases_run(tmp_path):
+    import signal
+
+    runner, _, done, f = _stopped_after_three(tmp_path, signal.SIGKILL)
+    assert runner.returncode == -signal.SIGKILL
+    _only_the_rest_run(tmp_path, f, done)
+
+
+def test_a_study_stopped_by_ctrl_c_exits_130_keeps_its_rows_and_leaves_no_worker(tmp_path):
+    """SIGINT (Ctrl-C) to the runner: exit 130 with the line that says how to go on, the finished
+    cases' rows kept, no worker left behind, and the same command then runs only the rest."""
+    import signal
+
+    runner, err, done, f = _stopped_after_three(tmp_path, signal.SIGINT)
+    assert runner.returncode == 130, err[-3000:]
+    assert "stopped by SIGINT (Ctrl-C); the finished cases are kept" in err
+    _only_the_rest_run(tmp_path, f, done)
 
 
 def test_criteria_name_a_metric_of_the_study_and_the_model_can_stay_apart_from_the_arm(tmp_path):
