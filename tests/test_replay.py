@@ -138,12 +138,19 @@ def test_a_strangers_messages_of_another_size_leave_the_bag_readable(graph_run, 
     d = read_bag(bag)
     assert d.p.shape == (201, 11, 2) and d.p_star.shape == (201, 11, 2)
     # State 0 offered again (lockstep start_retry, which a loaded machine may also have put in the
-    # run's own bag) is set aside as a repeat; the stranger's two messages are set aside by size.
+    # run's own bag, at step 0 or 1: ci33's had two targets for step 1) is set aside as a repeat;
+    # the stranger's two messages are set aside by size. What the run's own bag sets aside is set
+    # aside here too, and every message at step 0, written twice, adds one repeat.
+    from collections import Counter
+
     sized = [(t, why) for t, _, why in d.set_aside if "21" in why]
     assert sorted(t for t, _ in sized) == ["/soft_arm/state", "/soft_arm/target"], d.set_aside
-    repeats = {t for t, stamp, why in d.set_aside if "21" not in why}
-    assert repeats == {"/soft_arm/state", "/soft_arm/target"}, d.set_aside
-    assert all(stamp == 0 and "a second" in why for _, stamp, why in d.set_aside if "21" not in why), d.set_aside
+    own = Counter(read_bag(src).set_aside)
+    added = Counter()
+    for topic in ("/soft_arm/state", "/soft_arm/target"):
+        key = (topic, 0, f"a second {topic} message for step 0 (the first one is used)")
+        added[key] = own[key] + 1
+    assert Counter(x for x in d.set_aside if "21" not in x[2]) == own + added, (d.set_aside, own)
     r = regression(bag)
     assert r["steps"] == 201 and r["passed"], r
     exe = ROOT / "ros2_ws/install/soft_arm_bringup/lib/soft_arm_bringup/soft_arm_bag"
