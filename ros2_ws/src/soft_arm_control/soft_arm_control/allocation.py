@@ -49,22 +49,32 @@ class Allocator:
     def _prepare_active_sets(self):
         g = self.geometry
         alpha = len(g.offsets)
-        self.w_n = w_n = 0.0 if g.n_c_mode == "account" else g.cancel_weight
-        a = np.stack([g.moment_arm, math.sqrt(w_n) * g.force_area])           # (2, alpha)
         scale = float(np.abs(g.moment_arm).max()) ** 2
         self.eps = 1e-10 * scale
         self.w_p = g.pressure_weight * scale
-        self.hess = a.T @ a + (self.w_p + self.eps) * np.eye(alpha)             # (alpha, alpha)
-        self.a_rows = a
+        # (w_n, A (2, alpha), A^T A + (w_p + eps) I) with n_c weighed (cancel, or design with a
+        # designed n_c) and without (account, or design when the law designs none: the rod gets
+        # the n_c the moments make, as in account)
+        self.weights = {weighed: self._weighed(w_n, alpha) for weighed, w_n in
+                        ((True, g.cancel_weight), (False, 0.0))}
+        self.w_n, self.a_rows, self.hess = self.weights[g.n_c_mode != "account"]
         self.combos = np.array(list(itertools.product((0, 1, 2), repeat=alpha)))  # 0 free, 1 at min, 2 at max
+
+    def _weighed(self, w_n: float, alpha: int):
+        g = self.geometry
+        a = np.stack([g.moment_arm, math.sqrt(w_n) * g.force_area])           # (2, alpha)
+        return w_n, a, a.T @ a + (self.w_p + self.eps) * np.eye(alpha)
 
     def allocate(self, m_design: np.ndarray, n_design: np.ndarray | None = None):
         """Pressures (n_seg, alpha) [Pa] and realised m_c (N-1 hinges), n_c (N-1 elements, axial);
-        n_design (N-1,) [N]: the axial force to realise (mode "design"; None: zero)."""
+        n_design (N-1,) [N]: the axial force to realise (mode "design"; None: zero in cancel, what
+        the moments make in account, and in design, where the law then designs none)."""
         g = self.geometry
         if n_design is not None and g.n_c_mode != "design":
             raise ParameterError(f"allocation.n_c_mode = {g.n_c_mode!r}: a designed n_c (solver axial) needs "
                                  "n_c_mode: design")
+        if g.n_c_mode == "design":   # a law that designs no n_c: allocated as in account
+            self.w_n, self.a_rows, self.hess = self.weights[n_design is not None]
         m_bar = self.proj @ m_design                                            # (n_seg,)
         n_bar = np.zeros_like(m_bar) if n_design is None else self.proj_elem @ n_design
         pressures = self._solve(m_bar, n_bar)

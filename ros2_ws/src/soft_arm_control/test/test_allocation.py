@@ -133,3 +133,19 @@ def test_design_mode_realises_a_designed_m_c_and_n_c_together():
     assert np.allclose(al.proj_elem @ wiggle, means, rtol=1e-12)
     with pytest.raises(ParameterError, match="n_c_mode = 'cancel'.*design"):
         Allocator(pair(), GRID).allocate(m_design, n_design)
+
+
+def test_design_mode_with_no_designed_n_c_allocates_as_account():
+    """n_c_mode design under a law that designs no n_c (the paper's, PD, Step 10's physical law on a
+    population arm, whose chambers are in design mode for every law): the pressures are bitwise
+    those of account, step after step; with a designed n_c the same allocator weighs it again."""
+    rng = np.random.default_rng(3)
+    design, account = Allocator(pair(mode="design"), GRID), Allocator(pair(mode="account"), GRID)
+    for _ in range(3):
+        m_design = rng.normal(0.0, 0.05, GRID.n_nodes - 1)
+        a, b = allocate(design, m_design), allocate(account, m_design)
+        assert np.array_equal(a.pressures, b.pressures) and np.array_equal(a.n_c, b.n_c)
+    n_design = np.full(GRID.n_nodes - 1, -5.0)
+    with_n = allocate(design, m_design, n_design)
+    assert not np.array_equal(with_n.pressures, allocate(account, m_design).pressures)
+    assert design.w_n == pair().cancel_weight

@@ -35,7 +35,8 @@ CHAMBER_PARAMS = {p.name: p for p in (
     Param("boundaries", (-1.0,), "m", "segment boundaries, n_segments + 1 values from 0 to l; [-1] or []: equal",
           dynamic=True),
     Param("n_c_mode", "cancel", doc="cancel: antagonistic pairs cancel n_c; account: the rod gets n_c; design: n_c "
-          "realises the outer loop's n_c* (controller.outer.solver: axial, or controller.physical.axial)",
+          "realises the outer loop's n_c* (controller.outer.solver: axial, or controller.physical.axial); under a law "
+          "that designs none, as in account",
           choices=N_C_MODES, dynamic=True),
     Param("cancel_weight", 1e4, "m^2", "cancel and design modes: weight of the n_c error (n_c, or n_c - n_c*) "
           "against the m_c one", dynamic=True, low=0.0),

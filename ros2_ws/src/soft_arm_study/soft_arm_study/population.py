@@ -106,7 +106,7 @@ class Arm:
                                      "density": self.model_rho_ratio * self.density}},
             "allocation": {"n_segments": self.n_segments, "offsets": [self.offset, -self.offset],
                            "areas": [self.area, self.area], "p_min": self.p_min, "p_max": self.p_max,
-                           "n_c_mode": "account", "pressure_weight": 1.0e-6},
+                           "n_c_mode": "design", "pressure_weight": 1.0e-6},
         }
 
 
