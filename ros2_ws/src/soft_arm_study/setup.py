@@ -1,4 +1,5 @@
-"""soft_arm_study: the `study` command goes to install/soft_arm_study/lib/soft_arm_study, where ros2 run looks."""
+"""soft_arm_study: the `study` and `study-migrate` commands go to install/soft_arm_study/lib/soft_arm_study,
+where ros2 run looks."""
 from setuptools import find_packages, setup
 
 PACKAGE = "soft_arm_study"
@@ -18,5 +19,6 @@ setup(
     description="Studies of soft_arm scenarios on Dask distributed.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": ["study = soft_arm_study.cli:main"]},
+    entry_points={"console_scripts": ["study = soft_arm_study.cli:main",
+                                      "study-migrate = soft_arm_study.migrate:main"]},
 )

@@ -327,3 +327,54 @@ def test_a_worker_log_drops_only_the_heartbeat_that_finds_the_scheduler_closed()
     assert keep(record(beat, ConnectionRefusedError("refused")))
     assert keep(record("Compute Failed", CommClosedError("closed")))
     assert keep(record("another error", None))
+
+
+def _variant_study(tmp_path, a_pin=""):
+    f = tmp_path / "v.yaml"
+    f.write_text("name: v\nbase: paper_damped\nset: {sim.duration: 0.3}\n"
+                 f"variants:\n  a: {{controller.outer.k_p: 2.0{a_pin}}}\n  b: {{controller.outer.k_p: 4.0}}\n"
+                 "axes: [{field: controller.inner.k_u, values: [0.5, 1.0]}]\nmetrics: [p_err_ratio, v_err_peak]\n")
+    return load_study(f)
+
+
+def test_a_pinned_variant_keeps_its_rows_under_new_ids_and_the_check_reruns_them(tmp_path):
+    """study-migrate: variant a pinned to the value it ran with (paper_damped's k_w 2.0) gives its
+    cases new ids; their rows move (JSON and the table's case column), b's stay, the folder takes
+    the new file, and --check first runs the moving cases again, bitwise. A pin to another value
+    is caught by the check (exit 1, naming the case, the folder untouched); a study of other cases
+    is refused (exit 2)."""
+    import pyarrow.parquet as pq
+    from soft_arm_study.results import Results
+    from soft_arm_study.run_case import run_case
+
+    old, out = _variant_study(tmp_path), tmp_path / "out"
+    results = Results(out, old.path.read_text())
+    rows = [run_case(old, out, c) for c in expand(old)]
+    for r in rows:
+        results.add(r)
+    results.write_table(results.rows())
+    new = _variant_study(tmp_path, ", controller.inner.k_w: 2.0")
+    moved = {c.id for c in expand(new)} - {r["case"] for r in rows}
+    assert len(moved) == 2
+    res = subprocess.run([sys.executable, "-m", "soft_arm_study.migrate", str(new.path), "--out", str(out),
+                          "--check", "2"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "2 rows moved to their new ids, 2 kept" in res.stdout and res.stdout.count("bitwise the row") == 2
+    assert {p.stem for p in (out / "cases").glob("*.json")} == {c.id for c in expand(new)}
+    assert set(pq.read_table(out / "results.parquet").column("case").to_pylist()) == {c.id for c in expand(new)}
+    assert (out / "study.yaml").read_text() == new.path.read_text()
+    assert sorted(r["p_err_ratio"] for r in Results(out, new.path.read_text()).rows()) == \
+        sorted(r["p_err_ratio"] for r in rows)
+    wrong = _variant_study(tmp_path, ", controller.inner.k_w: 3.0")
+    before = {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    res = subprocess.run([sys.executable, "-m", "soft_arm_study.migrate", str(wrong.path), "--out", str(out),
+                          "--check", "1"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 1 and "variant a" in res.stderr and "differs in" in res.stderr
+    assert {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before   # left as it was
+    other = tmp_path / "other.yaml"
+    other.write_text("name: v\nbase: paper_damped\nset: {sim.duration: 0.3}\n"
+                     "variants:\n  a: {controller.outer.k_p: 2.0}\n"
+                     "axes: [{field: controller.inner.k_u, values: [0.5, 1.0]}]\nmetrics: [p_err_ratio]\n")
+    res = subprocess.run([sys.executable, "-m", "soft_arm_study.migrate", str(other), "--out", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2 and "2 cases, the folder's study 4" in res.stderr
