@@ -8,7 +8,7 @@ name: population_candidate
 description: "the Step 17 candidate (axial design, k_i from the model) on 200 arms (seed 16): static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5]}
 variants:
-  candidate: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  candidate: {controller.physical.design: step10, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
               preflight.design_k_i: true}
 metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,
           pressure_max, pressure_low, pressure_high, at_p_max_share, p_err_0, t_final]

@@ -36,8 +36,10 @@ def measured_rows() -> dict:
 
 
 def scenario_of(arm: int, overrides: dict):
-    """The arm's static scenario under the physical law, with the run's --set overrides."""
-    return load_scenario(draw_arm(SEED, arm).scenario("static"), {"controller.law": "physical", **overrides})
+    """The arm's static scenario under the physical law as the population study ran it (Step 10's,
+    controller.physical.design: step10), with the run's --set overrides."""
+    law = {"controller.law": "physical", "controller.physical.design": "step10"}
+    return load_scenario(draw_arm(SEED, arm).scenario("static"), {**law, **overrides})
 
 
 def margin_of(arm: int, overrides: dict) -> dict:

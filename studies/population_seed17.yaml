@@ -10,11 +10,11 @@ name: population_seed17
 description: "today's laws and the tuned PD on 200 held-out arms (seed 17): static 30 s, programs to 0.5 and 1 Hz 10 s"
 population: {size: 200, seed: 17, tasks: [static, program_0.5, program_1]}
 variants:
-  physical: {controller.law: physical}
+  physical: {controller.physical.design: step10, controller.law: physical}
   paper: {controller.law: paper}
   pd: {controller.law: pcc, controller.physical.k_p: 1.0, controller.physical.k_d: 0.02}
   pd_tuned: {controller.law: pcc, controller.physical.k_p: 0.0869342378131984, controller.physical.k_d: 0.0013597369179587343}
-  physical_axial: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design}
+  physical_axial: {controller.physical.design: step10, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design}
 metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,
           pressure_max, pressure_low, pressure_high, at_p_max_share, p_err_0, t_final]
 time_limit: 600

@@ -9,7 +9,7 @@ name: population_seed18
 description: "the shipped defaults (physical, paper, PD) and the Step 17 candidate on 200 fresh arms (seed 18): static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 18, tasks: [static, program_0.5]}
 variants:
-  physical: {controller.law: physical}
+  physical: {controller.physical.design: step10, controller.law: physical}
   paper: {controller.law: paper}
   pd: {controller.law: pcc, controller.physical.k_p: 1.0, controller.physical.k_d: 0.02}
   step17_filter: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,

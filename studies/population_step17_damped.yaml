@@ -7,7 +7,7 @@ name: population_step17_damped
 description: "the Step 17 law with damping from feedback (damping_ratio 0.3) on 200 arms (seed 16): static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5]}
 variants:
-  step17_damped: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  step17_damped: {controller.physical.design: step10, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
                   preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
                   preflight.design_lead: true, controller.physical.damping_ratio: 0.3}
 metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,

@@ -7,7 +7,7 @@ name: population_step18_exact_markers
 description: "population_step18 with exact markers (mocap.noise 0): the EKF loop's static floor without the sensor's noise, 200 arms (seed 16), static 30 s"
 population: {size: 200, seed: 16, tasks: [static]}
 variants:
-  step18_ekf_exact: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  step18_ekf_exact: {controller.physical.design: step10, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
                      preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
                      preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
                      preflight.k_i_rule: disturbance, preflight.design_damping: true, estimation.enabled: true,

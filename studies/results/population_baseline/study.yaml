@@ -7,7 +7,7 @@ name: population_baseline
 description: "today's three laws on 200 arms (seed 16): static 30 s, programs to 0.5 and 1 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5, program_1]}
 variants:
-  physical: {controller.law: physical}
+  physical: {controller.physical.design: step10, controller.law: physical}
   paper: {controller.law: paper}
   pd: {controller.law: pcc, controller.physical.k_p: 1.0, controller.physical.k_d: 0.02}
 metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,

@@ -7,7 +7,7 @@ name: population_seed18_1hz
 description: "the physical law as shipped and the Step 17 candidate on programs to 1 Hz, 200 fresh arms (seed 18)"
 population: {size: 200, seed: 18, tasks: [program_1]}
 variants:
-  physical: {controller.law: physical}
+  physical: {controller.physical.design: step10, controller.law: physical}
   step17_filter: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
                 preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
                 preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,

@@ -9,7 +9,7 @@ name: population_step17_ki_seed17
 description: "the Step 17 law with damping from feedback, the sheared hold and the disturbance rule for k_i on 200 held-out arms (seed 17): static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 17, tasks: [static, program_0.5]}
 variants:
-  step17_ki: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  step17_ki: {controller.physical.design: step10, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
               preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
               preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
               preflight.k_i_rule: disturbance, preflight.design_damping: true}

@@ -6,11 +6,11 @@ name: population_step19_stiff
 description: "the Step 17 law on the population (seed 16), Verlet against sdirk2: static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5]}
 variants:
-  verlet: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  verlet: {controller.physical.design: step10, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
               preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
               preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
               preflight.k_i_rule: disturbance, preflight.design_damping: true}
-  sdirk2: {sim.integrator: sdirk2, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  sdirk2: {controller.physical.design: step10, sim.integrator: sdirk2, controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
               preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
               preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
               preflight.k_i_rule: disturbance, preflight.design_damping: true}

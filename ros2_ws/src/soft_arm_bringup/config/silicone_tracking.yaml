@@ -24,11 +24,13 @@ initial: {type: static}
 target: {type: pressure_program, fraction: 0.5, seed: 1, frequency: 1.0, duration: 10.0}
 controller:
   law: physical
+  # design: step10, the law as it ran when this scenario shipped (its bags and figures); without it
+  # the law takes Step 17's design (controller.physical.design, docs/physical_control.md)
   # k_i from the model (preflight); the feedforward moves the rod along theta*(t) and leads the valves
   # (preflight.design_lead: their time constant and dead time as sim: has them); the start's ramp is
   # quasi-static (ramp_rates: false: a pressure-only pair cannot make the ramp's inertia); the feedback
   # adds damping to the model's slowest mode (damping_ratio, through the shape error's slow modes)
-  physical: {axial: true, ramp: 2.0, ramp_rates: false, feedforward: dynamic, damping_ratio: 0.3}
+  physical: {axial: true, ramp: 2.0, ramp_rates: false, feedforward: dynamic, damping_ratio: 0.3, design: step10}
 allocation:
   n_segments: 8
   offsets: [0.005, -0.005]

@@ -32,7 +32,9 @@ initial: {type: static}
 target: {type: pressure_shape, fraction: 0.5, chamber: 0}
 controller:
   law: physical
-  physical: {k_i: 0.5, ramp: 2.0}
+  # design: step10, the law as it ran when this scenario shipped (its bags and figures); without it
+  # the law takes Step 17's design (controller.physical.design, docs/physical_control.md)
+  physical: {k_i: 0.5, ramp: 2.0, design: step10}
 allocation:
   n_segments: 8
   offsets: [0.011, -0.011]

@@ -35,6 +35,7 @@ from soft_arm_common.errors import ParameterError
 from soft_arm_common.schema import Param, Section
 from soft_arm_control.allocation import ALLOCATION, allocation_on
 from soft_arm_control.controller import check_controller_section
+from soft_arm_control.physical import design_settings
 from soft_arm_control.targets import check_target_section
 from soft_arm_estimation.estimator import estimation_settings
 from soft_arm_model.rod_params import ROD, RodParams
@@ -224,6 +225,21 @@ def check_rest_offset(data: dict, initial: str) -> None:
                             f"actuation.type = {actuation!r}")
 
 
+def with_design(data: dict, initial: str) -> dict:
+    """The physical law's design (controller.physical.design, soft_arm_control.physical.DESIGNS)
+    written into the scenario where it gives none, once, so that every user of the scenario (the
+    graph's parameters, the pre-flight, the in-process loop) runs the same settings; other laws
+    unchanged."""
+    if (data.get("controller") or {}).get("law") != "physical":
+        return data
+    at_rest = initial == "static" and (data.get("actuation") or {}).get("type", "none") == "none"
+    try:
+        added = design_settings(data, allocation_on(data.get("allocation")), at_rest)
+    except ParameterError as e:
+        raise ScenarioError(str(e)) from None
+    return apply_overrides(data, added)
+
+
 def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     """A scenario file (or an already parsed mapping) with --set overrides, validated."""
     if isinstance(path_or_dict, dict):
@@ -236,6 +252,7 @@ def load_scenario(path_or_dict, overrides: dict | None = None) -> Scenario:
     alloc = data.get("allocation")
     sim = sim_config_from_dicts(data.get("rod") or {}, data.get("sim") or {}, alloc if allocation_on(alloc) else None)
     initial = INITIAL.merge(data.get("initial"))["type"]
+    with_design(data, initial)
     check_rest_offset(data, initial)
     out = OUTPUT.merge(data.get("output"))
     return Scenario(name=name, sim=sim, initial=initial, actuation=data.get("actuation") or {"type": "none"},

@@ -191,7 +191,8 @@ def test_the_disturbance_rule_settles_a_population_arm_the_decay_rule_leaves_slo
     18.8 % at 10 s; the disturbance rule's rate settles it (measured 0.133 %)."""
     from soft_arm_study.population import draw_arm
 
-    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+    law = {"controller.law": "physical", "controller.physical.design": "step10", "controller.physical.axial": True,
+           "allocation.n_c_mode": "design",
            "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
            "controller.physical.ramp_rates": False, "preflight.design_lead": True,
            "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True, "sim.duration": 10.0}
@@ -322,7 +323,8 @@ def test_design_damping_holds_a_sideways_arm_whose_damping_turns_a_fast_mode_uns
     grew to 76 %; design_damping runs 0.075, and the arm settles (0.232 % at 10 s, measured)."""
     from soft_arm_study.population import draw_arm
 
-    law = {"controller.law": "physical", "controller.physical.axial": True, "allocation.n_c_mode": "design",
+    law = {"controller.law": "physical", "controller.physical.design": "step10", "controller.physical.axial": True,
+           "allocation.n_c_mode": "design",
            "preflight.design_k_i": True, "controller.physical.feedforward": "dynamic",
            "controller.physical.ramp_rates": False, "preflight.design_lead": True,
            "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,

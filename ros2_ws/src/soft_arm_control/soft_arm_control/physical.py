@@ -151,6 +151,14 @@ class PhysicalGains:
                                                            "the feedforward's error grows with the motion from "
                                                            "rest, not with the weight (a sideways arm's moment is "
                                                            "mostly its weight's)"))
+    design: str = field(default="step17", metadata=spec("-", "the law's settings where the scenario gives none "
+                                                        "(DESIGNS, applied once when the scenario loads): "
+                                                        "step17, the design judged on the population (Step 17: "
+                                                        "m_c and n_c*, the dynamic feedforward from rest led "
+                                                        "to the valves, damping, the sheared hold, k_i from "
+                                                        "the model with a filtered integral); step10, the law "
+                                                        "as Step 10 shipped it (the fields' own defaults)",
+                                                        choices=("step17", "step10")))
     anti_windup: str = field(default="auto", metadata=spec("-", "with chambers: a segment's integral does not "
                                                            "grow a moment (or axial force) that its chambers "
                                                            "already fail to make (conditional integration). "
@@ -165,6 +173,52 @@ class PhysicalGains:
 
     def __post_init__(self):
         check_fields(self)
+
+
+# The law's designs (controller.physical.design): scenario field -> the value it takes where the
+# scenario gives none. step17 is the law the Step 17 population study judged (docs/population.md,
+# docs/physical_control.md); step10 is the fields' own defaults, the law as Step 10 shipped it.
+# Two of step17's settings hold only where they can: rest_offset where the arm starts at rest with
+# no input, allocation.n_c_mode where there are chambers (design_settings).
+DESIGNS = {
+    "step17": {"controller.physical.axial": True, "allocation.n_c_mode": "design",
+               "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
+               "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+               "controller.physical.rest_offset": True, "controller.physical.integral_filter": 0.3,
+               "preflight.design_k_i": True, "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
+               "preflight.design_lead": True},
+    "step10": {},
+}
+
+
+def design_settings(sections: dict, chambers: bool, at_rest: bool) -> dict:
+    """The settings (dotted scenario field -> value) that controller.physical.design adds to a
+    scenario of the physical law: its DESIGNS entry less what the scenario gives, rest_offset
+    only where the arm starts at rest with no input (at_rest), n_c_mode only with chambers.
+    The design's n_c* (axial, where the scenario does not set it) on chambers whose n_c_mode the
+    scenario sets to another mode is refused by name (an axial the scenario sets itself is the
+    controller's to refuse, PHYSICAL_AXIAL_NEEDS_DESIGN)."""
+    physical = (sections.get("controller") or {}).get("physical") or {}
+    design = physical.get("design", "step17")
+    if design not in DESIGNS:
+        raise ParameterError(f"controller.physical.design = {design!r}: must be one of {', '.join(DESIGNS)}")
+    out = {}
+    for key, value in DESIGNS[design].items():
+        section, *path = key.split(".")
+        given = sections.get(section) or {}
+        for part in path[:-1]:
+            given = given.get(part) or {}
+        if path[-1] in given or (key.endswith(".rest_offset") and not at_rest) \
+                or (key == "allocation.n_c_mode" and not chambers):
+            continue
+        out[key] = value
+    mode = (sections.get("allocation") or {}).get("n_c_mode")
+    if chambers and mode not in (None, "design") and out.get("controller.physical.axial"):
+        raise ParameterError(f"allocation.n_c_mode = {mode!r}: controller.physical.design {design!r} designs n_c* "
+                             f"(controller.physical.axial), which the chambers realise in n_c_mode: design; set "
+                             f"allocation.n_c_mode: design, controller.physical.axial: false, or "
+                             f"controller.physical.design: step10")
+    return out
 
 
 DAMPING_PHASE = np.pi / 4   # [rad] the damping's filter keeps the modes the command lags by at most this

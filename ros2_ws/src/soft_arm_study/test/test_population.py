@@ -187,3 +187,19 @@ def test_an_arm_prints_as_a_scenario_file(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "soft_arm_study.population", "--task", "walk"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "task = 'walk'" in bad.stderr
+
+
+def test_an_arm_under_the_physical_law_alone_runs_the_step17_design_the_population_judged():
+    """A population arm with `controller.law: physical` and nothing else is, setting for setting,
+    the Step 17 candidate the population study judged (population_step17_filter's 13 settings),
+    and Step 10's law with controller.physical.design: step10 (the rows of the baselines)."""
+    from soft_arm_bringup.scenario import load_scenario
+
+    study = load_study(ROOT / "studies" / "population_step17_filter.yaml")
+    (_, judged), = study.variants[0].items()
+    for task in TASKS:
+        arm = draw_arm(18, 7).scenario(task)
+        default = load_scenario(arm, {"controller.law": "physical"}).sections
+        assert default == load_scenario(arm, judged).sections
+        step10 = load_scenario(arm, {"controller.physical.design": "step10"}).sections
+        assert step10["controller"]["physical"] == {"design": "step10"} and "preflight" not in step10
