@@ -49,7 +49,10 @@ def run_beside(tmp_path, mode, seconds, args=(), stranger_env=None, timeout=400)
     domain = None
     for line in lg.stdout:
         lines.append(line)
-        if "ROS_DOMAIN_ID=" in line:
+        # the domain the run takes ("[main] scenario ..., ROS_DOMAIN_ID=5, ..."), not one it skipped
+        # ("[main] ROS_DOMAIN_ID=4 skipped: 2 node(s) alive there", a run beside this one: ci36 sent
+        # the stranger there, and it flooded that run instead of this one)
+        if line.startswith("[main] scenario ") and "ROS_DOMAIN_ID=" in line:
             domain = line.split("ROS_DOMAIN_ID=")[1].split(",")[0]
             break
     assert domain is not None, "".join(lines)
