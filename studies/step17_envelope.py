@@ -1,6 +1,7 @@
 """Step 17's table (docs/physical_control.md) from studies/results/step17_envelope/results.parquet,
 the rows of studies/step17_envelope.yaml, with the columns of step17_envelope_damped and
-step17_envelope_filter (the law the population judged) beside them where those studies have run:
+step17_envelope_filter (the law the population judged) and step17_envelope_design (the physical
+law's default design) beside them where those studies have run:
 one row a change to silicone_hanging, one column a law.
 A still target: ||p~||(10 s) / ||p~||(0) and the max over 30-40 s; a moving one: the RMS of ||p~||
 after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows give it).
@@ -8,6 +9,7 @@ after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows
     scripts/with_env.sh study studies/step17_envelope.yaml --out studies/results/step17_envelope
     scripts/with_env.sh study studies/step17_envelope_damped.yaml --out studies/results/step17_envelope_damped
     scripts/with_env.sh study studies/step17_envelope_filter.yaml --out studies/results/step17_envelope_filter
+    scripts/with_env.sh study studies/step17_envelope_design.yaml --out studies/results/step17_envelope_design
     python -m studies.step17_envelope     # writes table.md beside the first results.parquet
 """
 from __future__ import annotations
@@ -20,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "studies/results/step17_envelope"
 DAMPED = ROOT / "studies/results/step17_envelope_damped"
 FILTER = ROOT / "studies/results/step17_envelope_filter"
-COLUMNS = (DAMPED, FILTER)   # the studies whose columns follow step17_envelope's, in this order
+DESIGN = ROOT / "studies/results/step17_envelope_design"
+COLUMNS = (DAMPED, FILTER, DESIGN)   # the studies whose columns follow step17_envelope's, in this order
 
 
 def cell(r: dict) -> str:
