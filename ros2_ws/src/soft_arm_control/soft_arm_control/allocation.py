@@ -36,8 +36,9 @@ class Allocator:
     segment values: m_c on the hinges' cells, n_c on the elements, which is how the simulator applies
     them (a jump between segments acts as a point moment on the element it falls in)."""
 
-    def __init__(self, geometry: ChamberGeometry, grid: Grid):
-        self.geometry, self.grid = geometry, grid
+    def __init__(self, geometry: ChamberGeometry, grid: Grid, stiffness: tuple[float, float] | None = None):
+        """stiffness: (K_2 [N m^2], K_a [N]) of the controller's rod, for design_weight displacement."""
+        self.geometry, self.grid, self.stiffness = geometry, grid, stiffness
         cells = SegmentProjection(grid, geometry.boundaries)
         self.w_hinge, self.w_elem = cells.spread, cells.elem_spread           # (N-1, n_seg)
         self.proj, self.proj_elem = cells.mean, cells.elem_mean              # (n_seg, N-1)
@@ -56,9 +57,21 @@ class Allocator:
         # designed n_c) and without (account, or design when the law designs none: the rod gets
         # the n_c the moments make, as in account)
         self.weights = {weighed: self._weighed(w_n, alpha) for weighed, w_n in
-                        ((True, g.cancel_weight), (False, 0.0))}
+                        ((True, self.design_weight() if g.n_c_mode == "design" else g.cancel_weight), (False, 0.0))}
         self.w_n, self.a_rows, self.hess = self.weights[g.n_c_mode != "account"]
         self.combos = np.array(list(itertools.product((0, 1, 2), repeat=alpha)))  # 0 free, 1 at min, 2 at max
+
+    def design_weight(self) -> float:
+        """[m^2] the weight of the n_c - n_c* error against the m_c one in design mode: cancel_weight,
+        or (displacement) (2 K_2 / (K_a L))^2, the ratio of the tip displacements an axial force
+        (n L / K_a) and a moment over the arm (m L^2 / (2 K_2)) of the same size make, squared."""
+        g = self.geometry
+        if g.design_weight == "cancel":
+            return g.cancel_weight
+        if self.stiffness is None:
+            raise ParameterError("allocation.design_weight = 'displacement': needs the controller's rod (K_2, K_a)")
+        k2, k_a = self.stiffness
+        return (2.0 * k2 / (k_a * g.length)) ** 2
 
     def _weighed(self, w_n: float, alpha: int):
         g = self.geometry

@@ -223,7 +223,8 @@ class InnerStage:
             self.inner = PhysicalInnerLoop(params, physical, dt, pcc=law == "pcc")
         else:
             self.inner = InnerLoop(params, gains, dt, midpoint)
-        self.allocator = None if geometry is None else Allocator(geometry, self.inner.grid)
+        self.allocator = None if geometry is None else Allocator(geometry, self.inner.grid,
+                                                                 (params.k2, float(params.k1[1])))
         self.takes_n_c = realises_n_c(geometry)   # whether a command's n_c* can be applied
 
     @classmethod

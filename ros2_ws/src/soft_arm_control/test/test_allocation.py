@@ -149,3 +149,27 @@ def test_design_mode_with_no_designed_n_c_allocates_as_account():
     with_n = allocate(design, m_design, n_design)
     assert not np.array_equal(with_n.pressures, allocate(account, m_design).pressures)
     assert design.w_n == pair().cancel_weight
+
+
+def test_where_a_pair_cannot_make_both_the_displacement_weight_keeps_the_moment():
+    """A pressure-only pair with chamber 1 vented (p = 0, at its bound), asked for more moment at the
+    same axial force: only chamber 1 below 0 could make both. design_weight cancel (cancel_weight
+    1e4 m^2) keeps n_c* and gives up the moment; displacement ((2 K_2 / (K_a L))^2, here 1e-8 m^2)
+    keeps the moment and lets n_c grow, the error that moves the tip less."""
+    k2, k_a = 7.85e-3, 314.0   # silicone_hanging: E = 1 MPa, r = 1 cm
+    kinds = {}
+    for weight in ("cancel", "displacement"):
+        g = ChamberGeometry(0.5, 8, offsets=(0.005, -0.005), areas=(3.85e-5, 3.85e-5), p_min=0.0, p_max=1e5,
+                            n_c_mode="design", pressure_weight=1e-6, design_weight=weight)
+        al = Allocator(g, GRID, (k2, k_a))
+        m_seg, n_seg = g.segment_values(np.tile([50e3, 0.0], (8, 1)))
+        res = allocate(al, al.w_hinge @ (1.2 * m_seg), al.w_elem @ n_seg)
+        kinds[weight] = (np.abs(res.m_c - al.w_hinge @ (1.2 * m_seg)).max() / np.abs(1.2 * m_seg).max(),
+                         np.abs(res.n_c[:, 1] - al.w_elem @ n_seg).max() / np.abs(n_seg).max(), al.w_n)
+    print(f"\n(m_c error, n_c error, w_n): {kinds}")
+    assert kinds["cancel"][0] > 0.15 and kinds["cancel"][1] < 1e-6 and kinds["cancel"][2] == 1e4
+    assert kinds["displacement"][0] < 1e-3 and kinds["displacement"][1] > 0.15
+    assert kinds["displacement"][2] == pytest.approx((2 * k2 / (k_a * 0.5)) ** 2, rel=1e-12)
+    with pytest.raises(ParameterError, match="design_weight = 'displacement': needs the controller's rod"):
+        Allocator(ChamberGeometry(0.5, 8, offsets=(0.005, -0.005), areas=(3.85e-5, 3.85e-5), n_c_mode="design",
+                                  design_weight="displacement"), GRID)

@@ -21,6 +21,7 @@ from .grid import Grid
 
 ATM = 101_325.0  # [Pa]
 N_C_MODES = ("cancel", "account", "design")
+DESIGN_WEIGHTS = ("cancel", "displacement")
 # The rules of the chamber fields, one home: ChamberGeometry checks them, and the scenario's
 # allocation: section (soft_arm_control/allocation.py ALLOCATION) declares these same Params.
 CHAMBER_PARAMS = {p.name: p for p in (
@@ -42,6 +43,12 @@ CHAMBER_PARAMS = {p.name: p for p in (
           "against the m_c one", dynamic=True, low=0.0),
     Param("pressure_weight", 0.0, "-", "weight of |P|^2 relative to |M|^2: > 0 prefers the lowest pressures (no "
           "co-contraction)", dynamic=True, low=0.0),
+    Param("design_weight", "cancel", doc="design mode: the weight of the n_c - n_c* error against the m_c one. "
+          "cancel: cancel_weight (as Step 17's law first had it: where a pair cannot make both, the moment "
+          "gives); displacement: (2 K_2 / (K_a L))^2 of the controller's rod, each error weighed by the tip "
+          "displacement it makes (a moment over the arm moves the tip m L^2 / (2 K_2), an axial force stretches "
+          "it n L / K_a), so that where a pair cannot make both, the bending wins",
+          choices=DESIGN_WEIGHTS, dynamic=True),
 )}
 
 
@@ -61,6 +68,7 @@ class ChamberGeometry:
     # [N^2] against (M P - mbar)^2 [N^2 m^2]
     cancel_weight: float = 1e4
     pressure_weight: float = 0.0  # weight of |P|^2, relative to |M|^2 [-]: > 0 avoids co-contraction
+    design_weight: str = "cancel"   # "design": the n_c - n_c* error's weight, cancel_weight or "displacement"
 
     def __post_init__(self):
         def bad(name, value, rule):
@@ -71,7 +79,7 @@ class ChamberGeometry:
         object.__setattr__(self, "offsets", offsets)
         object.__setattr__(self, "areas", areas)
         for name in ("n_segments", "offsets", "areas", "p_min", "p_max", "n_c_mode", "cancel_weight",
-                     "pressure_weight"):
+                     "pressure_weight", "design_weight"):
             CHAMBER_PARAMS[name].check(getattr(self, name), f"allocation.{name}")
         if len(offsets) == 0 or len(offsets) != len(areas):
             bad("areas", self.areas, f"needs one area per chamber offset ({len(offsets)} offsets)")
@@ -119,10 +127,10 @@ GEOMETRY_FIELDS = ("n_segments", "offsets", "areas", "p_min", "p_max", "boundari
 
 def geometry_of(values: dict, length: float) -> ChamberGeometry:
     """The chambers of merged allocation values on a rod of this length [m]: the GEOMETRY_FIELDS
-    but n_c_mode are needed, n_c_mode, cancel_weight and pressure_weight taken when given (else
+    but n_c_mode are needed, n_c_mode, cancel_weight, pressure_weight and design_weight taken when given (else
     ChamberGeometry's defaults), others ignored; boundaries [-1] or [] mean equal segments."""
     boundaries = None if tuple(values["boundaries"]) in ((), (-1.0,)) else values["boundaries"]
-    extra = {k: values[k] for k in ("n_c_mode", "cancel_weight", "pressure_weight") if k in values}
+    extra = {k: values[k] for k in ("n_c_mode", "cancel_weight", "pressure_weight", "design_weight") if k in values}
     return ChamberGeometry(length=length, n_segments=values["n_segments"], offsets=values["offsets"],
                            areas=values["areas"], p_min=values["p_min"], p_max=values["p_max"],
                            boundaries=boundaries, **extra)
