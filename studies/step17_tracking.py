@@ -1,5 +1,6 @@
 """Step 17's tracking figure (item 4, must show): `silicone_tracking` (a reachable program of chamber
-pressures up to 1 Hz) in process, with the Step 17 law (the scenario as shipped) and Step 10's law
+pressures up to 1 Hz) in process, with the physical law's default design, Step 17's (the scenario as
+shipped) and Step 10's law
 (the same arm, actuators and target; moment only, k_i = 0.5): the tip's target and arm over time,
 and ||p~||_L2 against the motion's amplitude.
 
@@ -20,8 +21,8 @@ from soft_arm_control import metrics  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "ros2_ws/src/soft_arm_bringup/config/silicone_tracking.yaml"
-STEP10 = {"controller.physical": {"k_i": 0.5, "ramp": 2.0}, "allocation.n_c_mode": "account", "preflight": {}}
-LAWS = (("Step 17 law (silicone_tracking as shipped)", {}), ("Step 10 law (moment only, k_i = 0.5)", STEP10))
+STEP10 = {"controller.physical": {"k_i": 0.5, "ramp": 2.0, "design": "step10"}, "allocation.n_c_mode": "account"}
+LAWS = (("the default design (silicone_tracking as shipped)", {}), ("Step 10 law (moment only, k_i = 0.5)", STEP10))
 
 
 def main(argv=None) -> int:

@@ -78,9 +78,10 @@ def test_the_static_step17_scenarios_settle_to_1_percent_by_10_s_and_do_not_grow
 def test_silicone_tracking_follows_its_1_hz_program_within_item_4s_bounds(scale, bound):
     """Step 17 item 4 at 1 Hz, in process: RMS of ||p~|| after 2 s over the motion's amplitude
     <= 5 % with the exact model and <= 15 % with E -20 %, rho +10 %, through valves that slew at
-    100 kPa/s (0.93 % and 4.06 %; free valves 0.347 % and 3.91 %). The dynamic feedforward that
-    leads the valves (feedforward: dynamic, valve_tau, valve_dead_time) carries it: with the
-    static one the same loop tracks at 209 % (docs/physical_control.md)."""
+    100 kPa/s, under the physical law's default design (1.03 % and 3.42 %; the law it shipped with
+    before, 0.93 % and 4.06 %). The dynamic feedforward that leads the valves (feedforward: dynamic,
+    valve_tau, valve_dead_time) carries it: with the static one the same loop tracked at 209 %
+    (docs/physical_control.md)."""
     from soft_arm_control.metrics import motion
 
     sc = load_scenario(CONFIG / "silicone_tracking.yaml", {"controller.model": {"scale": scale}} if scale else {})
@@ -115,3 +116,22 @@ def test_damping_from_feedback_settles_a_lightly_damped_arm():
         print(f"\ndamping_ratio {zeta}: {100 * at_10[zeta]:.3g} % at 10 s, max over 10-20 s {100 * late:.3g} %")
     assert at_10[0.3] <= SETTLE and (late <= GROWTH * at_10[0.3] or late <= GROWTH_FLOOR)
     assert at_10[0.3] <= 0.1 * at_10[0.0]
+
+
+def test_the_displacement_weight_keeps_the_default_design_off_the_allocations_kink_at_low_damping():
+    """Step 17 item 3 on silicone_hanging at viscous damping 0.05 1/s under the physical law's
+    default design: its exact hold vents chamber 1 (the target's), so the loop sits on the
+    allocation's kink, where cancel_weight gives up the moment, and rings (1.79 % at 10 s, after
+    6.9 % at 4 s); allocation.design_weight displacement keeps the moment there and the arm
+    settles (0.032 %, docs/physical_control.md)."""
+    at_10 = {}
+    for weight in ("cancel", "displacement"):
+        sc = load_scenario(CONFIG / "silicone_hanging.yaml", {
+            "controller.physical.design": "step17", "allocation.n_c_mode": "design",
+            "allocation.design_weight": weight, "rod.viscous_linear": 0.05, "rod.viscous_angular": 0.05,
+            "sim.duration": 10.0})
+        log = run_closed_loop(sc)
+        assert log.error is None
+        at_10[weight] = log.p_err[-1] / log.p_err[0]
+        print(f"\ndesign_weight {weight}: {100 * at_10[weight]:.3g} % at 10 s")
+    assert at_10["cancel"] > SETTLE and at_10["displacement"] <= 0.1 * SETTLE

@@ -24,13 +24,11 @@ initial: {type: static}
 target: {type: pressure_shape, fraction: 0.5, chamber: 0}
 controller:
   law: physical
-  # design: step10, the law as it ran when this scenario shipped (its bags and figures); without it
-  # the law takes Step 17's design (controller.physical.design, docs/physical_control.md)
-  # k_i from the model (preflight); the feedforward moves the rod along theta*(t) and leads the valves
-  # (preflight.design_lead: their time constant and dead time as sim: has them); the start's ramp is
-  # quasi-static (ramp_rates: false: a pressure-only pair cannot make the ramp's inertia); the feedback
-  # adds damping to the model's slowest mode (damping_ratio, through the shape error's slow modes)
-  physical: {axial: true, ramp: 2.0, ramp_rates: false, feedforward: dynamic, damping_ratio: 0.3, design: step10}
+  # the law's default design (controller.physical.design: step17, docs/physical_control.md): m_c and
+  # n_c*, the dynamic feedforward from the arm's rest that leads the valves as sim: has them, damping
+  # from feedback on the model's slowest modes, the sheared hold, k_i from the model with its input
+  # low-passed; the ramp from the first shape is 2 s
+  physical: {ramp: 2.0}
 allocation:
   n_segments: 8
   offsets: [0.005, -0.005]
@@ -39,5 +37,4 @@ allocation:
   p_max: 100000.0
   n_c_mode: design   # the chambers realise m_c and the designed n_c*
   pressure_weight: 1.0e-6   # the lowest pressures: no co-contraction (its n_c would stretch the arm)
-preflight: {design_k_i: true, design_lead: true}
 output: {dir: runs/silicone_vacuum}

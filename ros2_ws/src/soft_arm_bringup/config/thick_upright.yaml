@@ -20,8 +20,9 @@ initial: {type: static}
 target: {type: pressure_shape, fraction: 0.5, chamber: 0}
 controller:
   law: physical
-  # design: step10, the law as it ran when this scenario shipped (its bags and figures); without it
-  # the law takes Step 17's design (controller.physical.design, docs/physical_control.md)
+  # design: step10, the law as it ran when this scenario shipped; under the default design the
+  # pre-flight finds the integral's slowest mode at 0.042 1/s, below preflight.min_decay, and warns
+  # (it holds at 0.147 % at 10 s; docs/physical_control.md)
   # k_i from the model (preflight); the feedforward moves the rod along theta*(t) and leads the valves
   # (preflight.design_lead: their time constant and dead time as sim: has them); the start's ramp is
   # quasi-static (ramp_rates: false: a pressure-only pair cannot make the ramp's inertia); the feedback
