@@ -79,6 +79,22 @@ from soft_arm_model.statics import distal_weight, hold_inputs, solve_static
 
 from .targets import TargetSample
 
+# The law's designs (controller.physical.design): scenario field -> the value it takes where the
+# scenario gives none. step17 is the law the Step 17 population study judged (docs/population.md,
+# docs/physical_control.md); step10 is the fields' own defaults, the law as Step 10 shipped it.
+# Two of step17's settings hold only where they can: rest_offset where the arm starts at rest with
+# no input, allocation.n_c_mode where there are chambers (design_settings).
+DESIGNS = {
+    "step17": {"controller.physical.axial": True, "allocation.n_c_mode": "design",
+               "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
+               "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+               "controller.physical.rest_offset": True, "controller.physical.integral_filter": 0.3,
+               "preflight.design_k_i": True, "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
+               "preflight.design_lead": True},
+    "step10": {},
+}
+
+
 
 @dataclass(frozen=True)
 class PhysicalGains:
@@ -158,7 +174,7 @@ class PhysicalGains:
                                                         "to the valves, damping, the sheared hold, k_i from "
                                                         "the model with a filtered integral); step10, the law "
                                                         "as Step 10 shipped it (the fields' own defaults)",
-                                                        choices=("step17", "step10")))
+                                                        choices=tuple(DESIGNS)))
     anti_windup: str = field(default="auto", metadata=spec("-", "with chambers: a segment's integral does not "
                                                            "grow a moment (or axial force) that its chambers "
                                                            "already fail to make (conditional integration). "
@@ -173,22 +189,6 @@ class PhysicalGains:
 
     def __post_init__(self):
         check_fields(self)
-
-
-# The law's designs (controller.physical.design): scenario field -> the value it takes where the
-# scenario gives none. step17 is the law the Step 17 population study judged (docs/population.md,
-# docs/physical_control.md); step10 is the fields' own defaults, the law as Step 10 shipped it.
-# Two of step17's settings hold only where they can: rest_offset where the arm starts at rest with
-# no input, allocation.n_c_mode where there are chambers (design_settings).
-DESIGNS = {
-    "step17": {"controller.physical.axial": True, "allocation.n_c_mode": "design",
-               "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
-               "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
-               "controller.physical.rest_offset": True, "controller.physical.integral_filter": 0.3,
-               "preflight.design_k_i": True, "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
-               "preflight.design_lead": True},
-    "step10": {},
-}
 
 
 def design_settings(sections: dict, chambers: bool, at_rest: bool) -> dict:
