@@ -95,7 +95,6 @@ DESIGNS = {
 }
 
 
-
 @dataclass(frozen=True)
 class PhysicalGains:
     """Gains of the physical law, as multiples of the rod's bending stiffness K_2."""
