@@ -125,7 +125,10 @@ class LoopMap:
         # the scenario's simulator (its stepping, lag, dead time and initial state) on the model rod
         self.sim = Simulator.from_config(replace(cfg, rod=self.model), scenario.initial)
         self.p0 = self.sim.state.p.copy()   # the initial shape: the offset's reference
-        self.ctl = Controller.from_scenario(scenario)
+        # the loop with the model's scales known (adapt off): on its own rod the estimate is (1, 1),
+        # and its state would make F depend on more than x
+        self.ctl = Controller.from_scenario(scenario if not physical_settings(scenario)["adapt"] else
+                                            _with(scenario, {"controller.physical.adapt": 0.0}))
         target = Target.from_scenario(scenario)
         self.target_time = self.ctl.settings.physical.ramp
         held = target(self.target_time)   # the target held still: p* at the end of the ramp
@@ -560,18 +563,21 @@ def open_loop_point(scenario, f: LoopMap, newton: int = 30) -> tuple[np.ndarray,
                         if held.size else ""))
 
 
-def with_k_i(scenario, k_i: float):
-    """The scenario with controller.physical.k_i = k_i [1/s]."""
+def _with(scenario, overrides: dict):
+    """The scenario with dotted-field overrides."""
     from .scenario import load_scenario
 
-    return load_scenario(scenario.sections, {"controller.physical.k_i": float(k_i)})
+    return load_scenario(scenario.sections, overrides)
+
+
+def with_k_i(scenario, k_i: float):
+    """The scenario with controller.physical.k_i = k_i [1/s]."""
+    return _with(scenario, {"controller.physical.k_i": float(k_i)})
 
 
 def with_damping(scenario, ratio: float):
     """The scenario with controller.physical.damping_ratio = ratio [-]."""
-    from .scenario import load_scenario
-
-    return load_scenario(scenario.sections, {"controller.physical.damping_ratio": float(ratio)})
+    return _with(scenario, {"controller.physical.damping_ratio": float(ratio)})
 
 
 DAMPING_STEPS = (0.5, 0.25, 0.0)   # design_damping's tries, as fractions of the scenario's ratio

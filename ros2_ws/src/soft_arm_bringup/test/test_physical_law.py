@@ -418,3 +418,71 @@ def test_the_integral_filter_lets_the_model_take_the_rate_that_settles_a_lightly
           f"the model): {100 * ratio[0.0]:.3g} % unfiltered, {100 * ratio[0.3]:.3g} % filtered")
     assert rho[0.0] > 1.0 > rho[0.3]
     assert ratio[0.0] > 0.02 and ratio[0.3] <= 0.01
+
+
+def _adapt_on_scaled_arm(truth: np.ndarray):
+    """The loop of adapt (no integral, no valves) after 4 s on an arm whose hold is the model's
+    two parts scaled by truth, moving from rest through shapes that excite both, its chambers'
+    moment exactly that hold; and the last state's (m_c, the arm's hold from rest)."""
+    from soft_arm_control.physical import PhysicalGains, PhysicalInnerLoop
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    rod, dt = sc.sim.rod, sc.sim.control_period
+    loop = PhysicalInnerLoop(rod, PhysicalGains(adapt=2.0, feedforward="dynamic", shear_hold=True,
+                                                rest_offset=True, k_i=0.0), dt)
+    s = loop.grid.s_nodes[:-1] / rod.length
+    phi_last = None
+    for k in range(int(4.0 / dt)):
+        t = k * dt
+        phi = 0.4 * (1.0 - np.cos(1.3 * t)) * s + 0.3 * (1.0 - np.cos(2.1 * t)) * s**2   # from rest
+        phi_t = 0.4 * 1.3 * np.sin(1.3 * t) * s + 0.3 * 2.1 * np.sin(2.1 * t) * s**2
+        phi_tt = np.zeros_like(phi) if phi_last is None else (phi_t - phi_last) / dt
+        phi_last = phi_t
+        loop.realised(truth @ loop.hold_parts(phi, phi_t, phi_tt))   # what the arm needs at this state
+        m_c = loop.m_c(loop.shape_of(phi), phi, phi_t, phi, phi_t, phi_tt, v=loop.shape_rate(phi, phi_t))
+    return loop, m_c, truth @ (loop.hold_parts(phi, phi_t, phi_tt) - loop.measured0)
+
+
+def test_adapt_recovers_the_scales_of_an_arm_whose_hold_is_the_models_scaled(monkeypatch):
+    """adapt's estimate on its own equation: an arm E 20 % stiffer and rho 10 % lighter than the
+    model (its hold the model's elastic part x 1.2, its weight's x 0.9). Without the ridge the
+    least squares recovers the pair to 1e-9 and the feedforward is the arm's hold; the shipped
+    ridge (1 % of each scale's weight, which the two parts' correlation amplifies) leaves at most
+    a tenth of the error (measured: 1.1904, 0.9026)."""
+    from soft_arm_control import physical
+
+    truth = np.array([1.2, 0.9])
+    loop, _, _ = _adapt_on_scaled_arm(truth)
+    print(f"\nadapt: scales {loop.scale} (truth {truth}), ridge {physical.ADAPT_RIDGE}")
+    assert np.all(np.abs(loop.scale - truth) <= 0.1 * np.abs(truth - 1.0))
+    monkeypatch.setattr(physical, "ADAPT_RIDGE", 0.0)
+    loop, m_c, held = _adapt_on_scaled_arm(truth)
+    assert np.allclose(loop.scale, truth, rtol=0.0, atol=1e-9)
+    assert np.abs(m_c - held).max() <= 1e-9 * np.abs(held).max()
+
+
+def test_adapt_removes_the_lag_an_upright_arm_has_on_the_models_e():
+    """Population arm 32 of seed 18 (upright, the model's E 18 % high): with the default design its
+    program to 0.5 Hz lags at 17 % RMS of the amplitude (the model's E: 1.73 % with it exact);
+    with the scales estimated online it tracks within the exact model's figure (1.54 %) plus
+    a third. The pre-flight designs its gains on the model with adapt off (the same k_i)."""
+    from soft_arm_bringup.preflight import LoopMap, designed
+    from soft_arm_control import metrics
+    from soft_arm_study.population import draw_arm
+
+    arm = draw_arm(18, 32)
+    rms = {}
+    for adapt in (0.0, 2.0):
+        sc = load_scenario(arm.scenario("program_0.5"), {"controller.law": "physical",
+                                                         "controller.physical.adapt": adapt})
+        log = run_closed_loop(sc)
+        rms[adapt] = metrics.motion(log.weights, log.p, log.p_star, log.t)["p_err_rms_rel"]
+    print(f"\narm 32 of seed 18, program to 0.5 Hz: RMS {100 * rms[0.0]:.3g} % without adapt, "
+          f"{100 * rms[2.0]:.3g} % with")
+    assert rms[0.0] > 0.10 and rms[2.0] <= 0.03
+    assert LoopMap(sc).ctl.settings.physical.adapt == 0.0
+    k_i = {a: designed(load_scenario(arm.scenario("static"), {"controller.law": "physical",
+                                                               "controller.physical.adapt": a}),
+                       say=lambda _: None, warn=lambda _: None).sections["controller"]["physical"].get("k_i")
+           for a in (0.0, 2.0)}
+    assert k_i[0.0] == k_i[2.0]

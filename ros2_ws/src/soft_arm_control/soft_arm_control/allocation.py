@@ -30,6 +30,8 @@ from soft_arm_common.schema import Param, Section
 from soft_arm_model.chambers import CHAMBER_PARAMS, ChamberGeometry, SegmentProjection, geometry_of
 from soft_arm_model.grid import Grid
 
+UNMET_AT_MIN = 1e-3   # [-] design_weight at_p_min: a moment missed by more of the segment's authority is unmet
+
 
 class Allocator:
     """Per-step allocation on a rod grid. Realised fields are cell averages of the piecewise-constant
@@ -59,6 +61,8 @@ class Allocator:
         self.weights = {weighed: self._weighed(w_n, alpha) for weighed, w_n in
                         ((True, self.design_weight() if g.n_c_mode == "design" else g.cancel_weight), (False, 0.0))}
         self.w_n, self.a_rows, self.hess = self.weights[g.n_c_mode != "account"]
+        if g.n_c_mode == "design" and g.design_weight == "at_p_min":   # the displacement weight's, for its segments
+            self.at_min_weights = self._weighed(self._displacement_weight(), alpha)
         self.combos = np.array(list(itertools.product((0, 1, 2), repeat=alpha)))  # 0 free, 1 at min, 2 at max
 
     def design_weight(self) -> float:
@@ -66,8 +70,12 @@ class Allocator:
         or (displacement) (2 K_2 / (K_a L))^2, the ratio of the tip displacements an axial force
         (n L / K_a) and a moment over the arm (m L^2 / (2 K_2)) of the same size make, squared."""
         g = self.geometry
-        if g.design_weight == "cancel":
+        if g.design_weight in ("cancel", "at_p_min"):
             return g.cancel_weight
+        return self._displacement_weight()
+
+    def _displacement_weight(self) -> float:
+        g = self.geometry
         if self.stiffness is None:
             raise ParameterError("allocation.design_weight = 'displacement': needs the controller's rod (K_2, K_a)")
         k2, k_a = self.stiffness
@@ -91,10 +99,30 @@ class Allocator:
         m_bar = self.proj @ m_design                                            # (n_seg,)
         n_bar = np.zeros_like(m_bar) if n_design is None else self.proj_elem @ n_design
         pressures = self._solve(m_bar, n_bar)
+        if n_design is not None and g.n_c_mode == "design" and g.design_weight == "at_p_min":
+            pressures = self._keep_moment_at_p_min(pressures, m_bar, n_bar)
         self.p_prev = pressures
         m_seg, n_seg = g.segment_values(pressures)
         self.unmet = (m_bar - m_seg, n_bar - n_seg)
         return pressures, self.w_hinge @ m_seg, self.w_elem @ n_seg
+
+    def _keep_moment_at_p_min(self, pressures, m_bar, n_bar):
+        """design_weight at_p_min: the segments whose cancel allocation has a chamber at p_min and
+        misses the moment by more than UNMET_AT_MIN of its authority, allocated again with the
+        displacement weight (the bending wins there)."""
+        g = self.geometry
+        m_seg, _ = g.segment_values(pressures)
+        short = np.abs(m_bar - m_seg) > UNMET_AT_MIN * self.authority[0]
+        redo = short & np.any(self.saturation(pressures) == 1, axis=1)
+        if not redo.any():
+            return pressures
+        kept = self.w_n, self.a_rows, self.hess
+        self.w_n, self.a_rows, self.hess = self.at_min_weights
+        try:
+            other = self._solve(m_bar, n_bar)
+        finally:
+            self.w_n, self.a_rows, self.hess = kept
+        return np.where(redo[:, None], other, pressures)
 
     @property
     def authority(self) -> tuple[float, float]:

@@ -23,7 +23,7 @@ from .inner_loop import InnerLoop
 from .outer_axial import AxialOuterLoop
 from .outer_loop import STATUS_HELD, STATUS_OK, OuterLoop, OuterLoopResult
 from .outer_loop_baseline import BaselineOuterLoop
-from .physical import PHYSICAL, PhysicalGains, PhysicalInnerLoop, PhysicalOuterLoop
+from .physical import ADAPT_STATE, PHYSICAL, PhysicalGains, PhysicalInnerLoop, PhysicalOuterLoop
 from .targets import TargetSample
 
 # Actuation status (soft_arm_msgs/Actuation STATUS_*).
@@ -239,6 +239,11 @@ class InnerStage:
             if (old is not None and hasattr(old.inner, name) and hasattr(self.inner, name)
                     and getattr(old.inner, name).shape == getattr(self.inner, name).shape):
                 setattr(self.inner, name, getattr(old.inner, name))
+        for name in ADAPT_STATE:   # adapt's estimate and its data, where both stages adapt
+            if old is not None and hasattr(old.inner, name) and hasattr(self.inner, name) \
+                    and old.inner.grid.n_nodes == self.inner.grid.n_nodes \
+                    and old.inner.gains.segments == self.inner.gains.segments:
+                setattr(self.inner, name, getattr(old.inner, name))
         for name in ("rest_m", "rest_n"):   # rest_offset's, taken at the run's first state, not at the change
             if (old is not None and getattr(old.inner, name, None) is not None and hasattr(self.inner, name)
                     and old.inner.grid.n_nodes == self.inner.grid.n_nodes):
@@ -256,14 +261,19 @@ class InnerStage:
             extra = {"n_c": axial}
         m_c = self.inner.m_c(state.p, state.theta, state.omega, cmd.theta_star, cmd.theta_star_t,
                              cmd.theta_star_tt, v=state.v, **extra)
+        physical = isinstance(self.inner, PhysicalInnerLoop)
         if self.allocator is None:
+            if physical:
+                self.inner.realised(m_c)
             n_c = None
             if axial is not None:
                 n_c = np.zeros((axial.size, 2))
                 n_c[:, 1] = axial
             return Actuation(m_c, m_c, n_c, None, compute_time=time.perf_counter() - t0)
         a = allocate(self.allocator, m_c, axial)
-        if isinstance(self.inner, PhysicalInnerLoop) and self.inner.gains.holds_unmet:
+        if physical:
+            self.inner.realised(a.m_c)
+        if physical and self.inner.gains.holds_unmet:
             self.inner.hold_unmet(*self.allocator.unmet, *(UNMET * x for x in self.allocator.authority))
         out = Actuation(m_c, a.m_c, a.n_c, a)
         if a.saturated.any():

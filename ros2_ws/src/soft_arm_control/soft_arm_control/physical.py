@@ -174,6 +174,13 @@ class PhysicalGains:
                                                         "the model with a filtered integral); step10, the law "
                                                         "as Step 10 shipped it (the fields' own defaults)",
                                                         choices=tuple(DESIGNS)))
+    adapt: float = field(default=0.0, metadata=spec("s", "memory of an online least-squares estimate of the "
+                                                    "model's two scales, (E_arm / E_model, rho_arm / rho_model), "
+                                                    "from the moment the chambers realised (through the valves' "
+                                                    "lag as modelled) and the measured shape's hold; the "
+                                                    "feedforward's elastic and weight parts are scaled by it, and "
+                                                    "what the integral held of the change moves into it (0: off)",
+                                                    low=0.0))
     anti_windup: str = field(default="auto", metadata=spec("-", "with chambers: a segment's integral does not "
                                                            "grow a moment (or axial force) that its chambers "
                                                            "already fail to make (conditional integration). "
@@ -221,6 +228,11 @@ def design_settings(sections: dict, chambers: bool, at_rest: bool) -> dict:
 
 
 DAMPING_PHASE = np.pi / 4   # [rad] the damping's filter keeps the modes the command lags by at most this
+ADAPT_FILTER = 0.1   # [s] adapt: the estimate's equation (realised moment = the model's scaled hold) low-passed over
+ADAPT_BOUNDS = (0.5, 2.0)   # adapt: each scale is kept within these
+ADAPT_STATE = ("scale", "adapt_gram", "adapt_rhs", "adapt_y", "adapt_r", "applied", "applied_queue", "measured0",
+               "applied0", "last_phi_t", "rest_parts")   # adapt's estimate and data (kept across a retune)
+ADAPT_RIDGE = 1e-2   # adapt: the estimate's pull to (1, 1), as a fraction of each scale's weight in the data
 
 PHYSICAL = from_dataclass(PhysicalGains, "controller.physical", doc="The physical law (physical.py)")
 
@@ -343,6 +355,14 @@ class PhysicalInnerLoop:
         self.last_theta_tt = self.last_n_c = None   # lead: the last step's theta*_tt, n_c* (N-1,)
         self.stretch_star = None   # lambda* (N-1,) of this step's n_c* (shear_hold; None: unstretched)
         self.rest_m = self.rest_n = None   # rest_offset: the first command's m_c, n_c (N-1,) [N m], [N]
+        if gains.adapt:   # the scales' estimate (adapt), its data and the realised moment as the valves pass it
+            self.scale = np.ones(2)   # (E_arm / E_model, rho_arm / rho_model)
+            self.seg_mean = SegmentProjection(self.grid, equal_segments(params.length, gains.segments)).mean
+            self.adapt_gram, self.adapt_rhs = np.zeros((2, 2)), np.zeros(2)
+            self.adapt_y = self.adapt_r = None   # low-passed segment values (n_seg,), (n_seg, 2)
+            self.applied = np.zeros(params.n_nodes - 1)   # [N m] the realised m_c past the valves' lag
+            self.applied_queue = [np.zeros(params.n_nodes - 1)] * int(round(gains.valve_dead_time / dt))
+            self.measured0 = self.applied0 = self.last_phi_t = self.rest_parts = None
 
     def shape_of(self, theta_star: np.ndarray) -> np.ndarray:
         """Node positions (N, 2) [m] of an unstretched, unsheared rod with rotations theta*."""
@@ -416,22 +436,82 @@ class PhysicalInnerLoop:
             m_c = k2 * (curvature(theta, hl) + eta * curvature(theta_t, hl)) - self.moment(theta, theta_t, theta_tt)
         return m_c + self.sheared_hold(theta)[0] if self.gains.shear_hold else m_c
 
-    def feedforward_moment(self, theta, theta_t, theta_tt) -> np.ndarray:
+    def hold_parts(self, theta, theta_t, theta_tt) -> np.ndarray:
+        """(2, N-1) [N m]: _hold's two parts, the elastic one (K_2 u*, with eta K_2 u*_t in the
+        dynamic feedforward), which scales with E, and the rest (-M or -M_g, and the sheared hold's
+        moment), which scales with rho: the regressors of adapt."""
+        hl, k2 = self.grid.hinge_lengths, self.params.k2
+        if self.gains.feedforward == "static":
+            parts = np.stack([k2 * curvature(theta, hl), -self.gravity_moment(self.shape_of(theta))])
+        else:
+            eta = self.params.damping.kelvin_voigt
+            parts = np.stack([k2 * (curvature(theta, hl) + eta * curvature(theta_t, hl)),
+                              -self.moment(theta, theta_t, theta_tt)])
+        if self.gains.shear_hold:
+            parts[1] += self.sheared_hold(theta)[0]
+        return parts
+
+    def realised(self, m_c: np.ndarray) -> None:
+        """adapt: this step's realised m_c (N-1,) [N m] (the chambers', or the ideal command), passed
+        through the valves as the controller models them (dead time, first-order lag) to the moment
+        the arm feels at the next step's measurement."""
+        if not self.gains.adapt:
+            return
+        g = self.gains
+        if self.applied_queue:
+            self.applied_queue.append(np.asarray(m_c, dtype=float).copy())
+            m_c = self.applied_queue.pop(0)
+        a = 1.0 - np.exp(-self.dt / g.valve_tau) if g.valve_tau else 1.0
+        self.applied = self.applied + a * (m_c - self.applied)
+
+    def _adapt(self, phi: np.ndarray, phi_t: np.ndarray, parts: np.ndarray) -> None:
+        """adapt: one step of the scales' estimate. The arm at the measured (phi, phi_t, phi_tt)
+        under the realised moment m satisfies m - m_0 = s_E (E(phi) - E_0) + s_rho (R(phi) - R_0)
+        (hold_parts, less their values at the first measured shape, at rest), per segment,
+        low-passed over ADAPT_FILTER; least squares with the memory adapt [s], pulled to (1, 1) by
+        ADAPT_RIDGE (of each scale's own weight). What the feedforward (parts, from rest) changes by
+        with the scales moves into the integral, so that the command does not jump."""
+        g, dt = self.gains, self.dt
+        phi_tt = np.zeros_like(phi) if self.last_phi_t is None else (phi_t - self.last_phi_t) / dt
+        self.last_phi_t = phi_t
+        measured = self.hold_parts(phi, phi_t, phi_tt)
+        if self.measured0 is None:
+            self.measured0, self.applied0 = self.hold_parts(phi, np.zeros_like(phi), np.zeros_like(phi)), \
+                self.applied.copy()
+        y = self.seg_mean @ (self.applied - self.applied0)
+        r = (self.seg_mean @ (measured - self.measured0).T)
+        a = 1.0 - np.exp(-dt / ADAPT_FILTER)
+        self.adapt_y = y * a if self.adapt_y is None else self.adapt_y + a * (y - self.adapt_y)
+        self.adapt_r = r * a if self.adapt_r is None else self.adapt_r + a * (r - self.adapt_r)
+        forget = np.exp(-dt / g.adapt)
+        self.adapt_gram = forget * self.adapt_gram + dt * self.adapt_r.T @ self.adapt_r
+        self.adapt_rhs = forget * self.adapt_rhs + dt * self.adapt_r.T @ self.adapt_y
+        weight = np.diag(self.adapt_gram)
+        if not np.all(weight > 0.0):
+            return
+        ridge = np.diag(ADAPT_RIDGE * weight)
+        scale = np.clip(np.linalg.solve(self.adapt_gram + ridge, self.adapt_rhs + ridge @ np.ones(2)), *ADAPT_BOUNDS)
+        if g.k_i:
+            self.integral = self.integral + self.seg_mean @ ((scale - self.scale) @ parts) / g.k_i
+        self.scale = scale
+
+    def feedforward_moment(self, theta, theta_t, theta_tt, hold=None) -> np.ndarray:
         """m_c (N-1,) [N m], the command whose realisation through the valves (dead time d =
         valve_dead_time, first-order lag tau = valve_tau) makes the rod follow theta* alone: the
         inverse of the lag at theta* d ahead, F(t + d) + tau F'(t + d), F = _hold (theta* ahead by
         Taylor, the jerk from the last step's theta*_tt; F' by a central difference over one
         control period)."""
         d, tau = self.gains.valve_dead_time, self.gains.valve_tau
+        hold = self._hold if hold is None else hold
         if not d and not tau:
-            return self._hold(theta, theta_t, theta_tt)
+            return hold(theta, theta_t, theta_tt)
         jerk = np.zeros_like(theta) if self.last_theta_tt is None else (theta_tt - self.last_theta_tt) / self.dt
-        here = self._hold(*self._ahead(d, theta, theta_t, theta_tt, jerk))
+        here = hold(*self._ahead(d, theta, theta_t, theta_tt, jerk))
         if not tau:
             return here
         h = self.dt
-        rate = (self._hold(*self._ahead(d + h, theta, theta_t, theta_tt, jerk))
-                - self._hold(*self._ahead(d - h, theta, theta_t, theta_tt, jerk))) / (2 * h)
+        rate = (hold(*self._ahead(d + h, theta, theta_t, theta_tt, jerk))
+                - hold(*self._ahead(d - h, theta, theta_t, theta_tt, jerk))) / (2 * h)
         return here + tau * rate
 
     def phase_lag(self, omega: np.ndarray) -> np.ndarray:
@@ -497,13 +577,23 @@ class PhysicalInnerLoop:
             feedback = feedback + k2 * (self.proj.mean @ (g.k_p * error + g.k_d * e_t))
         if self.pcc:
             return k2 * u_star - self.proj.spread @ feedback
-        if self.gains.feedforward == "static" and not (self.gains.valve_tau or self.gains.valve_dead_time):
+        if self.gains.feedforward == "static" and not (self.gains.valve_tau or self.gains.valve_dead_time
+                                                       or g.adapt):
             if self.gains.rest_offset:
                 return self._from_rest(self._hold(theta_star, None, None), "rest_m") - self.proj.spread @ feedback
             m_c = k2 * u_star - self.proj.spread @ feedback - self.gravity_moment(shape_star)
             return m_c + self.sheared_hold(theta_star)[0] if self.gains.shear_hold else m_c
         tt = np.zeros_like(theta_star) if theta_star_tt is None else theta_star_tt
-        ff = self._from_rest(self.feedforward_moment(theta_star, theta_star_t, tt), "rest_m")
+        if g.adapt:   # the scaled feedforward (its parts from rest); the integral's share moved before it acts
+            parts = self._from_rest(self.feedforward_moment(theta_star, theta_star_t, tt, self.hold_parts),
+                                    "rest_parts")
+            before = self.integral
+            self._adapt(phi, phi_t, parts)
+            if g.k_i:
+                feedback = feedback + g.k_i * (self.integral - before)
+            ff = self.scale @ parts
+        else:
+            ff = self._from_rest(self.feedforward_moment(theta_star, theta_star_t, tt), "rest_m")
         m_c = ff - self.proj.spread @ feedback
         self.last_theta_tt = tt
         return m_c

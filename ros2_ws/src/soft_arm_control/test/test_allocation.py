@@ -173,3 +173,30 @@ def test_where_a_pair_cannot_make_both_the_displacement_weight_keeps_the_moment(
     with pytest.raises(ParameterError, match="design_weight = 'displacement': needs the controller's rod"):
         Allocator(ChamberGeometry(0.5, 8, offsets=(0.005, -0.005), areas=(3.85e-5, 3.85e-5), n_c_mode="design",
                                   design_weight="displacement"), GRID)
+
+
+def test_at_p_min_keeps_the_moment_where_a_chamber_is_vented_and_n_c_star_where_one_is_short_of_p_max():
+    """design_weight at_p_min, segment by segment: segments 0-3 as in the test above (chamber 1
+    vented, more moment asked at the same n_c*) are allocated as displacement (the moment kept);
+    segments 4-7 asked for 1.2 x what both chambers at 0.9 p_max make (short at p_max) as cancel
+    (n_c* kept); a segment both can make is made exactly by all three weights."""
+    k2, k_a = 7.85e-3, 314.0
+    pressures = np.array([[50e3, 0.0]] * 3 + [[30e3, 10e3]] + [[90e3, 90e3]] * 4)
+    out = {}
+    for weight in ("cancel", "displacement", "at_p_min"):
+        g = ChamberGeometry(0.5, 8, offsets=(0.005, -0.005), areas=(3.85e-5, 3.85e-5), p_min=0.0, p_max=1e5,
+                            n_c_mode="design", pressure_weight=1e-6, design_weight=weight)
+        al = Allocator(g, GRID, (k2, k_a))
+        m_seg, n_seg = g.segment_values(pressures)
+        m_seg = m_seg.copy()
+        m_seg[:3] *= 1.2            # vented chamber 1: only p < 0 would make both
+        m_seg[4:] += 0.2 * np.abs(m_seg).max()   # beyond the pair at p_max with this n_c*
+        n_seg = n_seg.copy()
+        n_seg[4:] *= 1.1
+        out[weight] = al.allocate(al.w_hinge @ m_seg, al.w_elem @ n_seg)[0]
+    assert np.array_equal(out["at_p_min"][:3], out["displacement"][:3])
+    assert np.array_equal(out["at_p_min"][4:], out["cancel"][4:])
+    assert not np.allclose(out["cancel"][:3], out["displacement"][:3], rtol=0, atol=1.0)
+    assert not np.allclose(out["cancel"][4:], out["displacement"][4:], rtol=0, atol=1.0)
+    for weight in ("cancel", "at_p_min"):   # made (to the pressure weight's pull, 1e-6 of the scale)
+        assert np.allclose(out[weight][3], [30e3, 10e3], rtol=0, atol=0.1)
