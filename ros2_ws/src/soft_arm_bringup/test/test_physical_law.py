@@ -486,3 +486,20 @@ def test_adapt_removes_the_lag_an_upright_arm_has_on_the_models_e():
                        say=lambda _: None, warn=lambda _: None).sections["controller"]["physical"].get("k_i")
            for a in (0.0, 2.0)}
     assert k_i[0.0] == k_i[2.0]
+
+
+def test_adapt_moves_out_of_the_integral_only_what_it_holds_of_the_feedforwards_change():
+    """move_held: the feedforward grows by c; an integral whose moment (-k_i I) holds all of c, half
+    of it, twice it, or its opposite gives up c, c / 2, c, and nothing: the command moves by 0,
+    c / 2, 0 and c."""
+    from soft_arm_control.physical import PhysicalGains, PhysicalInnerLoop
+
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml")
+    loop = PhysicalInnerLoop(sc.sim.rod, PhysicalGains(adapt=2.0, k_i=0.4), sc.sim.control_period)
+    c = np.linspace(1.0, 2.0, loop.gains.segments) * 1e-3
+    for holds, command_moves in ((1.0, 0.0), (0.5, 0.5), (2.0, 0.0), (-1.0, 1.0)):
+        loop.integral = -holds * c / 0.4
+        before = -0.4 * loop.integral
+        loop.move_held(c)
+        moved = c - (before - (-0.4 * loop.integral))   # the feedforward's c less what the integral gave up
+        assert np.allclose(moved, command_moves * c, rtol=0.0, atol=1e-15), holds

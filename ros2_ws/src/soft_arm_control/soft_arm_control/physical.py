@@ -469,8 +469,10 @@ class PhysicalInnerLoop:
         under the realised moment m satisfies m - m_0 = s_E (E(phi) - E_0) + s_rho (R(phi) - R_0)
         (hold_parts, less their values at the first measured shape, at rest), per segment,
         low-passed over ADAPT_FILTER; least squares with the memory adapt [s], pulled to (1, 1) by
-        ADAPT_RIDGE (of each scale's own weight). What the feedforward (parts, from rest) changes by
-        with the scales moves into the integral, so that the command does not jump."""
+        ADAPT_RIDGE (of each scale's own weight). Of the feedforward's change c with the scales (parts,
+        from rest; segment values), what the integral's moment already holds (its projection on c,
+        0 to 1 of it) moves out of the integral, so that the command does not count it twice; the
+        rest is new to the command (a scale learnt before the slow integral is not unlearnt by it)."""
         g, dt = self.gains, self.dt
         phi_tt = np.zeros_like(phi) if self.last_phi_t is None else (phi_t - self.last_phi_t) / dt
         self.last_phi_t = phi_t
@@ -492,8 +494,17 @@ class PhysicalInnerLoop:
         ridge = np.diag(ADAPT_RIDGE * weight)
         scale = np.clip(np.linalg.solve(self.adapt_gram + ridge, self.adapt_rhs + ridge @ np.ones(2)), *ADAPT_BOUNDS)
         if g.k_i:
-            self.integral = self.integral + self.seg_mean @ ((scale - self.scale) @ parts) / g.k_i
+            self.move_held(self.seg_mean @ ((scale - self.scale) @ parts))
         self.scale = scale
+
+    def move_held(self, c: np.ndarray) -> None:
+        """adapt: the feedforward grows by c (n_seg,) [N m] on the segments; what the integral's
+        moment (-k_i I, as m_c adds it) holds of c, its projection on c within [0, 1] of c, leaves
+        the integral, so that the command counts it once; the rest of c is new to the command."""
+        cc = float(c @ c)
+        if cc > 0.0:
+            held = float(np.clip(-(self.gains.k_i * self.integral) @ c / cc, 0.0, 1.0))
+            self.integral = self.integral + held * c / self.gains.k_i
 
     def feedforward_moment(self, theta, theta_t, theta_tt, hold=None) -> np.ndarray:
         """m_c (N-1,) [N m], the command whose realisation through the valves (dead time d =
