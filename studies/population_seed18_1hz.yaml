@@ -8,7 +8,7 @@ description: "the physical law as shipped and the Step 17 candidate on programs 
 population: {size: 200, seed: 18, tasks: [program_1]}
 variants:
   physical: {controller.physical.design: step10, controller.law: physical}
-  step17_filter: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  step17_filter: {controller.law: physical, controller.physical.design: step17, controller.physical.axial: true, allocation.n_c_mode: design,
                 preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
                 preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
                 preflight.k_i_rule: disturbance, preflight.design_damping: true, controller.physical.rest_offset: true,

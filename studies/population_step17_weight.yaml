@@ -9,7 +9,7 @@ name: population_step17_weight
 description: "the physical law's default design with allocation.design_weight displacement on 200 arms (seed 16): static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5]}
 variants:
-  step17_weight: {controller.law: physical, allocation.design_weight: displacement}
+  step17_weight: {controller.law: physical, controller.physical.design: step17, allocation.design_weight: displacement}
 metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,
           pressure_max, pressure_low, pressure_high, at_p_max_share, p_err_0, t_final]
 time_limit: 600

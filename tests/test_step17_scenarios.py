@@ -78,7 +78,8 @@ def test_the_static_step17_scenarios_settle_to_1_percent_by_10_s_and_do_not_grow
 def test_silicone_tracking_follows_its_1_hz_program_within_item_4s_bounds(scale, bound):
     """Step 17 item 4 at 1 Hz, in process: RMS of ||p~|| after 2 s over the motion's amplitude
     <= 5 % with the exact model and <= 15 % with E -20 %, rho +10 %, through valves that slew at
-    100 kPa/s, under the physical law's default design (1.03 % and 3.42 %; the law it shipped with
+    100 kPa/s, under the physical law's default design (1.05 % and 1.57 %; 1.03 and 3.42 % with
+    design step17, without the scales' estimate; the law it shipped with
     before, 0.93 % and 4.06 %). The dynamic feedforward that leads the valves (feedforward: dynamic,
     valve_tau, valve_dead_time) carries it: with the static one the same loop tracked at 209 %
     (docs/physical_control.md)."""

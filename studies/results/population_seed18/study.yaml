@@ -12,7 +12,7 @@ variants:
   physical: {controller.physical.design: step10, controller.law: physical}
   paper: {controller.law: paper}
   pd: {controller.law: pcc, controller.physical.k_p: 1.0, controller.physical.k_d: 0.02}
-  step17_filter: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  step17_filter: {controller.law: physical, controller.physical.design: step17, controller.physical.axial: true, allocation.n_c_mode: design,
                 preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
                 preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
                 preflight.k_i_rule: disturbance, preflight.design_damping: true, controller.physical.rest_offset: true,

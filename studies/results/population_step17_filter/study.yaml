@@ -8,7 +8,7 @@ name: population_step17_filter
 description: "population_step17_rest's law with the integral's input low-passed over 0.3 s on 200 arms (seed 16): static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5]}
 variants:
-  step17_filter: {controller.law: physical, controller.physical.axial: true, allocation.n_c_mode: design,
+  step17_filter: {controller.law: physical, controller.physical.design: step17, controller.physical.axial: true, allocation.n_c_mode: design,
                 preflight.design_k_i: true, controller.physical.feedforward: dynamic, controller.physical.ramp_rates: false,
                 preflight.design_lead: true, controller.physical.damping_ratio: 0.3, controller.physical.shear_hold: true,
                 preflight.k_i_rule: disturbance, preflight.design_damping: true, controller.physical.rest_offset: true,

@@ -445,10 +445,10 @@ def _adapt_on_scaled_arm(truth: np.ndarray):
 
 def test_adapt_recovers_the_scales_of_an_arm_whose_hold_is_the_models_scaled(monkeypatch):
     """adapt's estimate on its own equation: an arm E 20 % stiffer and rho 10 % lighter than the
-    model (its hold the model's elastic part x 1.2, its weight's x 0.9). Without the ridge the
-    least squares recovers the pair to 1e-9 and the feedforward is the arm's hold; the shipped
-    ridge (1 % of each scale's weight, which the two parts' correlation amplifies) leaves at most
-    a tenth of the error (measured: 1.1904, 0.9026)."""
+    model (its hold the model's elastic part x 1.2, its weight's x 0.9). Without the ridge and the
+    prior the least squares recovers the pair to 1e-9 and the feedforward is the arm's hold; the
+    shipped ones (1 % of each scale's weight, which the two parts' correlation amplifies, and a
+    0.01 rad bend's moment over the memory) leave at most a tenth of the error."""
     from soft_arm_control import physical
 
     truth = np.array([1.2, 0.9])
@@ -456,6 +456,7 @@ def test_adapt_recovers_the_scales_of_an_arm_whose_hold_is_the_models_scaled(mon
     print(f"\nadapt: scales {loop.scale} (truth {truth}), ridge {physical.ADAPT_RIDGE}")
     assert np.all(np.abs(loop.scale - truth) <= 0.1 * np.abs(truth - 1.0))
     monkeypatch.setattr(physical, "ADAPT_RIDGE", 0.0)
+    monkeypatch.setattr(physical, "ADAPT_PRIOR", 0.0)
     loop, m_c, held = _adapt_on_scaled_arm(truth)
     assert np.allclose(loop.scale, truth, rtol=0.0, atol=1e-9)
     assert np.abs(m_c - held).max() <= 1e-9 * np.abs(held).max()

@@ -80,19 +80,19 @@ from soft_arm_model.statics import distal_weight, hold_inputs, solve_static
 from .targets import TargetSample
 
 # The law's designs (controller.physical.design): scenario field -> the value it takes where the
-# scenario gives none. step17 is the law the Step 17 population study judged (docs/population.md,
-# docs/physical_control.md); step10 is the fields' own defaults, the law as Step 10 shipped it.
-# Two of step17's settings hold only where they can: rest_offset where the arm starts at rest with
-# no input, allocation.n_c_mode where there are chambers (design_settings).
-DESIGNS = {
-    "step17": {"controller.physical.axial": True, "allocation.n_c_mode": "design",
-               "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
-               "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
-               "controller.physical.rest_offset": True, "controller.physical.integral_filter": 0.3,
-               "preflight.design_k_i": True, "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
-               "preflight.design_lead": True},
-    "step10": {},
-}
+# scenario gives none. adaptive (the default) is step17 with the feedforward's scales estimated
+# online (adapt, 2 s); step17 is the law the Step 17 population study first judged
+# (docs/population.md, docs/physical_control.md); step10 is the fields' own defaults, the law as
+# Step 10 shipped it. Two of step17's settings hold only where they can: rest_offset where the arm
+# starts at rest with no input, allocation.n_c_mode where there are chambers (design_settings).
+STEP17 = {"controller.physical.axial": True, "allocation.n_c_mode": "design",
+          "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
+          "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
+          "controller.physical.rest_offset": True, "controller.physical.integral_filter": 0.3,
+          "preflight.design_k_i": True, "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
+          "preflight.design_lead": True}
+DESIGNS = {"adaptive": {**STEP17, "controller.physical.adapt": 2.0}, "step17": STEP17, "step10": {}}
+DEFAULT_DESIGN = "adaptive"
 
 
 @dataclass(frozen=True)
@@ -166,9 +166,11 @@ class PhysicalGains:
                                                            "the feedforward's error grows with the motion from "
                                                            "rest, not with the weight (a sideways arm's moment is "
                                                            "mostly its weight's)"))
-    design: str = field(default="step17", metadata=spec("-", "the law's settings where the scenario gives none "
-                                                        "(DESIGNS, applied once when the scenario loads): "
-                                                        "step17, the design judged on the population (Step 17: "
+    design: str = field(default=DEFAULT_DESIGN, metadata=spec("-", "the law's settings where the scenario gives "
+                                                        "none (DESIGNS, applied once when the scenario loads): "
+                                                        "adaptive, step17 with the feedforward's scales (E, "
+                                                        "rho) estimated online (adapt 2 s); "
+                                                        "step17, the design first judged on the population (Step 17: "
                                                         "m_c and n_c*, the dynamic feedforward from rest led "
                                                         "to the valves, damping, the sheared hold, k_i from "
                                                         "the model with a filtered integral); step10, the law "
@@ -205,7 +207,7 @@ def design_settings(sections: dict, chambers: bool, at_rest: bool) -> dict:
     scenario sets to another mode is refused by name (an axial the scenario sets itself is the
     controller's to refuse, PHYSICAL_AXIAL_NEEDS_DESIGN)."""
     physical = (sections.get("controller") or {}).get("physical") or {}
-    design = physical.get("design", "step17")
+    design = physical.get("design", DEFAULT_DESIGN)
     if design not in DESIGNS:
         raise ParameterError(f"controller.physical.design = {design!r}: must be one of {', '.join(DESIGNS)}")
     out = {}
@@ -233,6 +235,7 @@ ADAPT_BOUNDS = (0.5, 2.0)   # adapt: each scale is kept within these
 ADAPT_STATE = ("scale", "adapt_gram", "adapt_rhs", "adapt_y", "adapt_r", "applied", "applied_queue", "measured0",
                "applied0", "last_phi_t", "rest_parts")   # adapt's estimate and data (kept across a retune)
 ADAPT_RIDGE = 1e-2   # adapt: the estimate's pull to (1, 1), as a fraction of each scale's weight in the data
+ADAPT_PRIOR = 1e-2   # [rad] adapt: and as much as a motion of this bend's moment, K_2 / L x this, over the memory
 
 PHYSICAL = from_dataclass(PhysicalGains, "controller.physical", doc="The physical law (physical.py)")
 
@@ -469,10 +472,10 @@ class PhysicalInnerLoop:
         under the realised moment m satisfies m - m_0 = s_E (E(phi) - E_0) + s_rho (R(phi) - R_0)
         (hold_parts, less their values at the first measured shape, at rest), per segment,
         low-passed over ADAPT_FILTER; least squares with the memory adapt [s], pulled to (1, 1) by
-        ADAPT_RIDGE (of each scale's own weight). Of the feedforward's change c with the scales (parts,
-        from rest; segment values), what the integral's moment already holds (its projection on c,
-        0 to 1 of it) moves out of the integral, so that the command does not count it twice; the
-        rest is new to the command (a scale learnt before the slow integral is not unlearnt by it)."""
+        ADAPT_RIDGE of each scale's own weight and by a prior as heavy as ADAPT_PRIOR's moment over
+        the memory (so that the first steps, before the arm moves, leave the model as it is). Of
+        the feedforward's change c with the scales (parts, from rest; segment values), what the
+        integral's moment already holds moves out of the integral (move_held)."""
         g, dt = self.gains, self.dt
         phi_tt = np.zeros_like(phi) if self.last_phi_t is None else (phi_t - self.last_phi_t) / dt
         self.last_phi_t = phi_t
@@ -489,9 +492,9 @@ class PhysicalInnerLoop:
         self.adapt_gram = forget * self.adapt_gram + dt * self.adapt_r.T @ self.adapt_r
         self.adapt_rhs = forget * self.adapt_rhs + dt * self.adapt_r.T @ self.adapt_y
         weight = np.diag(self.adapt_gram)
-        if not np.all(weight > 0.0):
+        ridge = np.diag(ADAPT_RIDGE * weight + g.adapt * (ADAPT_PRIOR * self.params.k2 / self.params.length) ** 2)
+        if not np.all(weight + np.diag(ridge) > 0.0):   # no data and no prior (ADAPT_PRIOR 0): nothing to solve
             return
-        ridge = np.diag(ADAPT_RIDGE * weight)
         scale = np.clip(np.linalg.solve(self.adapt_gram + ridge, self.adapt_rhs + ridge @ np.ones(2)), *ADAPT_BOUNDS)
         if g.k_i:
             self.move_held(self.seg_mean @ ((scale - self.scale) @ parts))

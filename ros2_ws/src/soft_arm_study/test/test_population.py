@@ -189,17 +189,24 @@ def test_an_arm_prints_as_a_scenario_file(tmp_path):
     assert bad.returncode == 2 and "task = 'walk'" in bad.stderr
 
 
-def test_an_arm_under_the_physical_law_alone_runs_the_step17_design_the_population_judged():
+def test_an_arm_under_the_physical_law_alone_runs_the_design_the_population_judged():
     """A population arm with `controller.law: physical` and nothing else is, setting for setting,
-    the Step 17 candidate the population study judged (population_step17_filter's 13 settings),
-    and Step 10's law with controller.physical.design: step10 (the rows of the baselines)."""
+    the law the population studies of the held-out seeds judged (population_step17_adapt_seed17's
+    and _seed18's variant: Step 17's 13 settings with adapt 2 s); design: step17 is
+    population_step17_filter's 13 settings, pinned to it; and Step 10's law with
+    controller.physical.design: step10 (the rows of the baselines)."""
     from soft_arm_bringup.scenario import load_scenario
 
-    study = load_study(ROOT / "studies" / "population_step17_filter.yaml")
-    (_, judged), = study.variants[0].items()
+    judged = {}
+    for name in ("population_step17_adapt_seed17", "population_step17_adapt_seed18", "population_step17_filter"):
+        (_, judged[name]), = load_study(ROOT / "studies" / f"{name}.yaml").variants[0].items()
+    assert judged["population_step17_adapt_seed17"] == judged["population_step17_adapt_seed18"]
     for task in TASKS:
         arm = draw_arm(18, 7).scenario(task)
         default = load_scenario(arm, {"controller.law": "physical"}).sections
-        assert default == load_scenario(arm, judged).sections
+        assert default == load_scenario(arm, judged["population_step17_adapt_seed18"]).sections
+        assert default["controller"]["physical"]["adapt"] == 2.0
+        pinned = load_scenario(arm, judged["population_step17_filter"]).sections["controller"]["physical"]
+        assert pinned["design"] == "step17" and "adapt" not in pinned   # its rows: Step 17's law, no estimate
         step10 = load_scenario(arm, {"controller.physical.design": "step10"}).sections
         assert step10["controller"]["physical"] == {"design": "step10"} and "preflight" not in step10
