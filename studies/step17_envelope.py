@@ -1,7 +1,8 @@
 """Step 17's table (docs/physical_control.md) from studies/results/step17_envelope/results.parquet,
 the rows of studies/step17_envelope.yaml, with the columns of step17_envelope_damped and
-step17_envelope_filter (the law the population judged) and step17_envelope_design (the physical
-law's default design) beside them where those studies have run:
+step17_envelope_filter (the law the population judged) and step17_envelope_design (design:
+step17) and step17_envelope_adapt (the physical law's default design, adaptive: step17 with the
+scales estimated online) beside them where those studies have run:
 one row a change to silicone_hanging, one column a law.
 A still target: ||p~||(10 s) / ||p~||(0) and the max over 30-40 s; a moving one: the RMS of ||p~||
 after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows give it).
@@ -10,6 +11,7 @@ after 2 s over the motion's amplitude (and after 10 s, as the issue's sweep rows
     scripts/with_env.sh study studies/step17_envelope_damped.yaml --out studies/results/step17_envelope_damped
     scripts/with_env.sh study studies/step17_envelope_filter.yaml --out studies/results/step17_envelope_filter
     scripts/with_env.sh study studies/step17_envelope_design.yaml --out studies/results/step17_envelope_design
+    scripts/with_env.sh study studies/step17_envelope_adapt.yaml --out studies/results/step17_envelope_adapt
     python -m studies.step17_envelope     # writes table.md beside the first results.parquet
 """
 from __future__ import annotations
@@ -23,7 +25,11 @@ RESULTS = ROOT / "studies/results/step17_envelope"
 DAMPED = ROOT / "studies/results/step17_envelope_damped"
 FILTER = ROOT / "studies/results/step17_envelope_filter"
 DESIGN = ROOT / "studies/results/step17_envelope_design"
-COLUMNS = (DAMPED, FILTER, DESIGN)   # the studies whose columns follow step17_envelope's, in this order
+ADAPT = ROOT / "studies/results/step17_envelope_adapt"
+COLUMNS = (DAMPED, FILTER, DESIGN, ADAPT)   # the studies whose columns follow step17_envelope's, in this order
+# a column's title where its variant's name (part of its cases' ids) says less than it now is
+TITLES = {"the default design": "design: step17 (the default until adaptive)",
+          "the design, adapt 2 s": "the default design (adaptive: step17 with adapt 2 s)"}
 
 
 def cell(r: dict) -> str:
@@ -44,7 +50,8 @@ def table(rows: list[dict], *more: list[dict]) -> str:
     laws = list(dict.fromkeys(r["variant"] for r in rows))
     changes = list(dict.fromkeys(r["variant_2"] for r in rows))
     by = {(r["variant"], r["variant_2"]): r for r in rows}
-    lines = ["| change to silicone_hanging | " + " | ".join(laws) + " |", "|---|" + "---|" * len(laws)]
+    titles = [TITLES.get(law, law) for law in laws]
+    lines = ["| change to silicone_hanging | " + " | ".join(titles) + " |", "|---|" + "---|" * len(laws)]
     lines += [f"| {c} | " + " | ".join(cell(by[law, c]) if (law, c) in by else "-" for law in laws) + " |"
               for c in changes]
     return "\n".join(lines)
