@@ -116,12 +116,7 @@ class Allocator:
         redo = short & np.any(self.saturation(pressures) == 1, axis=1)
         if not redo.any():
             return pressures
-        kept = self.w_n, self.a_rows, self.hess
-        self.w_n, self.a_rows, self.hess = self.at_min_weights
-        try:
-            other = self._solve(m_bar, n_bar)
-        finally:
-            self.w_n, self.a_rows, self.hess = kept
+        other = self._solve(m_bar, n_bar, self.at_min_weights)
         return np.where(redo[:, None], other, pressures)
 
     @property
@@ -131,21 +126,23 @@ class Allocator:
         p = max(abs(g.p_min), abs(g.p_max))
         return float(np.abs(g.moment_arm).sum()) * p, float(np.abs(g.force_area).sum()) * p
 
-    def _solve(self, m_bar, n_bar):
+    def _solve(self, m_bar, n_bar, weights=None):
+        """weights: (w_n, A, hessian) of _weighed (default this step's: self.w_n, a_rows, hess)."""
+        w_n, a_rows, hess = (self.w_n, self.a_rows, self.hess) if weights is None else weights
         g = self.geometry
         n_seg, alpha = m_bar.size, len(g.offsets)
         combos = self.combos
         k = combos.shape[0]
         # Right-hand side of the normal equations: A^T [mbar, sqrt(w_n) nbar] + eps P_prev.
-        n_term = self.a_rows[1][None, :] * (math.sqrt(self.w_n) * n_bar)[:, None]
-        rhs = self.a_rows[0][None, :] * m_bar[:, None] + n_term + self.eps * self.p_prev   # (n_seg, alpha)
+        n_term = a_rows[1][None, :] * (math.sqrt(w_n) * n_bar)[:, None]
+        rhs = a_rows[0][None, :] * m_bar[:, None] + n_term + self.eps * self.p_prev   # (n_seg, alpha)
         fixed_val = np.where(combos == 1, g.p_min, g.p_max)                         # (k, alpha)
         free = combos == 0
         # For each combo: rows of fixed variables become identity rows pinned to their bound.
-        h = np.broadcast_to(self.hess, (k, alpha, alpha)).copy()
+        h = np.broadcast_to(hess, (k, alpha, alpha)).copy()
         h = np.where(free[:, :, None], h, np.eye(alpha)[None])
         fixed_part = np.where(free, 0.0, fixed_val)                                 # (k, alpha)
-        coupling = np.einsum("ij,kj->ki", self.hess, fixed_part)                   # (k, alpha)
+        coupling = np.einsum("ij,kj->ki", hess, fixed_part)                   # (k, alpha)
         b = rhs[:, None, :] - coupling[None] * free[None]                          # (n_seg, k, alpha)
         b = np.where(free[None], b, fixed_part[None])
         hb = np.broadcast_to(h, (n_seg, k, alpha, alpha))
@@ -159,7 +156,7 @@ class Allocator:
         feasible = np.all((p >= g.p_min - tol) & (p <= g.p_max + tol), axis=2)     # (n_seg, k)
         m = p @ g.moment_arm
         n_c = p @ g.force_area
-        cost = ((m - m_bar[:, None]) ** 2 + self.w_n * (n_c - n_bar[:, None]) ** 2
+        cost = ((m - m_bar[:, None]) ** 2 + w_n * (n_c - n_bar[:, None]) ** 2
                 + self.eps * np.sum((p - self.p_prev[:, None]) ** 2, axis=2))
         if self.w_p:
             cost = cost + self.w_p * np.sum(p**2, axis=2)
