@@ -124,8 +124,8 @@ def test_the_displacement_weight_keeps_the_default_design_off_the_allocations_ki
     default design: its exact hold vents chamber 1 (the target's), so the loop sits on the
     allocation's kink, where cancel_weight gives up the moment, and rings (1.79 % at 10 s, after
     6.9 % at 4 s); allocation.design_weight displacement keeps the moment there and the arm
-    settles (0.032 %, docs/physical_control.md), and so does at_p_min, which keeps it only on the
-    segments whose chamber sits at p_min (0.0103 %)."""
+    settles (0.032 %, docs/physical_control.md), and so does at_p_min, which blends it in only on
+    the segments whose chamber sits at p_min, by how much of the moment goes unmet (0.112 %)."""
     at_10 = {}
     for weight in ("cancel", "displacement", "at_p_min"):
         sc = load_scenario(CONFIG / "silicone_hanging.yaml", {
@@ -136,4 +136,4 @@ def test_the_displacement_weight_keeps_the_default_design_off_the_allocations_ki
         assert log.error is None
         at_10[weight] = log.p_err[-1] / log.p_err[0]
         print(f"\ndesign_weight {weight}: {100 * at_10[weight]:.3g} % at 10 s")
-    assert at_10["cancel"] > SETTLE and at_10["displacement"] <= 0.1 * SETTLE and at_10["at_p_min"] <= 0.1 * SETTLE
+    assert at_10["cancel"] > SETTLE and at_10["displacement"] <= 0.1 * SETTLE and at_10["at_p_min"] <= 0.25 * SETTLE

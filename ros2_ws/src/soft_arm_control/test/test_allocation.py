@@ -177,7 +177,8 @@ def test_where_a_pair_cannot_make_both_the_displacement_weight_keeps_the_moment(
 
 def test_at_p_min_keeps_the_moment_where_a_chamber_is_vented_and_n_c_star_where_one_is_short_of_p_max():
     """design_weight at_p_min, segment by segment: segments 0-3 as in the test above (chamber 1
-    vented, more moment asked at the same n_c*) are allocated as displacement (the moment kept);
+    vented, 1.3x the moment asked at the same n_c*: under cancel 7.5 % of the segment's authority
+    unmet, past UNMET_FULL) are allocated as displacement (the moment kept);
     segments 4-7 asked for 1.2 x what both chambers at 0.9 p_max make (short at p_max) as cancel
     (n_c* kept); a segment both can make is made exactly by all three weights."""
     k2, k_a = 7.85e-3, 314.0
@@ -189,7 +190,7 @@ def test_at_p_min_keeps_the_moment_where_a_chamber_is_vented_and_n_c_star_where_
         al = Allocator(g, GRID, (k2, k_a))
         m_seg, n_seg = g.segment_values(pressures)
         m_seg = m_seg.copy()
-        m_seg[:3] *= 1.2            # vented chamber 1: only p < 0 would make both
+        m_seg[:3] *= 1.3            # vented chamber 1: only p < 0 would make both (7.5 % of the authority unmet)
         m_seg[4:] += 0.2 * np.abs(m_seg).max()   # beyond the pair at p_max with this n_c*
         n_seg = n_seg.copy()
         n_seg[4:] *= 1.1
@@ -200,3 +201,28 @@ def test_at_p_min_keeps_the_moment_where_a_chamber_is_vented_and_n_c_star_where_
     assert not np.allclose(out["cancel"][4:], out["displacement"][4:], rtol=0, atol=1.0)
     for weight in ("cancel", "at_p_min"):   # made (to the pressure weight's pull, 1e-6 of the scale)
         assert np.allclose(out[weight][3], [30e3, 10e3], rtol=0, atol=0.1)
+
+
+
+def test_at_p_min_blends_the_displacement_allocation_in_continuously_as_the_moment_goes_unmet():
+    """A vented chamber 1 and the asked moment raised from what the pair makes (x1) to x1.5 in 500
+    steps: at_p_min starts on the cancel allocation and ends on the displacement one, and no step
+    moves a pressure by more than twice the displacement allocation's own largest step (the share
+    of UNMET_AT_MIN .. UNMET_FULL; a switch at UNMET_AT_MIN jumps 5x it)."""
+    k2, k_a = 7.85e-3, 314.0
+    path = {}
+    for weight in ("cancel", "displacement", "at_p_min"):
+        g = ChamberGeometry(0.5, 8, offsets=(0.005, -0.005), areas=(3.85e-5, 3.85e-5), p_min=0.0, p_max=1e5,
+                            n_c_mode="design", pressure_weight=1e-6, design_weight=weight)
+        al = Allocator(g, GRID, (k2, k_a))
+        m_seg, n_seg = g.segment_values(np.array([[50e3, 0.0]] * 8))
+        rows = []
+        for f in np.linspace(1.0, 1.5, 501):
+            al.p_prev[:] = 0.0
+            rows.append(al.allocate(al.w_hinge @ (f * m_seg), al.w_elem @ n_seg)[0][0])
+        path[weight] = np.array(rows)
+    assert np.array_equal(path["at_p_min"][0], path["cancel"][0])
+    assert np.array_equal(path["at_p_min"][-1], path["displacement"][-1])
+    step = {w: np.abs(np.diff(p, axis=0)).max() for w, p in path.items()}
+    assert step["at_p_min"] <= 2.1 * step["displacement"]
+    assert np.all((path["at_p_min"] >= 0.0) & (path["at_p_min"] <= 1e5))
