@@ -11,6 +11,7 @@ from soft_arm_bringup.bag.read import read_bag
 from soft_arm_bringup.closed_loop import run_closed_loop
 from soft_arm_bringup.preflight import designed
 from soft_arm_bringup.scenario import load_scenario
+from soft_arm_control.physical import DEFAULT_DESIGN
 from soft_arm_study.population_report import GROWTH, GROWTH_FLOOR, SETTLE
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,8 +79,8 @@ def test_the_static_step17_scenarios_settle_to_1_percent_by_10_s_and_do_not_grow
 def test_silicone_tracking_follows_its_1_hz_program_within_item_4s_bounds(scale, bound):
     """Step 17 item 4 at 1 Hz, in process: RMS of ||p~|| after 2 s over the motion's amplitude
     <= 5 % with the exact model and <= 15 % with E -20 %, rho +10 %, through valves that slew at
-    100 kPa/s, under the physical law's default design (1.05 % and 1.57 %; 1.03 and 3.42 % with
-    design step17, without the scales' estimate; the law it shipped with
+    100 kPa/s, under the physical law's default design (1.05 % and 1.56 %; 1.05 and 1.57 % with
+    design adaptive, 1.03 and 3.42 % with design step17, without the scales' estimate; the law it shipped with
     before, 0.93 % and 4.06 %). The dynamic feedforward that leads the valves (feedforward: dynamic,
     valve_tau, valve_dead_time) carries it: with the static one the same loop tracked at 209 %
     (docs/physical_control.md)."""
@@ -137,3 +138,11 @@ def test_the_displacement_weight_keeps_the_default_design_off_the_allocations_ki
         at_10[weight] = log.p_err[-1] / log.p_err[0]
         print(f"\ndesign_weight {weight}: {100 * at_10[weight]:.3g} % at 10 s")
     assert at_10["cancel"] > SETTLE and at_10["displacement"] <= 0.1 * SETTLE and at_10["at_p_min"] <= 0.25 * SETTLE
+    # item 3 on the default design (adaptive_at_p_min: at_p_min with the scales' estimate), 0.120 %
+    sc = load_scenario(CONFIG / "silicone_hanging.yaml", {
+        "controller.physical.design": DEFAULT_DESIGN, "allocation.n_c_mode": "design", "rod.viscous_linear": 0.05,
+        "rod.viscous_angular": 0.05, "sim.duration": 10.0})
+    assert sc.sections["allocation"]["design_weight"] == "at_p_min"
+    log = run_closed_loop(sc)
+    print(f"design {DEFAULT_DESIGN}: {100 * log.p_err[-1] / log.p_err[0]:.3g} % at 10 s")
+    assert log.error is None and log.p_err[-1] / log.p_err[0] <= 0.25 * SETTLE

@@ -7,7 +7,7 @@ name: population_step17_adapt_seed16
 description: "the default design with controller.physical.adapt 2 s on 200 arms of the tuning seed 16: static 30 s, program to 0.5 Hz 10 s"
 population: {size: 200, seed: 16, tasks: [static, program_0.5]}
 variants:
-  step17_adapt: {controller.law: physical, controller.physical.adapt: 2.0}
+  step17_adapt: {controller.law: physical, controller.physical.design: adaptive, controller.physical.adapt: 2.0}
 metrics: [p_err_ratio_10s, growth, p_err_ratio_max_last_10s, p_err_rms_rel, motion_amplitude, pressure_min,
           pressure_max, pressure_low, pressure_high, at_p_max_share, p_err_0, t_final]
 time_limit: 600

@@ -24,10 +24,11 @@ initial: {type: static}
 target: {type: pressure_shape, fraction: 0.5, chamber: 0}
 controller:
   law: physical
-  # the law's default design (controller.physical.design: adaptive, docs/physical_control.md): m_c
-  # and n_c*, the dynamic feedforward from the arm's rest that leads the valves as sim: has them,
+  # the law's default design (controller.physical.design: adaptive_at_p_min, docs/physical_control.md):
+  # m_c and n_c*, the dynamic feedforward from the arm's rest that leads the valves as sim: has them,
   # its E and rho scales estimated online, damping from feedback on the model's slowest modes, the
-  # sheared hold, k_i from the model with its input low-passed; the ramp from the first shape is 2 s
+  # sheared hold, k_i from the model with its input low-passed, the moment kept where a chamber is
+  # vented (allocation.design_weight at_p_min); the ramp from the first shape is 2 s
   physical: {ramp: 2.0}
 allocation:
   n_segments: 8

@@ -80,19 +80,23 @@ from soft_arm_model.statics import distal_weight, hold_inputs, solve_static
 from .targets import TargetSample
 
 # The law's designs (controller.physical.design): scenario field -> the value it takes where the
-# scenario gives none. adaptive (the default) is step17 with the feedforward's scales estimated
-# online (adapt, 2 s); step17 is the law the Step 17 population study first judged
-# (docs/population.md, docs/physical_control.md); step10 is the fields' own defaults, the law as
-# Step 10 shipped it. Two of step17's settings hold only where they can: rest_offset where the arm
-# starts at rest with no input, allocation.n_c_mode where there are chambers (design_settings).
+# scenario gives none. adaptive_at_p_min (the default) is adaptive whose allocation keeps the moment
+# where a chamber is vented and the moment goes unmet (allocation.design_weight at_p_min);
+# adaptive is step17 with the feedforward's scales estimated online (adapt, 2 s); step17 is the
+# law the Step 17 population study first judged (docs/population.md, docs/physical_control.md);
+# step10 is the fields' own defaults, the law as Step 10 shipped it. Some settings hold only where
+# they can: rest_offset where the arm starts at rest with no input, the allocation's where there
+# are chambers (design_settings).
 STEP17 = {"controller.physical.axial": True, "allocation.n_c_mode": "design",
           "controller.physical.feedforward": "dynamic", "controller.physical.ramp_rates": False,
           "controller.physical.damping_ratio": 0.3, "controller.physical.shear_hold": True,
           "controller.physical.rest_offset": True, "controller.physical.integral_filter": 0.3,
           "preflight.design_k_i": True, "preflight.k_i_rule": "disturbance", "preflight.design_damping": True,
           "preflight.design_lead": True}
-DESIGNS = {"adaptive": {**STEP17, "controller.physical.adapt": 2.0}, "step17": STEP17, "step10": {}}
-DEFAULT_DESIGN = "adaptive"
+ADAPTIVE = {**STEP17, "controller.physical.adapt": 2.0}
+DESIGNS = {"adaptive_at_p_min": {**ADAPTIVE, "allocation.design_weight": "at_p_min"}, "adaptive": ADAPTIVE,
+           "step17": STEP17, "step10": {}}
+DEFAULT_DESIGN = "adaptive_at_p_min"
 
 
 @dataclass(frozen=True)
@@ -168,7 +172,10 @@ class PhysicalGains:
                                                            "mostly its weight's)"))
     design: str = field(default=DEFAULT_DESIGN, metadata=spec("-", "the law's settings where the scenario gives "
                                                         "none (DESIGNS, applied once when the scenario loads): "
-                                                        "adaptive, step17 with the feedforward's scales (E, "
+                                                        "adaptive_at_p_min, adaptive with the allocation's "
+                                                        "displacement weight blended in where a chamber is "
+                                                        "vented and the moment unmet (allocation.design_weight "
+                                                        "at_p_min); adaptive, step17 with the feedforward's scales (E, "
                                                         "rho) estimated online (adapt 2 s); "
                                                         "step17, the design first judged on the population (Step 17: "
                                                         "m_c and n_c*, the dynamic feedforward from rest led "
@@ -202,7 +209,8 @@ class PhysicalGains:
 def design_settings(sections: dict, chambers: bool, at_rest: bool) -> dict:
     """The settings (dotted scenario field -> value) that controller.physical.design adds to a
     scenario of the physical law: its DESIGNS entry less what the scenario gives, rest_offset
-    only where the arm starts at rest with no input (at_rest), n_c_mode only with chambers.
+    only where the arm starts at rest with no input (at_rest), the allocation's settings only with
+    chambers.
     The design's n_c* (axial, where the scenario does not set it) on chambers whose n_c_mode the
     scenario sets to another mode is refused by name (an axial the scenario sets itself is the
     controller's to refuse, PHYSICAL_AXIAL_NEEDS_DESIGN)."""
@@ -217,7 +225,7 @@ def design_settings(sections: dict, chambers: bool, at_rest: bool) -> dict:
         for part in path[:-1]:
             given = given.get(part) or {}
         if path[-1] in given or (key.endswith(".rest_offset") and not at_rest) \
-                or (key == "allocation.n_c_mode" and not chambers):
+                or (section == "allocation" and not chambers):
             continue
         out[key] = value
     mode = (sections.get("allocation") or {}).get("n_c_mode")

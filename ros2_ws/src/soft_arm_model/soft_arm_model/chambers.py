@@ -47,9 +47,10 @@ CHAMBER_PARAMS = {p.name: p for p in (
           "cancel: cancel_weight (as Step 17's law first had it: where a pair cannot make both, the moment "
           "gives); displacement: (2 K_2 / (K_a L))^2 of the controller's rod, each error weighed by the tip "
           "displacement it makes (a moment over the arm moves the tip m L^2 / (2 K_2), an axial force stretches "
-          "it n L / K_a), so that where a pair cannot make both, the bending wins; at_p_min: cancel, but "
-          "displacement on a segment whose cancel allocation leaves a chamber at p_min and the moment unmet "
-          "(a target that vents a chamber keeps its bending; one short of p_max keeps n_c*)",
+          "it n L / K_a), so that where a pair cannot make both, the bending wins; at_p_min: cancel, with "
+          "displacement's pressures blended in on a segment whose cancel allocation leaves a chamber at p_min "
+          "and the moment unmet, by the share unmet (0 at 0.1 %, 1 from 5 % of the segment's authority: "
+          "a target that vents a chamber keeps its bending; one short of p_max keeps n_c*)",
           choices=DESIGN_WEIGHTS, dynamic=True),
 )}
 

@@ -191,21 +191,31 @@ def test_an_arm_prints_as_a_scenario_file(tmp_path):
 
 def test_an_arm_under_the_physical_law_alone_runs_the_design_the_population_judged():
     """A population arm with `controller.law: physical` and nothing else is, setting for setting,
-    the law the population studies of the held-out seeds judged (population_step17_adapt_seed17's
-    and _seed18's variant: Step 17's 13 settings with adapt 2 s); design: step17 is
-    population_step17_filter's 13 settings, pinned to it; and Step 10's law with
-    controller.physical.design: step10 (the rows of the baselines)."""
+    the law the population studies of the held-out seeds judged (population_vented_seed17's and
+    _seed18's variant: design adaptive, Step 17's 13 settings with adapt 2 s, with
+    allocation.design_weight at_p_min); design: adaptive is population_step17_adapt_seed18's,
+    pinned to it (no at_p_min); design: step17 is population_step17_filter's 13 settings, pinned
+    to it; and Step 10's law with controller.physical.design: step10 (the rows of the baselines)."""
     from soft_arm_bringup.scenario import load_scenario
 
     judged = {}
-    for name in ("population_step17_adapt_seed17", "population_step17_adapt_seed18", "population_step17_filter"):
+    for name in ("population_vented_seed17", "population_vented_seed18", "population_step17_adapt_seed18",
+                 "population_step17_filter"):
         (_, judged[name]), = load_study(ROOT / "studies" / f"{name}.yaml").variants[0].items()
-    assert judged["population_step17_adapt_seed17"] == judged["population_step17_adapt_seed18"]
+    assert judged["population_vented_seed17"] == judged["population_vented_seed18"]
+
+    def settings(sections):   # the scenario less the design's name, which says where they came from
+        physical = {k: v for k, v in sections["controller"]["physical"].items() if k != "design"}
+        return {**sections, "controller": {**sections["controller"], "physical": physical}}
+
     for task in TASKS:
         arm = draw_arm(18, 7).scenario(task)
         default = load_scenario(arm, {"controller.law": "physical"}).sections
-        assert default == load_scenario(arm, judged["population_step17_adapt_seed18"]).sections
+        assert settings(default) == settings(load_scenario(arm, judged["population_vented_seed18"]).sections)
         assert default["controller"]["physical"]["adapt"] == 2.0
+        assert default["allocation"]["design_weight"] == "at_p_min"
+        adaptive = load_scenario(arm, judged["population_step17_adapt_seed18"]).sections
+        assert adaptive["controller"]["physical"]["adapt"] == 2.0 and "design_weight" not in adaptive["allocation"]
         pinned = load_scenario(arm, judged["population_step17_filter"]).sections["controller"]["physical"]
         assert pinned["design"] == "step17" and "adapt" not in pinned   # its rows: Step 17's law, no estimate
         step10 = load_scenario(arm, {"controller.physical.design": "step10"}).sections
