@@ -26,10 +26,12 @@ DAMPED = ROOT / "studies/results/step17_envelope_damped"
 FILTER = ROOT / "studies/results/step17_envelope_filter"
 DESIGN = ROOT / "studies/results/step17_envelope_design"
 ADAPT = ROOT / "studies/results/step17_envelope_adapt"
-COLUMNS = (DAMPED, FILTER, DESIGN, ADAPT)   # the studies whose columns follow step17_envelope's, in this order
+VENTED = ROOT / "studies/results/step17_envelope_vented"
+COLUMNS = (DAMPED, FILTER, DESIGN, ADAPT, VENTED)   # the studies whose columns follow step17_envelope's, in this order
 # a column's title where its variant's name (part of its cases' ids) says less than it now is
 TITLES = {"the default design": "design: step17 (the default until adaptive)",
-          "the design, adapt 2 s": "the default design (adaptive: step17 with adapt 2 s)"}
+          "the design, adapt 2 s": "design: adaptive (step17 with adapt 2 s; the default until adaptive_at_p_min)",
+          "the design, adapt 2 s, at_p_min": "the default design (adaptive_at_p_min: adaptive with at_p_min)"}
 
 
 def cell(r: dict) -> str:
